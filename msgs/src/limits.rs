@@ -1,0 +1,21 @@
+//! Fixed sizes of the zero-copy messages and the service limits derived from
+//! them. Raising a limit here changes every process at once.
+
+/// Largest swarm one coordinator launches. iceoryx2 event services need their
+/// notifier count fixed at creation, so this bounds `sim/cmd_ready`.
+pub const MAX_ROBOTS: usize = 1024;
+
+/// Largest number of graph neighbours one assignment can carry. The default
+/// graph keeps every robot's degree at or below 8; 16 leaves room for the
+/// denser graphs offered for small swarms.
+pub const MAX_NEIGHBOURS: usize = 16;
+
+/// Most robots a proximity reading reports (the nearest first).
+pub const MAX_PROXIMITY: usize = 8;
+
+/// Subscribers a robot's pose service admits: the robot itself, its graph
+/// neighbours, and a few observers (tests, a restarted agent's new port).
+pub const POSE_MAX_SUBSCRIBERS: usize = MAX_NEIGHBOURS + 8;
+
+/// Nodes that may attach to one per-robot service.
+pub const ROBOT_SERVICE_MAX_NODES: usize = MAX_NEIGHBOURS + 12;

@@ -1,0 +1,129 @@
+//! Service names. Every service of a swarm lives under
+//! `sketchswarm/<swarm>/`, so two named swarms on one host never meet.
+
+/// The prefix every service of this product starts with.
+pub const PREFIX: &str = "sketchswarm";
+
+/// Builds the service names of one swarm.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Names {
+    swarm: String,
+}
+
+/// Why a swarm name was refused.
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+pub enum SwarmNameError {
+    #[error("the swarm name is empty: pass --swarm NAME with letters, digits, '-' or '_'")]
+    Empty,
+    #[error("the swarm name {0:?} is too long (at most 48 characters)")]
+    TooLong(String),
+    #[error("the swarm name {0:?} may only hold letters, digits, '-' and '_'")]
+    BadCharacter(String),
+}
+
+impl Names {
+    /// Checks `swarm` and returns the names under it.
+    pub fn new(swarm: &str) -> Result<Self, SwarmNameError> {
+        if swarm.is_empty() {
+            return Err(SwarmNameError::Empty);
+        }
+        if swarm.len() > 48 {
+            return Err(SwarmNameError::TooLong(swarm.to_string()));
+        }
+        if !swarm
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        {
+            return Err(SwarmNameError::BadCharacter(swarm.to_string()));
+        }
+        Ok(Self {
+            swarm: swarm.to_string(),
+        })
+    }
+
+    pub fn swarm(&self) -> &str {
+        &self.swarm
+    }
+
+    fn robot(&self, robot: u32, what: &str) -> String {
+        format!("{PREFIX}/{}/robot/{robot}/{what}", self.swarm)
+    }
+
+    /// Sim -> agent K and K's neighbours: K's pose, once per step.
+    pub fn pose(&self, robot: u32) -> String {
+        self.robot(robot, "pose")
+    }
+    /// Sim -> agent K: the robots K's range sensor sees.
+    pub fn proximity(&self, robot: u32) -> String {
+        self.robot(robot, "proximity")
+    }
+    /// Sim -> agent K (event): a new step's poses are published.
+    pub fn tick(&self, robot: u32) -> String {
+        self.robot(robot, "tick")
+    }
+    /// Agent K -> sim: K's wheel command for a step.
+    pub fn command(&self, robot: u32) -> String {
+        self.robot(robot, "cmd")
+    }
+    /// Coordinator -> agent K: K's role, target and neighbours.
+    pub fn assignment(&self, robot: u32) -> String {
+        self.robot(robot, "assignment")
+    }
+    /// Agents -> sim (event, id = robot): "my command for this step is out".
+    pub fn command_ready(&self) -> String {
+        format!("{PREFIX}/{}/sim/cmd_ready", self.swarm)
+    }
+    /// Sim -> coordinator: every pose plus the step's status, once per step.
+    pub fn snapshot(&self) -> String {
+        format!("{PREFIX}/{}/sim/snapshot", self.swarm)
+    }
+    /// Sim -> coordinator (event): a snapshot is out.
+    pub fn stepped(&self) -> String {
+        format!("{PREFIX}/{}/sim/stepped", self.swarm)
+    }
+    /// Coordinator -> sim: run, pause, shut down.
+    pub fn sim_control(&self) -> String {
+        format!("{PREFIX}/{}/sim/control", self.swarm)
+    }
+    /// Coordinator -> a later coordinator (`attach`): the plan in force.
+    pub fn plan(&self) -> String {
+        format!("{PREFIX}/{}/coordinator/plan", self.swarm)
+    }
+
+    /// The iceoryx2 node name of agent K.
+    pub fn agent_node(&self, robot: u32) -> String {
+        format!("{}-agent-{robot}", self.swarm)
+    }
+    pub fn sim_node(&self) -> String {
+        format!("{}-sim", self.swarm)
+    }
+    pub fn coordinator_node(&self) -> String {
+        format!("{}-coordinator", self.swarm)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_scoped_by_swarm() {
+        let a = Names::new("a").unwrap();
+        let b = Names::new("b").unwrap();
+        assert_ne!(a.pose(3), b.pose(3));
+        assert_eq!(a.pose(3), "sketchswarm/a/robot/3/pose");
+    }
+
+    #[test]
+    fn bad_names_are_refused() {
+        assert_eq!(Names::new(""), Err(SwarmNameError::Empty));
+        assert!(matches!(
+            Names::new("a/b"),
+            Err(SwarmNameError::BadCharacter(_))
+        ));
+        assert!(matches!(
+            Names::new(&"x".repeat(49)),
+            Err(SwarmNameError::TooLong(_))
+        ));
+    }
+}

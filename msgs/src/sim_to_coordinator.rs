@@ -1,0 +1,25 @@
+//! Sim -> coordinator traffic: the whole swarm once per step. Only the
+//! coordinator (the supervisor) subscribes to it.
+
+use iceoryx2::prelude::*;
+
+/// The user header of a `sim/snapshot` sample, whose payload is a slice of
+/// [`crate::Pose`], one per robot in id order.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+pub struct SimStatus {
+    pub step: u64,
+    pub time_s: f64,
+    /// Robot pairs that touched since the start (each new touch counts once).
+    pub contacts: u64,
+    /// Commands refused (non-finite) since the start.
+    pub rejected_commands: u64,
+    /// Commands clamped to the wheel limits since the start.
+    pub clamped_commands: u64,
+    /// Robots whose commands stopped, so they halted, at this step.
+    pub halted: u32,
+    /// Robots in the simulation.
+    pub robots: u32,
+    /// Wall-clock microseconds from publishing poses to the last command in.
+    pub step_latency_us: u64,
+}

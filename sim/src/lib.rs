@@ -1,0 +1,6 @@
+//! The simulator's physics, usable in-process (for `coordinator trials`) and
+//! behind the `sim` binary's iceoryx2 services.
+
+pub mod arena;
+pub mod initial;
+pub mod physics;
