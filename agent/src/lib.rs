@@ -1,6 +1,9 @@
 //! One robot's controller as a library: the same code runs in the `agent`
-//! process and inside `coordinator trials`.
+//! process ([`ports`], [`runner`]) and inside `coordinator trials`.
 
 pub mod barrier;
+pub mod controller;
 pub mod law;
+pub mod ports;
+pub mod runner;
 pub mod unicycle;

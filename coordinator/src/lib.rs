@@ -1,4 +1,7 @@
 //! The coordinator: plans a formation from a sketch (the [`plan`] module),
-//! launches and supervises the swarm, and serves the sketch page.
+//! launches and supervises the swarm ([`runtime`]), and serves the sketch
+//! page.
 
+pub mod figure;
 pub mod plan;
+pub mod runtime;

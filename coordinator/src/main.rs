@@ -1,1 +1,29 @@
-fn main() {}
+//! `coordinator`: plan a formation from a sketch, run a swarm, serve the
+//! sketch page. This file only wires the subcommands together.
+
+use clap::Parser;
+use coordinator::cli::{Cli, Command, plan_cmd, run_cmd};
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Plan(args) => plan_cmd::run(args).map(|()| true),
+        Command::Run(args) => run_cmd::run_sketch(&args.sketch, &args.run, None),
+        Command::Demo(args) => run_cmd::demo(args),
+    };
+    match result {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -18,6 +18,7 @@
 pub mod agent_to_sim;
 pub mod coordinator_to_agent;
 pub mod coordinator_to_sim;
+pub mod ipc;
 pub mod limits;
 pub mod names;
 pub mod sim_to_agent;

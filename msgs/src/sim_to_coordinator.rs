@@ -22,4 +22,15 @@ pub struct SimStatus {
     pub robots: u32,
     /// Wall-clock microseconds from publishing poses to the last command in.
     pub step_latency_us: u64,
+    /// Robots whose agent answered the last step in time.
+    pub responsive: u32,
+    /// 1 while the coordinator holds the sim paused.
+    pub paused: u32,
+    /// The lowest assignment epoch echoed by a responsive robot (how far the
+    /// newest assignment has reached).
+    pub min_epoch: u64,
+    /// Robots whose last command echoed an epoch other than `min_epoch`.
+    pub epoch_lagging: u32,
+    /// Mode: 0 lockstep, 1 realtime.
+    pub mode: u32,
 }

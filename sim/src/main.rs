@@ -1,1 +1,96 @@
-fn main() {}
+//! `sim`: the physics process of a swarm. Started by `coordinator run`; see
+//! the README for the services it offers.
+
+use anyhow::Context;
+use clap::Parser;
+use sim::arena::{Arena, RobotParams};
+use sim::initial::{random_poses, read_poses_csv};
+use sim::physics::World;
+use sim::ports::Ports;
+use sim::runner::{Exit, Mode, Runner, RunnerConfig};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+use swarm_msgs::Names;
+
+/// Simulates a swarm of differential-drive robots (Robotarium GRITSbots).
+#[derive(Debug, Parser)]
+#[command(version, about)]
+struct Args {
+    /// Swarm name: every service lives under it.
+    #[arg(long, default_value = "default")]
+    swarm: String,
+    /// Number of robots.
+    #[arg(long)]
+    robots: usize,
+    /// Seed of the random initial poses.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Initial poses, CSV `x,y[,theta]` one robot a line (instead of random).
+    #[arg(long)]
+    initial: Option<std::path::PathBuf>,
+    /// Arena width and height, metres (centred at the origin).
+    #[arg(long, num_args = 2, value_names = ["WIDTH", "HEIGHT"], default_values_t = [3.2, 2.0])]
+    arena: Vec<f64>,
+    /// lockstep: step when every agent answered; realtime: 30 steps/s.
+    #[arg(long, value_enum, default_value_t = Mode::Lockstep)]
+    mode: Mode,
+    /// Lockstep: milliseconds to wait for a silent agent.
+    #[arg(long, default_value_t = 250)]
+    deadline_ms: u64,
+    /// Start integrating at once instead of waiting for the coordinator.
+    #[arg(long)]
+    run: bool,
+    /// Stop after this many steps.
+    #[arg(long)]
+    max_steps: Option<u64>,
+    /// iceoryx2 domain (a separate shared-memory namespace).
+    #[arg(long)]
+    domain: Option<String>,
+}
+
+fn main() -> anyhow::Result<()> {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| "warn".into()),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let args = Args::parse();
+    let names = Names::new(&args.swarm)?;
+    let arena = Arena::centered(args.arena[0], args.arena[1])?;
+    let params = RobotParams::default();
+    let poses = match &args.initial {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read the initial poses {}", path.display()))?;
+            read_poses_csv(&text)?
+        }
+        None => random_poses(args.robots, &arena, 0.2, args.seed)?,
+    };
+    anyhow::ensure!(
+        poses.len() == args.robots,
+        "--robots {} but the initial poses give {} robots",
+        args.robots,
+        poses.len()
+    );
+    let world = World::new(arena, params, &poses)?;
+    let ports = Ports::open(&names, args.robots, args.domain.as_deref())?;
+    let cfg = RunnerConfig {
+        mode: args.mode,
+        deadline: Duration::from_millis(args.deadline_ms),
+        max_steps: args.max_steps,
+        start_running: args.run,
+        ..RunnerConfig::default()
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&stop))?;
+    }
+    let exit = Runner::new(world, ports, cfg).run(&stop);
+    tracing::info!("sim exits: {exit:?}");
+    match exit {
+        Exit::Shutdown | Exit::Signal | Exit::MaxSteps => Ok(()),
+    }
+}

@@ -1,1 +1,448 @@
-//! (being written)
+//! Shi-Tomasi corners ("good features to track") of the LoG response: step 1
+//! of the paper's pipeline, following OpenCV's `goodFeaturesToTrack` rule by
+//! rule (REFERENCE.md, "Shi-Tomasi as OpenCV does it"):
+//!
+//! 1. 3x3 Sobel gradients `Dx`, `Dy` (scaled by `1 / (4 * block_size)` as
+//!    OpenCV does for `f32` input), structure tensor `Dx^2, DxDy, Dy^2` summed
+//!    over a `block_size` box (anchor at the centre); border REFLECT_101 for
+//!    both the Sobel and the box sums.
+//! 2. Score `lambda_min = (a + c) - sqrt((a - c)^2 + b^2)` with `a = Dx^2 / 2`,
+//!    `b = DxDy`, `c = Dy^2 / 2` (summed).
+//! 3. Scores `<= quality_level * max` count as zero.
+//! 4. A candidate equals the maximum of its 3x3 neighbourhood (ties kept) and
+//!    is not on the 1-pixel image border.
+//! 5. Candidates sorted by score, descending; equal scores in descending
+//!    raster order (`y * width + x`), which is OpenCV 4's pointer tie-break.
+//!    Accepted greedily when no accepted corner is closer than `min_distance`
+//!    (a squared distance exactly equal is accepted), using a grid of cells as
+//!    OpenCV does; stop after `max_corners`.
+//!
+//! Hand-written: no Rust crate provides Shi-Tomasi / min-eigenvalue corners
+//! (imageproc has only FAST and Harris-free helpers, REFERENCE.md). The score
+//! map is computed in row-streaming bands over up to two threads, like
+//! [`crate::plan::edges`].
+
+use super::edges::{Grid, band_count, reflect101};
+use thiserror::Error;
+
+/// A corner in pixel coordinates: `x` to the right, `y` down, integer pixel
+/// centres (as OpenCV returns them without sub-pixel refinement).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Corner {
+    /// Column.
+    pub x: f32,
+    /// Row (0 is the top of the image).
+    pub y: f32,
+    /// Shi-Tomasi score `lambda_min` at that pixel (larger = stronger).
+    pub score: f32,
+}
+
+/// Parameters of [`good_features_to_track`] (OpenCV's names in brackets).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CornerParams {
+    /// At most this many corners, strongest first (`maxCorners`); `0` means
+    /// no limit, as in OpenCV. Default 4000: a dense drawing on a 1280x800
+    /// canvas has at most a few thousand corners 10 px apart; a scribble
+    /// beyond that is capped rather than slow.
+    pub max_corners: usize,
+    /// Relative score threshold in `(0, 1]` (`qualityLevel`), default 0.01.
+    pub quality_level: f64,
+    /// Minimum pixel distance between corners (`minDistance`), default 10 px:
+    /// merges the cluster of responses a thick stroke gives at one drawn
+    /// corner while staying far below the workspace spacing `d_min`
+    /// (0.35 m is about 175 px on the default arena). Values below 1 disable
+    /// the check, as in OpenCV.
+    pub min_distance_px: f64,
+    /// Side of the structure-tensor box (`blockSize`), 1..=31, default 3.
+    pub block_size: usize,
+}
+
+impl Default for CornerParams {
+    fn default() -> Self {
+        CornerParams {
+            max_corners: 4000,
+            quality_level: 0.01,
+            min_distance_px: 10.0,
+            block_size: 3,
+        }
+    }
+}
+
+/// Largest accepted [`CornerParams::block_size`].
+pub const MAX_BLOCK_SIZE: usize = 31;
+
+/// Why corner detection refused its input.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum CornerError {
+    /// `quality_level` outside `(0, 1]` or NaN.
+    #[error(
+        "corner quality level {0} is not usable: pass a value in (0, 1], e.g. 0.01 (keep corners at least 1% as strong as the strongest)"
+    )]
+    InvalidQuality(f64),
+    /// `min_distance_px` negative, NaN or infinite.
+    #[error(
+        "minimum corner distance {0} px is not usable: pass a finite value >= 0 px (default 10; below 1 disables the check)"
+    )]
+    InvalidMinDistance(f64),
+    /// `block_size` 0 or above [`MAX_BLOCK_SIZE`].
+    #[error("corner block size {0} is not usable: pass 1..=31 (default 3)")]
+    InvalidBlockSize(usize),
+    /// The response image has no pixels.
+    #[error("the edge response is empty (0 pixels): compute it from a non-empty sketch")]
+    EmptyResponse,
+    /// The response holds NaN or infinity.
+    #[error(
+        "the edge response contains NaN or infinite values: recompute it with laplacian_of_gaussian from a valid image"
+    )]
+    NonFiniteResponse,
+}
+
+impl CornerParams {
+    /// Checks every field; [`good_features_to_track`] calls this first.
+    pub fn validate(&self) -> Result<(), CornerError> {
+        if !(self.quality_level > 0.0 && self.quality_level <= 1.0) {
+            return Err(CornerError::InvalidQuality(self.quality_level));
+        }
+        if !(self.min_distance_px.is_finite() && self.min_distance_px >= 0.0) {
+            return Err(CornerError::InvalidMinDistance(self.min_distance_px));
+        }
+        if self.block_size == 0 || self.block_size > MAX_BLOCK_SIZE {
+            return Err(CornerError::InvalidBlockSize(self.block_size));
+        }
+        Ok(())
+    }
+}
+
+/// Shi-Tomasi corners of `response` (normally the LoG of a sketch), strongest
+/// first, exactly by OpenCV's `goodFeaturesToTrack` rules (module docs).
+pub fn good_features_to_track(
+    response: &Grid,
+    params: &CornerParams,
+) -> Result<Vec<Corner>, CornerError> {
+    params.validate()?;
+    let eig = min_eigenvalue_map(response, params.block_size)?;
+    let max = max_value(eig.data());
+    if max <= 0.0 {
+        // Flat response (blank or uniform sketch): no corner anywhere.
+        return Ok(Vec::new());
+    }
+    Ok(corners_from_scores(&eig, max, params))
+}
+
+/// Steps 3-5 of the module docs on a score map whose maximum is `max > 0`.
+pub(crate) fn corners_from_scores(eig: &Grid, max: f32, params: &CornerParams) -> Vec<Corner> {
+    let threshold = (max as f64 * params.quality_level) as f32;
+    let mut candidates = local_maxima(eig, threshold);
+    // Key: score bits (positive floats order like their bits), then raster
+    // index; descending on both = OpenCV's comparator.
+    candidates.sort_unstable_by(|a, b| b.cmp(a));
+    select_spaced(&candidates, eig, params)
+}
+
+/// The Shi-Tomasi score `lambda_min` at every pixel (steps 1-2 of the module
+/// docs), the equivalent of OpenCV's `cornerMinEigenVal(src, blockSize, 3)`.
+pub fn min_eigenvalue_map(response: &Grid, block_size: usize) -> Result<Grid, CornerError> {
+    if block_size == 0 || block_size > MAX_BLOCK_SIZE {
+        return Err(CornerError::InvalidBlockSize(block_size));
+    }
+    let (w, h) = (response.width(), response.height());
+    if w == 0 || h == 0 {
+        return Err(CornerError::EmptyResponse);
+    }
+    let mut out = vec![0.0f32; w * h];
+    let bands = band_count(h);
+    let rows_per_band = h.div_ceil(bands);
+    let finite = std::thread::scope(|scope| {
+        let mut rest: &mut [f32] = &mut out;
+        let mut y0 = 0;
+        let mut handles = Vec::new();
+        let mut finite = true;
+        while y0 < h {
+            let y1 = (y0 + rows_per_band).min(h);
+            let (band, tail) = rest.split_at_mut((y1 - y0) * w);
+            rest = tail;
+            if y1 == h {
+                finite &= eig_band(response, block_size, y0, band);
+            } else {
+                handles.push(scope.spawn(move || eig_band(response, block_size, y0, band)));
+            }
+            y0 = y1;
+        }
+        for handle in handles {
+            finite &= handle.join().expect("corner band thread panicked");
+        }
+        finite
+    });
+    if !finite {
+        return Err(CornerError::NonFiniteResponse);
+    }
+    Ok(Grid::from_vec(w, h, out).expect("w * h scores"))
+}
+
+/// Scratch rows for one band of [`eig_band`].
+struct Scratch {
+    smooth: Vec<f32>,
+    diff: Vec<f32>,
+    dx: Vec<f32>,
+    dy: Vec<f32>,
+    /// Box sums of `Dx^2`, `DxDy`, `Dy^2`: vertical then horizontal.
+    vert: [Vec<f32>; 3],
+    horiz: [Vec<f32>; 3],
+}
+
+/// Scores for rows `y0 .. y0 + out.len() / w`. Returns false if the input
+/// rows it read contain NaN or infinity.
+fn eig_band(src: &Grid, block: usize, y0: usize, out: &mut [f32]) -> bool {
+    let (w, h) = (src.width(), src.height());
+    let lo = block / 2;
+    let hi = block - 1 - lo;
+    let scale = 1.0 / (4.0 * block as f32);
+    let row = |w: usize| vec![0.0f32; w];
+    let mut s = Scratch {
+        smooth: row(w),
+        diff: row(w),
+        dx: row(w),
+        dy: row(w),
+        vert: [row(w), row(w), row(w)],
+        horiz: [row(w), row(w), row(w)],
+    };
+    // `block` rows of tensor products per channel, slot = row % block
+    // (rows needed at once are distinct modulo `block`).
+    let mut ring: [Vec<f32>; 3] = [row(block * w), row(block * w), row(block * w)];
+    let mut tags = vec![usize::MAX; block];
+    let mut bad = 0u32;
+    for (dy, out_row) in out.chunks_exact_mut(w).enumerate() {
+        let y = y0 + dy;
+        for v in &mut s.vert {
+            v.fill(0.0);
+        }
+        for o in -(lo as isize)..=hi as isize {
+            let r = reflect101(y as isize + o, h);
+            let slot = r % block;
+            if tags[slot] != r {
+                bad |= nonfinite_bits(src.row(r));
+                tensor_row(src, r, scale, &mut s, &mut ring, slot * w);
+                tags[slot] = r;
+            }
+            for (v, p) in s.vert.iter_mut().zip(&ring) {
+                for (a, &b) in v.iter_mut().zip(&p[slot * w..(slot + 1) * w]) {
+                    *a += b;
+                }
+            }
+        }
+        for (hz, v) in s.horiz.iter_mut().zip(&s.vert) {
+            box_row(v, lo, hi, hz);
+        }
+        let [sxx, sxy, syy] = &s.horiz;
+        for (((e, &xx), &xy), &yy) in out_row.iter_mut().zip(sxx).zip(sxy).zip(syy) {
+            let a = xx * 0.5;
+            let c = yy * 0.5;
+            *e = (a + c) - ((a - c) * (a - c) + xy * xy).sqrt();
+        }
+    }
+    bad == 0
+}
+
+/// Non-zero if any value is NaN or infinite (branch-free, vectorises).
+fn nonfinite_bits(values: &[f32]) -> u32 {
+    values.iter().fold(0u32, |acc, v| {
+        acc | u32::from(v.to_bits() & 0x7f80_0000 == 0x7f80_0000)
+    })
+}
+
+/// Sobel gradients of row `r` and their products into `ring[..][off..off+w]`.
+fn tensor_row(
+    src: &Grid,
+    r: usize,
+    scale: f32,
+    s: &mut Scratch,
+    ring: &mut [Vec<f32>; 3],
+    off: usize,
+) {
+    let (w, h) = (src.width(), src.height());
+    let up = src.row(reflect101(r as isize - 1, h));
+    let mid = src.row(r);
+    let down = src.row(reflect101(r as isize + 1, h));
+    // Vertical parts: smooth = [1 2 1]^T, diff = [-1 0 1]^T.
+    for ((((sm, df), &u), &m), &d) in s
+        .smooth
+        .iter_mut()
+        .zip(s.diff.iter_mut())
+        .zip(up)
+        .zip(mid)
+        .zip(down)
+    {
+        *sm = u + 2.0 * m + d;
+        *df = d - u;
+    }
+    // Horizontal parts: Dx = [-1 0 1] * smooth, Dy = [1 2 1] * diff.
+    let (sm, df) = (&s.smooth, &s.diff);
+    let at = |v: &[f32], x: isize| v[reflect101(x, w)];
+    for x in [0, w - 1] {
+        let xi = x as isize;
+        s.dx[x] = (at(sm, xi + 1) - at(sm, xi - 1)) * scale;
+        s.dy[x] = (at(df, xi - 1) + 2.0 * df[x] + at(df, xi + 1)) * scale;
+    }
+    if w > 2 {
+        let n = w - 2;
+        for (((dx, &l), &rt), (dy, (&dl, (&dc, &dr)))) in s.dx[1..=n]
+            .iter_mut()
+            .zip(&sm[..n])
+            .zip(&sm[2..])
+            .zip(
+                s.dy[1..=n]
+                    .iter_mut()
+                    .zip(df[..n].iter().zip(df[1..=n].iter().zip(&df[2..]))),
+            )
+        {
+            *dx = (rt - l) * scale;
+            *dy = (dl + 2.0 * dc + dr) * scale;
+        }
+    }
+    let [xx, xy, yy] = ring;
+    for ((((pxx, pxy), pyy), &gx), &gy) in xx[off..off + w]
+        .iter_mut()
+        .zip(xy[off..off + w].iter_mut())
+        .zip(yy[off..off + w].iter_mut())
+        .zip(&s.dx)
+        .zip(&s.dy)
+    {
+        *pxx = gx * gx;
+        *pxy = gx * gy;
+        *pyy = gy * gy;
+    }
+}
+
+/// `out[x] = sum of v[x - lo ..= x + hi]`, REFLECT_101 at the ends.
+fn box_row(v: &[f32], lo: usize, hi: usize, out: &mut [f32]) {
+    let w = v.len();
+    let edge = |x: usize| -> f32 {
+        (-(lo as isize)..=hi as isize)
+            .map(|o| v[reflect101(x as isize + o, w)])
+            .sum()
+    };
+    if w <= lo + hi {
+        for (x, o) in out.iter_mut().enumerate() {
+            *o = edge(x);
+        }
+        return;
+    }
+    let n = w - lo - hi;
+    out[lo..lo + n].copy_from_slice(&v[..n]);
+    for o in 1..=lo + hi {
+        for (a, &b) in out[lo..lo + n].iter_mut().zip(&v[o..o + n]) {
+            *a += b;
+        }
+    }
+    for x in (0..lo).chain(w - hi..w) {
+        out[x] = edge(x);
+    }
+}
+
+/// Largest value (vectorised lane-wise max).
+pub(crate) fn max_value(data: &[f32]) -> f32 {
+    let mut lanes = [f32::NEG_INFINITY; 16];
+    let chunks = data.chunks_exact(16);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for (l, &v) in lanes.iter_mut().zip(c) {
+            *l = if v > *l { v } else { *l };
+        }
+    }
+    lanes
+        .iter()
+        .chain(tail)
+        .fold(f32::NEG_INFINITY, |m, &v| if v > m { v } else { m })
+}
+
+/// Candidates (steps 3-4): pixels off the 1-px border whose score exceeds
+/// `threshold` and is >= each of its 8 neighbours. (A neighbour at or below
+/// the threshold counts as zero in OpenCV's dilation; it is then below the
+/// candidate anyway, so raw neighbour values give the same set.)
+/// Packed as `(score bits << 32) | raster index` for sorting.
+fn local_maxima(eig: &Grid, threshold: f32) -> Vec<u64> {
+    let (w, h) = (eig.width(), eig.height());
+    let mut found = Vec::new();
+    if w < 3 || h < 3 {
+        return found;
+    }
+    let threshold = threshold.max(0.0);
+    for y in 1..h - 1 {
+        let (up, mid, down) = (eig.row(y - 1), eig.row(y), eig.row(y + 1));
+        // Skip runs of 16 sub-threshold pixels cheaply (most of the image).
+        for start in (1..w - 1).step_by(16) {
+            let end = (start + 16).min(w - 1);
+            let any = mid[start..end]
+                .iter()
+                .fold(false, |a, &v| a | (v > threshold));
+            if !any {
+                continue;
+            }
+            for x in start..end {
+                let v = mid[x];
+                if v > threshold
+                    && v >= mid[x - 1]
+                    && v >= mid[x + 1]
+                    && up[x - 1..=x + 1].iter().all(|&n| v >= n)
+                    && down[x - 1..=x + 1].iter().all(|&n| v >= n)
+                {
+                    found.push(((v.to_bits() as u64) << 32) | (y * w + x) as u64);
+                }
+            }
+        }
+    }
+    found
+}
+
+/// Step 5: greedy minimum-distance selection over sorted candidates.
+fn select_spaced(sorted: &[u64], eig: &Grid, params: &CornerParams) -> Vec<Corner> {
+    let w = eig.width();
+    let limit = if params.max_corners == 0 {
+        usize::MAX
+    } else {
+        params.max_corners
+    };
+    let decode = |key: u64| {
+        let idx = (key & 0xffff_ffff) as usize;
+        Corner {
+            x: (idx % w) as f32,
+            y: (idx / w) as f32,
+            score: f32::from_bits((key >> 32) as u32),
+        }
+    };
+    if params.min_distance_px < 1.0 {
+        return sorted.iter().take(limit).map(|&k| decode(k)).collect();
+    }
+    // Cells at least min_distance wide, so any conflict lies in the 3x3 cells
+    // around a candidate. (OpenCV uses cvRound(minDistance); ceil is the same
+    // for whole numbers and never misses a conflict for fractional ones.)
+    let cell = params.min_distance_px.ceil() as usize;
+    let gw = w.div_ceil(cell);
+    let gh = eig.height().div_ceil(cell);
+    let mut grid: Vec<Vec<(f32, f32)>> = vec![Vec::new(); gw * gh];
+    let min_d2 = params.min_distance_px * params.min_distance_px;
+    let mut accepted = Vec::new();
+    for &key in sorted {
+        let c = decode(key);
+        let (cx, cy) = (c.x as usize / cell, c.y as usize / cell);
+        let close = (cy.saturating_sub(1)..=(cy + 1).min(gh - 1)).any(|gy| {
+            (cx.saturating_sub(1)..=(cx + 1).min(gw - 1)).any(|gx| {
+                grid[gy * gw + gx].iter().any(|&(px, py)| {
+                    let (dx, dy) = ((c.x - px) as f64, (c.y - py) as f64);
+                    dx * dx + dy * dy < min_d2
+                })
+            })
+        });
+        if !close {
+            grid[cy * gw + cx].push((c.x, c.y));
+            accepted.push(c);
+            if accepted.len() == limit {
+                break;
+            }
+        }
+    }
+    accepted
+}
+
+#[cfg(test)]
+mod tests;

@@ -10,9 +10,12 @@ pub mod align;
 pub mod assign;
 pub mod corners;
 pub mod edges;
+pub mod formation;
 pub mod graph;
+pub mod placement;
 pub mod rigidity;
 pub mod sketch;
+pub mod targets;
 pub mod workspace;
 
 /// A point or vector in workspace metres.

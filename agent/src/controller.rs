@@ -1,0 +1,390 @@
+//! One robot's controller: from its assignment, its own pose, its graph
+//! neighbours' poses and its proximity reading to a unicycle command (v, w).
+//!
+//! Per step, for a formation robot: the law of [`crate::law`] (paper or
+//! guarded), the speed cap, the barrier filter of [`crate::barrier`], the
+//! single-integrator to unicycle map and the wheel limit of
+//! [`crate::unicycle`], and finally the forward speed certified along the
+//! heading (the centre can only move along it). Positions are robot centres
+//! throughout (see [`crate::unicycle`] for why).
+//!
+//! No allocation, no randomness, no clock: the same inputs give the same
+//! command, in the `agent` process and in `coordinator trials` alike.
+
+use crate::barrier::{self, Arena, BarrierParams, Constraints, Status};
+use crate::law::{self, NeighbourTerm};
+use crate::unicycle::{self, RobotParams};
+use swarm_msgs::{Assignment, Law, Pose, Proximity, Role};
+
+/// Everything about the robot and its world the controller needs besides its
+/// messages.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerParams {
+    /// The arena walls the barrier keeps the robot inside.
+    pub arena: Arena,
+    /// Drive geometry and wheel limits.
+    pub robot: RobotParams,
+    /// Collision-avoidance certificates.
+    pub barrier: BarrierParams,
+    /// Proximity readings farther than this are ignored, metres (default
+    /// 1.0). At the default barrier tuning a reading beyond about 0.45 m
+    /// cannot slow a 0.2 m/s robot anyway.
+    pub sensing_radius: f64,
+}
+
+impl Default for ControllerParams {
+    /// The Robotarium: a 3.2 x 2.0 m arena and the GRITSbot.
+    fn default() -> Self {
+        Self {
+            arena: Arena::default(),
+            robot: RobotParams::default(),
+            barrier: BarrierParams::default(),
+            sensing_radius: 1.0,
+        }
+    }
+}
+
+impl ControllerParams {
+    /// The defaults with an arena `width` x `height` metres centred at the
+    /// origin. Check the numbers with [`ControllerParams::validate`].
+    pub fn for_arena(width: f64, height: f64) -> Self {
+        Self {
+            arena: Arena {
+                x_min: -width / 2.0,
+                x_max: width / 2.0,
+                y_min: -height / 2.0,
+                y_max: height / 2.0,
+            },
+            ..Self::default()
+        }
+    }
+
+    /// Checks that every number is finite and positive where it must be, and
+    /// that the arena leaves room inside the wall margins.
+    pub fn validate(&self) -> Result<(), ParamsError> {
+        let positive = |v: &f64| v.is_finite() && *v > 0.0;
+        let b = &self.barrier;
+        let m = b.wall_margin;
+        let margin_ok = m.is_finite() && m >= 0.0;
+        if !(margin_ok
+            && [b.safety_radius, b.gamma, b.wall_gamma]
+                .iter()
+                .all(positive))
+        {
+            return Err(ParamsError::Barrier);
+        }
+        let r = &self.robot;
+        let drive = [
+            r.projection_distance,
+            r.wheel_radius,
+            r.base_length,
+            r.max_wheel_speed,
+        ];
+        if !drive.iter().all(positive) {
+            return Err(ParamsError::Robot);
+        }
+        let a = &self.arena;
+        let (width, height) = (a.x_max - a.x_min, a.y_max - a.y_min);
+        let finite = [a.x_min, a.x_max, a.y_min, a.y_max]
+            .iter()
+            .all(|v| v.is_finite());
+        if !(finite && width > 2.0 * m && height > 2.0 * m) {
+            return Err(ParamsError::Arena {
+                width,
+                height,
+                margin: m,
+            });
+        }
+        if self.sensing_radius.is_nan() || self.sensing_radius <= 0.0 {
+            return Err(ParamsError::Sensing(self.sensing_radius));
+        }
+        Ok(())
+    }
+}
+
+/// Why controller parameters were refused.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum ParamsError {
+    #[error(
+        "the arena is {width} x {height} m, which leaves no room inside the {margin} m wall \
+         margins: pass a finite arena larger than twice the margin (e.g. --arena 3.2 2.0)"
+    )]
+    Arena {
+        width: f64,
+        height: f64,
+        margin: f64,
+    },
+    #[error(
+        "a robot parameter (projection distance, wheel radius, base length, max wheel speed) \
+         is not a positive finite number: start from RobotParams::default()"
+    )]
+    Robot,
+    #[error(
+        "a barrier parameter is invalid: safety radius and gains must be positive and finite, \
+         the wall margin finite and not negative; start from BarrierParams::default()"
+    )]
+    Barrier,
+    #[error("the sensing radius {0} m must be positive (infinite is allowed)")]
+    Sensing(f64),
+}
+
+/// Why one step's inputs were refused (the command is then (0, 0)).
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum InputError {
+    #[error(
+        "the controller parameters are invalid ({0}); the robot holds still until restarted with valid ones"
+    )]
+    Params(ParamsError),
+    #[error(
+        "the assignment is invalid ({0}); the robot holds still until the coordinator sends a valid one"
+    )]
+    Assignment(&'static str),
+    #[error("the own pose of robot {robot} holds a non-finite number; check the simulator")]
+    OwnPose { robot: u32 },
+    #[error(
+        "the own pose is of robot {got}, but the assignment is for robot {expected}; the pose subscription is wired to the wrong robot"
+    )]
+    WrongOwnRobot { expected: u32, got: u32 },
+    #[error("the pose of neighbour {robot} holds a non-finite number; check the simulator")]
+    NeighbourPose { robot: u32 },
+    #[error(
+        "neighbour slot {slot} holds robot {got}'s pose but the assignment names robot {expected}; pass poses in the order of assignment.neighbours()"
+    )]
+    WrongNeighbour {
+        slot: usize,
+        expected: u32,
+        got: u32,
+    },
+    #[error("the proximity reading holds a non-finite number; check the simulator")]
+    Proximity,
+}
+
+/// One step's result in detail (see [`Controller::try_command`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step {
+    /// Linear speed, m/s.
+    pub v: f64,
+    /// Angular speed, rad/s.
+    pub w: f64,
+    /// The single-integrator velocity after the barrier filter, m/s.
+    pub u: [f64; 2],
+    /// What the barrier did (`None` for an idle robot).
+    pub barrier: Option<Status>,
+}
+
+impl Step {
+    const STILL: Step = Step {
+        v: 0.0,
+        w: 0.0,
+        u: [0.0; 2],
+        barrier: None,
+    };
+}
+
+/// One robot's controller. Holds its parameters and counters only; every
+/// message comes in with each [`Controller::command`].
+#[derive(Debug, Clone)]
+pub struct Controller {
+    params: ControllerParams,
+    params_error: Option<ParamsError>,
+    rejected_inputs: u64,
+    infeasible_steps: u64,
+    last_rejection: Option<InputError>,
+}
+
+impl Controller {
+    /// A controller with `params`. Invalid parameters are not a panic: every
+    /// command is then (0, 0) and counts as rejected; see
+    /// [`Controller::params_error`] (or call [`ControllerParams::validate`]
+    /// first).
+    pub fn new(params: ControllerParams) -> Self {
+        Self {
+            params_error: params.validate().err(),
+            params,
+            rejected_inputs: 0,
+            infeasible_steps: 0,
+            last_rejection: None,
+        }
+    }
+
+    pub fn params(&self) -> &ControllerParams {
+        &self.params
+    }
+
+    /// Why the parameters were refused, if they were.
+    pub fn params_error(&self) -> Option<ParamsError> {
+        self.params_error
+    }
+
+    /// Steps whose inputs were refused so far (each gave (0, 0)).
+    pub fn rejected_inputs(&self) -> u64 {
+        self.rejected_inputs
+    }
+
+    /// Why the latest refused step was refused.
+    pub fn last_rejection(&self) -> Option<InputError> {
+        self.last_rejection
+    }
+
+    /// Steps where the barrier found no safe velocity (a robot already inside
+    /// another's safety disc and boxed in) and fell back to a best effort.
+    pub fn infeasible_steps(&self) -> u64 {
+        self.infeasible_steps
+    }
+
+    /// The unicycle command `(v, w)` for this step: Idle gives (0, 0); Park
+    /// drives to `assignment.target` ([`law::go_to`], `assignment.gain` in
+    /// 1/s) through the barrier; Formation runs the assignment's law with
+    /// gain `assignment.gain` (and `displacement_gain` when guarded), capped
+    /// at `assignment.max_speed` (and the robot's top speed), through the
+    /// barrier, the unicycle map and the wheel limit.
+    ///
+    /// `neighbour_poses[i]` is the pose of `assignment.neighbours()[i]`, or
+    /// `None` if it did not arrive (that term is skipped); a shorter slice
+    /// counts the missing tail as `None`, extra entries are ignored.
+    ///
+    /// Refused inputs (see [`InputError`]) give (0, 0) and increment
+    /// [`Controller::rejected_inputs`]; the output is never NaN.
+    pub fn command(
+        &mut self,
+        assignment: &Assignment,
+        own: &Pose,
+        neighbour_poses: &[Option<Pose>],
+        proximity: &Proximity,
+    ) -> (f64, f64) {
+        match self.try_command(assignment, own, neighbour_poses, proximity) {
+            Ok(step) => {
+                if step.barrier == Some(Status::Infeasible) {
+                    self.infeasible_steps += 1;
+                }
+                (step.v, step.w)
+            }
+            Err(e) => {
+                self.rejected_inputs += 1;
+                self.last_rejection = Some(e);
+                (0.0, 0.0)
+            }
+        }
+    }
+
+    /// [`Controller::command`] without the counters, with the reason for a
+    /// refusal and the step's detail.
+    pub fn try_command(
+        &self,
+        assignment: &Assignment,
+        own: &Pose,
+        neighbour_poses: &[Option<Pose>],
+        proximity: &Proximity,
+    ) -> Result<Step, InputError> {
+        self.check(assignment, own, neighbour_poses, proximity)?;
+        let p = [own.x, own.y];
+        let cap = assignment
+            .max_speed
+            .min(self.params.robot.max_linear_speed());
+        let nominal = match assignment.role() {
+            Some(Role::Formation) => {
+                let terms =
+                    assignment
+                        .neighbours()
+                        .iter()
+                        .enumerate()
+                        .map(|(i, n)| NeighbourTerm {
+                            position: neighbour_poses
+                                .get(i)
+                                .copied()
+                                .flatten()
+                                .map(|q| [q.x, q.y]),
+                            desired_distance: n.desired_distance,
+                            offset: n.offset,
+                        });
+                match assignment.law() {
+                    Some(Law::Guarded) => law::guarded_velocity(
+                        p,
+                        terms,
+                        assignment.gain,
+                        assignment.displacement_gain,
+                    ),
+                    _ => law::paper_velocity(p, terms, assignment.gain),
+                }
+            }
+            Some(Role::Park) => law::go_to(p, assignment.target, assignment.gain, cap),
+            _ => return Ok(Step::STILL),
+        };
+        let nominal = law::saturate(nominal, cap);
+        let sensing2 = self.params.sensing_radius * self.params.sensing_radius;
+        let constraints = Constraints::for_robot(
+            &self.params.barrier,
+            &self.params.arena,
+            p,
+            proximity
+                .readings()
+                .iter()
+                .map(|r| [r.dx, r.dy])
+                .filter(|d| d[0] * d[0] + d[1] * d[1] <= sensing2),
+        );
+        let filtered = barrier::solve(nominal, &constraints, cap);
+        let robot = &self.params.robot;
+        let (v, w) = unicycle::si_to_uni(filtered.u, own.theta, robot.projection_distance);
+        let (v, w) = unicycle::limit_wheels(v, w, robot);
+        let (s, c) = own.theta.sin_cos();
+        let v = constraints.clamp_along([c, s], v);
+        if !(v.is_finite() && w.is_finite()) {
+            // Unreachable with validated inputs; kept so no NaN ever leaves.
+            return Err(InputError::OwnPose { robot: own.robot });
+        }
+        Ok(Step {
+            v,
+            w,
+            u: filtered.u,
+            barrier: Some(filtered.status),
+        })
+    }
+
+    fn check(
+        &self,
+        assignment: &Assignment,
+        own: &Pose,
+        neighbour_poses: &[Option<Pose>],
+        proximity: &Proximity,
+    ) -> Result<(), InputError> {
+        if let Some(e) = self.params_error {
+            return Err(InputError::Params(e));
+        }
+        assignment.validate().map_err(InputError::Assignment)?;
+        if !own.is_finite() {
+            return Err(InputError::OwnPose { robot: own.robot });
+        }
+        if own.robot != assignment.robot {
+            return Err(InputError::WrongOwnRobot {
+                expected: assignment.robot,
+                got: own.robot,
+            });
+        }
+        for (slot, (n, pose)) in assignment
+            .neighbours()
+            .iter()
+            .zip(neighbour_poses)
+            .enumerate()
+        {
+            let Some(pose) = pose else { continue };
+            if !pose.is_finite() {
+                return Err(InputError::NeighbourPose { robot: n.robot });
+            }
+            if pose.robot != n.robot {
+                return Err(InputError::WrongNeighbour {
+                    slot,
+                    expected: n.robot,
+                    got: pose.robot,
+                });
+            }
+        }
+        if !proximity
+            .readings()
+            .iter()
+            .all(|r| r.dx.is_finite() && r.dy.is_finite())
+        {
+            return Err(InputError::Proximity);
+        }
+        Ok(())
+    }
+}

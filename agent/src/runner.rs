@@ -1,0 +1,229 @@
+//! The agent's loop: sleep on a WaitSet until the sim's tick, read the own
+//! pose, the neighbours' poses and the proximity reading, answer with a
+//! command. No busy polling: between ticks the process sleeps in the kernel.
+
+use crate::controller::Controller;
+use crate::ports::{Ports, PortsError};
+use iceoryx2::node::NodeView;
+use iceoryx2::prelude::*;
+use std::time::{Duration, Instant};
+use swarm_msgs::ipc::Svc;
+use swarm_msgs::{Assignment, Command, Pose, Proximity};
+
+/// Why the agent stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Exit {
+    /// SIGINT or SIGTERM.
+    Signal,
+    /// The sim and the coordinator are both gone: nobody is left to serve.
+    Orphaned,
+}
+
+/// Why the agent's loop failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Ports(#[from] PortsError),
+    #[error("the agent's WaitSet failed: {0}")]
+    WaitSet(String),
+}
+
+/// Settings of the loop.
+#[derive(Debug, Clone)]
+pub struct RunnerConfig {
+    /// With no tick for this long, check whether the sim and the
+    /// coordinator are still alive.
+    pub liveness_check: Duration,
+}
+
+impl Default for RunnerConfig {
+    fn default() -> Self {
+        Self {
+            liveness_check: Duration::from_secs(2),
+        }
+    }
+}
+
+/// The agent: its ports, its controller and what it last received.
+pub struct Agent {
+    ports: Ports,
+    controller: Controller,
+    cfg: RunnerConfig,
+    assignment: Assignment,
+    own: Option<Pose>,
+    proximity: Proximity,
+    neighbour_poses: Vec<Option<Pose>>,
+    last_tick: Instant,
+    rejected_assignments: u64,
+    rejected_poses: u64,
+}
+
+impl Agent {
+    pub fn new(ports: Ports, controller: Controller, cfg: RunnerConfig) -> Self {
+        let robot = ports.robot;
+        Self {
+            ports,
+            controller,
+            cfg,
+            assignment: Assignment::idle(robot),
+            own: None,
+            proximity: Proximity::default(),
+            neighbour_poses: Vec::new(),
+            last_tick: Instant::now(),
+            rejected_assignments: 0,
+            rejected_poses: 0,
+        }
+    }
+
+    /// Runs until a signal or until orphaned.
+    pub fn run(&mut self) -> Result<Exit, RunError> {
+        let waitset = WaitSetBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
+            .create::<Svc>()
+            .map_err(|e| RunError::WaitSet(format!("{e:?}")))?;
+        let listener = self
+            .ports
+            .tick
+            .take()
+            .ok_or_else(|| RunError::WaitSet("the agent runs only once".into()))?;
+        let tick = waitset
+            .attach_notification(&listener)
+            .map_err(|e| RunError::WaitSet(format!("{e:?}")))?;
+        let interval = waitset
+            .attach_interval(self.cfg.liveness_check)
+            .map_err(|e| RunError::WaitSet(format!("{e:?}")))?;
+        let mut exit = None;
+        let mut failure = None;
+        let result = waitset.wait_and_process(|id| {
+            if id.has_event_from(&tick) {
+                // Drain the listener, or the WaitSet wakes again at once.
+                let _ = listener.try_wait(|_| {});
+                self.last_tick = Instant::now();
+                if let Err(e) = self.on_tick() {
+                    failure = Some(e);
+                    return CallbackProgression::Stop;
+                }
+            }
+            if id.has_event_from(&interval)
+                && self.last_tick.elapsed() >= self.cfg.liveness_check
+                && self.orphaned()
+            {
+                exit = Some(Exit::Orphaned);
+                return CallbackProgression::Stop;
+            }
+            CallbackProgression::Continue
+        });
+        if let Some(e) = failure {
+            return Err(e);
+        }
+        if let Some(e) = exit {
+            return Ok(e);
+        }
+        match result {
+            Ok(_) => Ok(Exit::Signal),
+            Err(e) => Err(RunError::WaitSet(format!("{e:?}"))),
+        }
+    }
+
+    /// One step: read, decide, command.
+    fn on_tick(&mut self) -> Result<(), RunError> {
+        self.read_assignment()?;
+        let robot = self.ports.robot;
+        while let Ok(Some(p)) = self.ports.own_pose.receive() {
+            if p.robot == robot && p.is_finite() {
+                self.own = Some(*p);
+            } else {
+                self.rejected_poses += 1;
+            }
+        }
+        while let Ok(Some(p)) = self.ports.proximity.receive() {
+            self.proximity = *p;
+        }
+        for (slot, n) in self
+            .neighbour_poses
+            .iter_mut()
+            .zip(self.ports.neighbours.iter_mut())
+        {
+            while let Ok(Some(p)) = n.subscriber.receive() {
+                if p.robot == n.robot && p.is_finite() {
+                    n.latest = Some(*p);
+                }
+            }
+            *slot = n.latest;
+        }
+        let Some(own) = self.own else {
+            return Ok(());
+        };
+        let (v, w) =
+            self.controller
+                .command(&self.assignment, &own, &self.neighbour_poses, &self.proximity);
+        let cmd = Command {
+            step: own.step,
+            epoch: self.assignment.epoch,
+            v,
+            w,
+            robot,
+            _reserved: 0,
+        };
+        if let Err(e) = self.ports.command.send_copy(cmd) {
+            tracing::warn!("robot {robot}: command not sent: {e:?}");
+        }
+        let _ = self.ports.command_ready.notify();
+        Ok(())
+    }
+
+    /// Takes a new assignment if one arrived and it is valid.
+    fn read_assignment(&mut self) -> Result<(), RunError> {
+        let mut newest = None;
+        while let Ok(Some(a)) = self.ports.assignment.receive() {
+            newest = Some(*a);
+        }
+        let Some(a) = newest else { return Ok(()) };
+        if a.epoch == self.assignment.epoch {
+            return Ok(());
+        }
+        let check = if a.robot == self.ports.robot {
+            a.validate()
+        } else {
+            Err("assignment for another robot")
+        };
+        if let Err(why) = check {
+            self.rejected_assignments += 1;
+            tracing::warn!(
+                "robot {}: assignment epoch {} rejected: {why}",
+                self.ports.robot,
+                a.epoch
+            );
+            return Ok(());
+        }
+        let robots: Vec<u32> = a.neighbours().iter().map(|n| n.robot).collect();
+        self.ports.set_neighbours(&robots)?;
+        self.neighbour_poses = vec![None; robots.len()];
+        self.assignment = a;
+        tracing::info!(
+            "robot {}: assignment epoch {} ({} neighbours)",
+            self.ports.robot,
+            a.epoch,
+            robots.len()
+        );
+        Ok(())
+    }
+
+    /// Whether neither the sim nor the coordinator of this swarm is alive.
+    fn orphaned(&self) -> bool {
+        let names = &self.ports.names;
+        let wanted = [names.sim_node(), names.coordinator_node()];
+        let mut alive = false;
+        let _ = Node::<Svc>::list(self.ports.node.config(), |state| {
+            if let NodeState::Alive(view) = &state
+                && let Some(details) = view.details()
+                && wanted.iter().any(|w| details.name().as_str() == w)
+            {
+                alive = true;
+                return CallbackProgression::Stop;
+            }
+            CallbackProgression::Continue
+        });
+        !alive
+    }
+}

@@ -1,0 +1,104 @@
+//! Times the planner's LoG + Shi-Tomasi corner detection on one image and
+//! prints JSON (medians in milliseconds and the corner list), for
+//! `scripts/bench-vs-opencv.sh`.
+//!
+//! ```text
+//! cargo run --release -p coordinator --example bench_corners -- \
+//!     examples/sketches/letter_a.png --runs 50
+//! ```
+
+use clap::Parser;
+use coordinator::plan::corners::{CornerParams, good_features_to_track};
+use coordinator::plan::edges::{DEFAULT_SIGMA, laplacian_of_gaussian};
+use coordinator::plan::sketch::{DecodeLimits, load};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// LoG + Shi-Tomasi timing (OpenCV parameter names in brackets).
+#[derive(Parser)]
+struct Args {
+    /// Sketch image (PNG or JPEG).
+    image: PathBuf,
+    /// Gaussian sigma, pixels; kernel radius ceil(3 sigma).
+    #[arg(long, default_value_t = DEFAULT_SIGMA)]
+    sigma: f32,
+    /// [qualityLevel]
+    #[arg(long, default_value_t = CornerParams::default().quality_level)]
+    quality: f64,
+    /// [minDistance], pixels.
+    #[arg(long, default_value_t = CornerParams::default().min_distance_px)]
+    min_distance: f64,
+    /// [blockSize]
+    #[arg(long, default_value_t = CornerParams::default().block_size)]
+    block_size: usize,
+    /// [maxCorners], 0 = no limit.
+    #[arg(long, default_value_t = CornerParams::default().max_corners)]
+    max_corners: usize,
+    /// Timed runs (the median is reported).
+    #[arg(long, default_value_t = 50)]
+    runs: usize,
+    /// Untimed warm-up runs.
+    #[arg(long, default_value_t = 5)]
+    warmup: usize,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    }
+}
+
+fn main() -> anyhow::Result<()> {
+    let args = Args::parse();
+    anyhow::ensure!(args.runs > 0, "--runs must be at least 1");
+    let img = load(&args.image, &DecodeLimits::default())?;
+    let params = CornerParams {
+        max_corners: args.max_corners,
+        quality_level: args.quality,
+        min_distance_px: args.min_distance,
+        block_size: args.block_size,
+    };
+    let run = || -> anyhow::Result<_> {
+        let t0 = Instant::now();
+        let log = laplacian_of_gaussian(&img, args.sigma)?;
+        let t1 = Instant::now();
+        let corners = good_features_to_track(&log, &params)?;
+        let t2 = Instant::now();
+        Ok((corners, (t1 - t0).as_secs_f64() * 1e3, (t2 - t1).as_secs_f64() * 1e3))
+    };
+    for _ in 0..args.warmup {
+        run()?;
+    }
+    let (mut log_ms, mut corner_ms, mut total_ms) = (Vec::new(), Vec::new(), Vec::new());
+    let mut corners = Vec::new();
+    for _ in 0..args.runs {
+        let (c, a, b) = run()?;
+        log_ms.push(a);
+        corner_ms.push(b);
+        total_ms.push(a + b);
+        corners = c;
+    }
+    let list: Vec<[f32; 3]> = corners.iter().map(|c| [c.x, c.y, c.score]).collect();
+    let out = serde_json::json!({
+        "image": args.image.display().to_string(),
+        "width": img.width(),
+        "height": img.height(),
+        "sigma": args.sigma,
+        "ksize": 2 * (3.0 * args.sigma as f64).ceil().max(1.0) as usize + 1,
+        "quality_level": args.quality,
+        "min_distance": args.min_distance,
+        "block_size": args.block_size,
+        "max_corners": args.max_corners,
+        "runs": args.runs,
+        "median_ms": median(total_ms),
+        "log_median_ms": median(log_ms),
+        "corners_median_ms": median(corner_ms),
+        "corners": list,
+    });
+    println!("{out}");
+    Ok(())
+}

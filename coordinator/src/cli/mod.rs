@@ -1,0 +1,26 @@
+//! The `coordinator` command line: one file per subcommand.
+
+pub mod common;
+pub mod figures;
+pub mod plan_cmd;
+pub mod run_cmd;
+
+use clap::{Parser, Subcommand};
+
+/// Turns a freehand sketch into a formation of robots.
+#[derive(Debug, Parser)]
+#[command(name = "coordinator", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Plan a formation from a sketch (targets, rigid graph, assignment); no robot moves.
+    Plan(plan_cmd::PlanArgs),
+    /// Start the sim and one agent process per robot, form the sketch, report.
+    Run(run_cmd::RunArgs),
+    /// The bundled letter "a" with 20 robots: nothing to download or draw.
+    Demo(run_cmd::DemoArgs),
+}

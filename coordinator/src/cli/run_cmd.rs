@@ -1,0 +1,179 @@
+//! `coordinator run` and `coordinator demo`.
+
+use super::common::SketchArgs;
+use crate::plan::sketch::{DecodeLimits, decode};
+use crate::runtime::launch::LaunchConfig;
+use crate::runtime::run::{RunConfig, RunOutcome, run};
+use clap::{Args, ValueEnum};
+use std::path::PathBuf;
+
+/// The bundled hand-drawn letter "a" (as in the paper), compiled in so the
+/// demo needs no file.
+pub const LETTER_A_PNG: &[u8] = include_bytes!("../../../examples/sketches/letter_a.png");
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ModeArg {
+    /// Step as soon as every agent answered (deterministic; the default).
+    Lockstep,
+    /// 30 steps per wall-clock second.
+    Realtime,
+}
+
+/// Where a run's results go and how long it may take.
+#[derive(Debug, Clone, Args)]
+pub struct RunOptions {
+    /// Seed of the random initial poses.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Initial poses, CSV `x,y[,theta]` one robot a line (instead of random).
+    #[arg(long)]
+    pub initial: Option<PathBuf>,
+    #[arg(long, value_enum, default_value_t = ModeArg::Lockstep)]
+    pub mode: ModeArg,
+    /// Give up after this much simulated time, seconds.
+    #[arg(long, default_value_t = 120.0)]
+    pub max_sim_time: f64,
+    /// Swarm name (services live under it); default: unique per run.
+    #[arg(long)]
+    pub swarm: Option<String>,
+    /// Write the run report (JSON) here.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Write every robot's trajectory (CSV) here.
+    #[arg(long)]
+    pub record: Option<PathBuf>,
+    /// Draw the converged formation here (.png or .svg).
+    #[arg(long)]
+    pub figure: Option<PathBuf>,
+    /// How long every edge must stay within 0.025 m, simulated seconds.
+    #[arg(long, default_value_t = 1.0)]
+    pub hold: f64,
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub sketch: SketchArgs,
+    #[command(flatten)]
+    pub run: RunOptions,
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct DemoArgs {
+    /// Robots in the demo swarm.
+    #[arg(long, default_value_t = 20)]
+    pub robots: usize,
+    #[command(flatten)]
+    pub run: RunOptions,
+}
+
+/// Runs a sketch; exit status 0 only when the formation converged.
+pub fn run_sketch(sketch: &SketchArgs, opts: &RunOptions, gray: Option<image::GrayImage>) -> anyhow::Result<bool> {
+    let (gray, extraction) = match gray {
+        Some(g) => sketch.extract_from(g)?,
+        None => sketch.extract()?,
+    };
+    let _ = gray;
+    anyhow::ensure!(
+        opts.max_sim_time.is_finite() && opts.max_sim_time > 0.0,
+        "--max-sim-time must be a positive number of seconds"
+    );
+    let swarm = opts
+        .swarm
+        .clone()
+        .unwrap_or_else(|| format!("run{}", std::process::id()));
+    let n = extraction.targets.len();
+    eprintln!(
+        "{n} targets from the sketch; {} of {} robots form it{}",
+        n.min(sketch.robots),
+        sketch.robots,
+        if sketch.robots > n {
+            format!(", {} park", sketch.robots - n)
+        } else {
+            String::new()
+        }
+    );
+    let cfg = RunConfig {
+        launch: LaunchConfig {
+            swarm,
+            robots: sketch.robots,
+            seed: opts.seed,
+            initial: opts.initial.clone(),
+            arena: sketch.arena(),
+            mode: match opts.mode {
+                ModeArg::Lockstep => "lockstep",
+                ModeArg::Realtime => "realtime",
+            }
+            .to_string(),
+            domain: None,
+        },
+        formation: sketch.formation_params(),
+        max_sim_time_s: opts.max_sim_time,
+        hold_s: opts.hold,
+        record: opts.record.is_some(),
+        graph_name: sketch.graph.to_string(),
+    };
+    let outcome = run(&extraction, &cfg)?;
+    write_outputs(&outcome, opts)?;
+    let r = &outcome.report;
+    println!(
+        "{}: {} robots, {} targets, {:.1} s simulated in {:.1} s, rotation {:.2} deg, translation ({:+.3}, {:+.3}) m, max edge error {:.4} m, reflected {}, contacts {}",
+        if r.converged { "converged" } else { "NOT converged" },
+        r.robots,
+        r.targets,
+        r.sim_time_s,
+        r.wall_time_s,
+        r.rotation_deg,
+        r.translation_m[0],
+        r.translation_m[1],
+        r.max_edge_error_m,
+        r.reflected,
+        r.contacts
+    );
+    if !r.converged {
+        eprintln!("{}", r.outcome);
+    }
+    Ok(r.converged)
+}
+
+fn write_outputs(outcome: &RunOutcome, opts: &RunOptions) -> anyhow::Result<()> {
+    if let Some(path) = &opts.report {
+        outcome.report.write(path)?;
+    }
+    if let (Some(path), Some(rec)) = (&opts.record, &outcome.recorder) {
+        rec.write(path)?;
+    }
+    if let Some(path) = &opts.figure {
+        let f = &outcome.formation;
+        let finals: Vec<[f64; 3]> = f
+            .robot_for_target
+            .iter()
+            .map(|&r| {
+                let p = &outcome.last_poses[r];
+                [p.x, p.y, p.theta]
+            })
+            .collect();
+        let parked: Vec<[f64; 2]> = f
+            .parking
+            .iter()
+            .map(|&(r, _)| [outcome.last_poses[r].x, outcome.last_poses[r].y])
+            .collect();
+        super::figures::run(outcome, &finals, &parked, path)?;
+    }
+    Ok(())
+}
+
+/// `coordinator demo`: the bundled letter "a".
+pub fn demo(args: &DemoArgs) -> anyhow::Result<bool> {
+    let gray = decode(LETTER_A_PNG, &DecodeLimits::default())?;
+    let sketch = SketchArgs {
+        sketch: PathBuf::from("<bundled letter a>"),
+        robots: args.robots,
+        d_min: 0.35,
+        arena: vec![3.2, 2.0],
+        graph: "delaunay-knn".parse().expect("a known graph kind"),
+        law: crate::plan::formation::LawChoice::Guarded,
+        sigma: None,
+    };
+    run_sketch(&sketch, &args.run, Some(gray))
+}

@@ -1,0 +1,313 @@
+//! Figures written by the `coordinator` command: the planning pipeline
+//! ([`plan_figure`], like Fig. 1 of the paper) and the converged formation
+//! ([`run_figure`]).
+//!
+//! Both are drawn with `plotters` into memory and written as PNG or SVG
+//! (chosen by the file extension). The file is first written next to the
+//! target as `<path>.partial.<ext>` and renamed at the end, so an interrupted
+//! run or a full disk never leaves a half-written picture under the real name.
+//! Text uses the bundled DejaVu Sans (`assets/fonts/`), so no system font
+//! library is needed.
+
+mod metric;
+pub mod plan_figure;
+mod raster;
+pub mod run_figure;
+
+pub use plan_figure::{PlanFigure, draw_plan_figure};
+pub use run_figure::{RunFigure, draw_run_figure};
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::fs::{self, File};
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// Why a figure could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum FigureError {
+    /// The file (or its temporary `.partial` sibling) could not be created,
+    /// written or renamed.
+    #[error(
+        "cannot write the figure {}: {source}; check the directory exists and the disk is not full",
+        path.display()
+    )]
+    Write {
+        /// The figure's final path.
+        path: PathBuf,
+        /// What the operating system said.
+        #[source]
+        source: io::Error,
+    },
+    /// `plotters` failed while drawing.
+    #[error("cannot draw the figure {}: {message}; this is a bug, please report it", path.display())]
+    Draw {
+        /// The figure's final path.
+        path: PathBuf,
+        /// The drawing library's message.
+        message: String,
+    },
+    /// The file name does not end in `.png` or `.svg`.
+    #[error(
+        "cannot write the figure {}: unsupported file type; give a file name ending in .png or .svg",
+        path.display()
+    )]
+    UnsupportedExtension {
+        /// The path as given.
+        path: PathBuf,
+    },
+    /// The data handed to the figure is inconsistent (NaN, mismatched
+    /// lengths, indices out of range).
+    #[error(
+        "cannot draw the figure {}: {problem}; the plan or run that produced it is faulty, please report it",
+        path.display()
+    )]
+    InvalidData {
+        /// The figure's final path.
+        path: PathBuf,
+        /// What is wrong with the data.
+        problem: String,
+    },
+}
+
+/// Output format, from the file extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Format {
+    Png,
+    Svg,
+}
+
+impl Format {
+    /// The format named by `path`'s extension (case-insensitive).
+    pub(crate) fn of(path: &Path) -> Result<Self, FigureError> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("png") => Ok(Self::Png),
+            Some("svg") => Ok(Self::Svg),
+            _ => Err(FigureError::UnsupportedExtension { path: path.into() }),
+        }
+    }
+
+    fn ext(self) -> &'static str {
+        match self {
+            Self::Png => "png",
+            Self::Svg => "svg",
+        }
+    }
+}
+
+/// How grayscale images are put on the canvas: PNG canvases take a bitmap
+/// blit; the SVG backend (built without its `image` feature) would write one
+/// `<rect>` per pixel, so there images go as horizontal runs of equal grey.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum RasterMode {
+    Blit,
+    Runs,
+}
+
+/// A figure that can be drawn on any `plotters` backend.
+pub(crate) trait Figure {
+    /// Canvas size in pixels.
+    fn size(&self) -> (u32, u32);
+    /// Draw everything on `root` (already filled white). Errors are the
+    /// drawing library's messages.
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        raster: RasterMode,
+    ) -> Result<(), String>;
+}
+
+/// Turn a `plotters` error into the message carried by [`FigureError::Draw`].
+pub(crate) fn draw_err<E: std::error::Error + Send + Sync>(
+    e: plotters::drawing::DrawingAreaErrorKind<E>,
+) -> String {
+    e.to_string()
+}
+
+/// The bundled font, registered with plotters once per process.
+static FONT_BYTES: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
+
+/// Register DejaVu Sans as plotters' "sans-serif" (once); false if the
+/// bundled font could not be parsed.
+fn ensure_font() -> bool {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    *REGISTERED.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT_BYTES).is_ok()
+    })
+}
+
+/// Draw `fig` and write it to `path` (PNG or SVG by extension), through a
+/// `.partial` temporary file renamed at the end.
+pub(crate) fn render(fig: &impl Figure, path: &Path) -> Result<(), FigureError> {
+    let format = Format::of(path)?;
+    let draw_error = |message: String| FigureError::Draw {
+        path: path.into(),
+        message,
+    };
+    if !ensure_font() {
+        return Err(draw_error("the bundled font could not be read".into()));
+    }
+    let (w, h) = fig.size();
+    match format {
+        Format::Png => {
+            let mut rgb = vec![255u8; w as usize * h as usize * 3];
+            {
+                let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+                root.fill(&WHITE).map_err(draw_err).map_err(draw_error)?;
+                fig.draw(&root, RasterMode::Blit).map_err(draw_error)?;
+                root.present().map_err(draw_err).map_err(draw_error)?;
+            }
+            write_atomically(path, format, |out| {
+                use image::ImageEncoder;
+                image::codecs::png::PngEncoder::new(out)
+                    .write_image(&rgb, w, h, image::ExtendedColorType::Rgb8)
+                    .map_err(io::Error::other)
+            })
+        }
+        Format::Svg => {
+            let mut svg = String::new();
+            {
+                let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+                root.fill(&WHITE).map_err(draw_err).map_err(draw_error)?;
+                fig.draw(&root, RasterMode::Runs).map_err(draw_error)?;
+                root.present().map_err(draw_err).map_err(draw_error)?;
+            }
+            write_atomically(path, format, |out| out.write_all(svg.as_bytes()))
+        }
+    }
+}
+
+/// `<path>.partial.<ext>`: same directory, same final extension.
+fn partial_path(path: &Path, format: Format) -> PathBuf {
+    let mut name = path.as_os_str().to_owned();
+    name.push(".partial.");
+    name.push(format.ext());
+    PathBuf::from(name)
+}
+
+/// Write through a temporary sibling, flush it to disk, then rename over
+/// `path`; on any failure the temporary file is removed.
+fn write_atomically(
+    path: &Path,
+    format: Format,
+    write: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>,
+) -> Result<(), FigureError> {
+    let tmp = partial_path(path, format);
+    let result = (|| {
+        let mut out = BufWriter::new(File::create(&tmp)?);
+        write(&mut out)?;
+        let file = out.into_inner().map_err(|e| e.into_error())?;
+        file.sync_all()?;
+        drop(file);
+        fs::rename(&tmp, path)
+    })();
+    result.map_err(|source| {
+        let _ = fs::remove_file(&tmp);
+        FigureError::Write {
+            path: path.into(),
+            source,
+        }
+    })
+}
+
+/// The problem with the first non-finite value among `values`, if any.
+pub(crate) fn check_finite<'a>(
+    what: &str,
+    values: impl IntoIterator<Item = &'a [f64]>,
+) -> Result<(), String> {
+    for (i, v) in values.into_iter().enumerate() {
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(format!("{what} {i} is not a finite number: {v:?}"));
+        }
+    }
+    Ok(())
+}
+
+/// Check `arena` is a positive finite size.
+pub(crate) fn check_arena(arena: [f64; 2]) -> Result<(), String> {
+    if arena.iter().all(|a| a.is_finite() && *a > 0.0) {
+        Ok(())
+    } else {
+        Err(format!(
+            "the arena size {arena:?} m is not two positive numbers"
+        ))
+    }
+}
+
+/// Check the graph edges reference existing targets and carry finite
+/// lengths `d_ij`.
+pub(crate) fn check_edges(edges: &[(usize, usize, f64)], n: usize) -> Result<(), String> {
+    for &(i, j, d) in edges {
+        if i >= n || j >= n || i == j || !d.is_finite() {
+            return Err(format!(
+                "the graph edge ({i}, {j}, d = {d}) does not join two of the {n} targets"
+            ));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+pub(crate) mod test_util {
+    use std::path::PathBuf;
+
+    /// A fresh directory under the system temp dir for one test.
+    pub(crate) fn temp_dir(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!(
+            "sketchswarm-figure-{}-{name}",
+            std::process::id()
+        ));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("create test dir");
+        dir
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn format_follows_extension() {
+        assert_eq!(Format::of(Path::new("a/b.PNG")).unwrap(), Format::Png);
+        assert_eq!(Format::of(Path::new("b.svg")).unwrap(), Format::Svg);
+        assert!(matches!(
+            Format::of(Path::new("b.jpg")),
+            Err(FigureError::UnsupportedExtension { .. })
+        ));
+        assert!(Format::of(Path::new("noext")).is_err());
+    }
+
+    #[test]
+    fn partial_path_keeps_final_extension() {
+        let p = partial_path(Path::new("/x/fig.png"), Format::Png);
+        assert_eq!(p, PathBuf::from("/x/fig.png.partial.png"));
+    }
+
+    #[test]
+    fn failed_write_leaves_neither_file() {
+        let dir = test_util::temp_dir("failed-write");
+        let path = dir.join("f.svg");
+        let err = write_atomically(&path, Format::Svg, |_| Err(io::Error::other("disk full")))
+            .unwrap_err();
+        assert!(err.to_string().contains("disk is not full"), "{err}");
+        assert!(!path.exists());
+        assert!(!partial_path(&path, Format::Svg).exists());
+    }
+
+    #[test]
+    fn edge_checks_reject_bad_indices() {
+        assert!(check_edges(&[(0, 1, 0.5)], 2).is_ok());
+        assert!(check_edges(&[(0, 2, 0.5)], 2).is_err());
+        assert!(check_edges(&[(1, 1, 0.5)], 2).is_err());
+        assert!(check_edges(&[(0, 1, f64::NAN)], 2).is_err());
+        assert!(check_arena([3.2, 2.0]).is_ok());
+        assert!(check_arena([0.0, 2.0]).is_err());
+        assert!(check_finite("target", [&[0.0, f64::INFINITY][..]]).is_err());
+    }
+}

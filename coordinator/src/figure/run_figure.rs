@@ -1,0 +1,354 @@
+//! The run figure: the converged robots `P` over the target shape `Q`
+//! aligned onto the realized one (rotation and translation, pipeline step 6),
+//! with the graph edges, each robot's path and the arena, in metres.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use std::path::Path;
+
+use super::metric::{MetreChart, centred_text, metre_chart, text};
+use super::{
+    Figure, FigureError, RasterMode, check_arena, check_edges, check_finite, draw_err, render,
+};
+
+/// Everything the run figure shows.
+pub struct RunFigure<'a> {
+    /// Arena width and height in metres, centred at the origin.
+    pub arena: [f64; 2],
+    /// The target shape mapped onto the realized one, metres.
+    pub targets_aligned: &'a [[f64; 2]],
+    /// Formation graph edges `(i, j, d_ij)`, indices into the targets.
+    pub edges: &'a [(usize, usize, f64)],
+    /// Final pose (x, y, theta) of the robot assigned to each target, in
+    /// target order.
+    pub final_poses: &'a [[f64; 3]],
+    /// The robot id drawn on each of `final_poses`.
+    pub robot_ids: &'a [usize],
+    /// The path travelled by each assigned robot, in target order.
+    pub paths: &'a [Vec<[f64; 2]>],
+    /// Final positions of the spare (unassigned) robots, drawn grey.
+    pub parked: &'a [[f64; 2]],
+    /// Figure title, e.g. "Formed in 14.2 s, turned 8.3°, max edge error 0.012 m".
+    pub title: String,
+}
+
+/// Robot diameter on the GRITSbot / Robotarium, metres (REFERENCE.md).
+pub const ROBOT_DIAMETER_M: f64 = 0.11;
+
+const SIZE: (u32, u32) = (1400, 1020);
+const TITLE_H: u32 = 56;
+const LEGEND_H: u32 = 44;
+const LABEL_SIZE: f64 = 16.0;
+
+/// Robot colours: dark enough for a white id on top. Grey is kept for the
+/// spare robots.
+const PALETTE: [RGBColor; 9] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 140, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(200, 82, 0),
+    RGBColor(23, 130, 150),
+    RGBColor(120, 120, 20),
+    RGBColor(190, 60, 150),
+];
+const SPARE: RGBColor = RGBColor(165, 165, 165);
+const EDGE: RGBColor = RGBColor(150, 150, 150);
+
+/// Draw `fig` into `path` (`.png` or `.svg`); the file appears only once
+/// complete.
+pub fn draw_run_figure(fig: &RunFigure, path: &Path) -> Result<(), FigureError> {
+    validate(fig).map_err(|problem| FigureError::InvalidData {
+        path: path.into(),
+        problem,
+    })?;
+    render(fig, path)
+}
+
+/// Reject mismatched lengths, non-finite values and bad edges.
+fn validate(fig: &RunFigure) -> Result<(), String> {
+    let n = fig.targets_aligned.len();
+    let lengths = [
+        ("final poses", fig.final_poses.len()),
+        ("robot ids", fig.robot_ids.len()),
+        ("paths", fig.paths.len()),
+    ];
+    for (what, len) in lengths {
+        if len != n {
+            return Err(format!("there are {n} targets but {len} {what}"));
+        }
+    }
+    check_finite("target", fig.targets_aligned.iter().map(|q| &q[..]))?;
+    check_finite("final pose", fig.final_poses.iter().map(|p| &p[..]))?;
+    check_finite("spare robot", fig.parked.iter().map(|p| &p[..]))?;
+    for (i, path) in fig.paths.iter().enumerate() {
+        check_finite(&format!("path {i}, point"), path.iter().map(|p| &p[..]))?;
+    }
+    check_edges(fig.edges, n)?;
+    check_arena(fig.arena)
+}
+
+impl Figure for RunFigure<'_> {
+    fn size(&self) -> (u32, u32) {
+        SIZE
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        _raster: RasterMode,
+    ) -> Result<(), String> {
+        let (title, rest) = root.split_vertically(TITLE_H);
+        let (body, legend) = rest.split_vertically(SIZE.1 - TITLE_H - LEGEND_H);
+        centred_text(&title, &self.title, 26.0)?;
+        let r = ROBOT_DIAMETER_M / 2.0;
+        let reach = 2.0 * r; // heading ticks stick out of the discs
+        let points = self
+            .targets_aligned
+            .iter()
+            .copied()
+            .chain(self.paths.iter().flatten().copied())
+            .chain(self.parked.iter().copied())
+            .chain(self.final_poses.iter().map(|p| [p[0], p[1]]))
+            .flat_map(|p| [[p[0] - reach, p[1] - reach], [p[0] + reach, p[1] + reach]]);
+        let (mut chart, scale) = metre_chart(&body, self.arena, points, LABEL_SIZE)?;
+        let r_px = ((r * scale).round() as i32).max(3);
+        self.draw_shape(&mut chart, r_px)?;
+        self.draw_robots(&mut chart, r_px)?;
+        draw_legend(&legend, r_px)
+    }
+}
+
+impl RunFigure<'_> {
+    /// The aligned targets as hollow rings joined by the graph edges, then
+    /// the robots' paths with a small ring at each start.
+    fn draw_shape<DB: DrawingBackend>(
+        &self,
+        chart: &mut MetreChart<'_, DB>,
+        r_px: i32,
+    ) -> Result<(), String> {
+        let q = |i: usize| (self.targets_aligned[i][0], self.targets_aligned[i][1]);
+        chart
+            .draw_series(
+                self.edges
+                    .iter()
+                    .map(|&(i, j, _)| PathElement::new(vec![q(i), q(j)], EDGE.stroke_width(1))),
+            )
+            .map_err(draw_err)?;
+        let ring = r_px + r_px / 3 + 2;
+        chart
+            .draw_series(
+                (0..self.targets_aligned.len())
+                    .map(|i| Circle::new(q(i), ring, BLACK.stroke_width(2))),
+            )
+            .map_err(draw_err)?;
+        for (k, path) in self.paths.iter().enumerate() {
+            let colour = PALETTE[k % PALETTE.len()];
+            let points: Vec<(f64, f64)> = path.iter().map(|p| (p[0], p[1])).collect();
+            if let Some(&start) = points.first() {
+                chart
+                    .draw_series(std::iter::once(Circle::new(start, 4, colour.stroke_width(2))))
+                    .map_err(draw_err)?;
+            }
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    points,
+                    colour.mix(0.75).stroke_width(2),
+                )))
+                .map_err(draw_err)?;
+        }
+        Ok(())
+    }
+
+    /// Spare robots as grey discs; assigned robots as coloured discs of the
+    /// real diameter with their id and a heading tick outside the disc.
+    fn draw_robots<DB: DrawingBackend>(
+        &self,
+        chart: &mut MetreChart<'_, DB>,
+        r_px: i32,
+    ) -> Result<(), String> {
+        chart
+            .draw_series(
+                self.parked
+                    .iter()
+                    .map(|p| Circle::new((p[0], p[1]), r_px, SPARE.filled())),
+            )
+            .map_err(draw_err)?;
+        let r = ROBOT_DIAMETER_M / 2.0;
+        chart
+            .draw_series(self.final_poses.iter().map(|p| {
+                let (c, s) = (p[2].cos(), p[2].sin());
+                PathElement::new(
+                    vec![
+                        (p[0] + r * c, p[1] + r * s),
+                        (p[0] + 1.9 * r * c, p[1] + 1.9 * r * s),
+                    ],
+                    BLACK.stroke_width(3),
+                )
+            }))
+            .map_err(draw_err)?;
+        let id_size = (f64::from(r_px) * 0.95).clamp(9.0, 18.0);
+        let centre = Pos::new(HPos::Center, VPos::Center);
+        chart
+            .draw_series(self.final_poses.iter().enumerate().map(|(k, p)| {
+                let colour = PALETTE[k % PALETTE.len()];
+                EmptyElement::at((p[0], p[1]))
+                    + Circle::new((0, 0), r_px, colour.filled())
+                    + Text::new(
+                        self.robot_ids[k].to_string(),
+                        (0, 0),
+                        text(id_size).color(&WHITE).pos(centre),
+                    )
+            }))
+            .map_err(draw_err)?;
+        Ok(())
+    }
+}
+
+/// A one-line key under the chart explaining the marks.
+fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r_px: i32) -> Result<(), String> {
+    let (w, h) = area.dim_in_pixel();
+    let cy = h as i32 / 2;
+    let style = text(LABEL_SIZE).pos(Pos::new(HPos::Left, VPos::Center));
+    let items = [
+        "target (aligned), grey lines: graph edges",
+        "robot, 0.11 m, with id and heading",
+        "path from start",
+        "spare robot",
+    ];
+    let gap = 36;
+    let glyph_w = 2 * r_px + 10;
+    let mut widths = Vec::with_capacity(items.len());
+    for item in items {
+        widths.push(area.estimate_text_size(item, &style).map_err(draw_err)?.0 as i32);
+    }
+    let total: i32 = widths.iter().sum::<i32>() + (glyph_w + gap) * items.len() as i32 - gap;
+    let mut x = ((w as i32 - total) / 2).max(4);
+    for (k, item) in items.iter().enumerate() {
+        let gx = x + glyph_w / 2 - 4;
+        match k {
+            0 => area.draw(&Circle::new((gx, cy), r_px.min(h as i32 / 3), BLACK.stroke_width(2))),
+            1 => area.draw(&Circle::new((gx, cy), r_px.min(h as i32 / 3), PALETTE[0].filled())),
+            2 => area.draw(&PathElement::new(
+                vec![(x, cy), (x + glyph_w - 8, cy)],
+                PALETTE[0].mix(0.75).stroke_width(2),
+            )),
+            _ => area.draw(&Circle::new((gx, cy), r_px.min(h as i32 / 3), SPARE.filled())),
+        }
+        .map_err(draw_err)?;
+        x += glyph_w;
+        area.draw(&Text::new(*item, (x, cy), style.clone()))
+            .map_err(draw_err)?;
+        x += widths[k] + gap;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_util::temp_dir;
+    use super::*;
+
+    struct Data {
+        targets: Vec<[f64; 2]>,
+        edges: Vec<(usize, usize, f64)>,
+        poses: Vec<[f64; 3]>,
+        ids: Vec<usize>,
+        paths: Vec<Vec<[f64; 2]>>,
+        parked: Vec<[f64; 2]>,
+    }
+
+    fn data() -> Data {
+        let targets = vec![[-0.5, 0.3], [0.5, 0.3], [0.0, -0.5]];
+        let edges = vec![(0, 1, 1.0), (1, 2, 0.94), (2, 0, 0.94)];
+        let poses = vec![[-0.49, 0.31, 0.3], [0.51, 0.29, 2.0], [0.0, -0.49, -1.2]];
+        let starts = [[-1.4, -0.8], [1.3, 0.8], [0.2, 0.9]];
+        let paths = poses
+            .iter()
+            .zip(starts)
+            .map(|(p, s)| {
+                (0..=20)
+                    .map(|k| {
+                        let t = f64::from(k) / 20.0;
+                        [s[0] + t * (p[0] - s[0]), s[1] + t * (p[1] - s[1])]
+                    })
+                    .collect()
+            })
+            .collect();
+        Data {
+            targets,
+            edges,
+            poses,
+            ids: vec![4, 0, 17],
+            paths,
+            parked: vec![[1.4, -0.85]],
+        }
+    }
+
+    fn figure(d: &Data) -> RunFigure<'_> {
+        RunFigure {
+            arena: [3.2, 2.0],
+            targets_aligned: &d.targets,
+            edges: &d.edges,
+            final_poses: &d.poses,
+            robot_ids: &d.ids,
+            paths: &d.paths,
+            parked: &d.parked,
+            title: "Formed in 14.2 s, turned 8.3°, max edge error 0.012 m".into(),
+        }
+    }
+
+    #[test]
+    fn writes_decodable_png_of_canvas_size() {
+        let d = data();
+        let path = temp_dir("run-png").join("run.png");
+        draw_run_figure(&figure(&d), &path).unwrap();
+        let img = image::open(&path).expect("decodable PNG").to_rgb8();
+        assert_eq!(img.dimensions(), SIZE);
+        // The first robot's colour is on the canvas.
+        let c = PALETTE[0];
+        let hits = img.pixels().filter(|p| p.0 == [c.0, c.1, c.2]).count();
+        assert!(hits > 300, "only {hits} pixels of robot colour");
+    }
+
+    #[test]
+    fn writes_svg_with_robot_ids() {
+        let d = data();
+        let path = temp_dir("run-svg").join("run.svg");
+        draw_run_figure(&figure(&d), &path).unwrap();
+        let svg = std::fs::read_to_string(&path).unwrap();
+        assert!(svg.contains("<svg"));
+        assert!(svg.contains(">17\n</text>") || svg.contains(">17</text>"), "id 17 missing");
+    }
+
+    #[test]
+    fn rejects_other_extensions_and_missing_dirs() {
+        let d = data();
+        let dir = temp_dir("run-errors");
+        let err = draw_run_figure(&figure(&d), &dir.join("run.bmp")).unwrap_err();
+        assert!(matches!(err, FigureError::UnsupportedExtension { .. }), "{err}");
+        let err = draw_run_figure(&figure(&d), &dir.join("absent/run.svg")).unwrap_err();
+        assert!(matches!(err, FigureError::Write { .. }), "{err}");
+        assert!(err.to_string().contains("check the directory exists"));
+    }
+
+    #[test]
+    fn rejects_mismatched_or_non_finite_data() {
+        let d = data();
+        let path = temp_dir("run-bad").join("run.png");
+        let mut fig = figure(&d);
+        fig.robot_ids = &d.ids[..2];
+        let err = draw_run_figure(&fig, &path).unwrap_err();
+        assert!(err.to_string().contains("3 targets but 2 robot ids"), "{err}");
+        let poses = [[0.0, 0.0, f64::NAN], [0.0; 3], [0.0; 3]];
+        let mut fig = figure(&d);
+        fig.final_poses = &poses;
+        assert!(matches!(
+            draw_run_figure(&fig, &path),
+            Err(FigureError::InvalidData { .. })
+        ));
+        assert!(!path.exists());
+    }
+}

@@ -1,0 +1,142 @@
+//! Unit tests of the solver internals: every strategy (dense or sparse phase
+//! 3) and kernel build (portable or AVX2) must return a solution with a
+//! valid optimality certificate, and they must agree on the cost.
+
+use super::kernels::Kernels;
+#[cfg(target_arch = "x86_64")]
+use super::kernels::Avx2;
+use super::kernels::Portable;
+use super::lapjv::solve_with;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Checks the LP certificate of an answer: distinct columns, reduced costs
+/// `c_ij - u_i - v_j >= 0` (up to rounding) with `u_i = c_{i,x_i} - v_{x_i}`,
+/// and for rows < cols every price <= 0 with unassigned columns at 0.
+/// Returns the cost.
+fn certify(c: &[f64], rows: usize, cols: usize, x: &[usize], v: &[f64]) -> f64 {
+    assert_eq!(x.len(), rows);
+    let mut used = vec![false; cols];
+    for &j in x {
+        assert!(!used[j], "column {j} used twice");
+        used[j] = true;
+    }
+    let scale = 1e-9 * (1.0 + c.iter().fold(0.0f64, |m, x| m.max(x.abs())));
+    for i in 0..rows {
+        let u = c[i * cols + x[i]] - v[x[i]];
+        for j in 0..cols {
+            let reduced = c[i * cols + j] - u - v[j];
+            assert!(reduced >= -scale, "row {i} col {j}: reduced cost {reduced}");
+        }
+    }
+    if rows < cols {
+        for j in 0..cols {
+            assert!(v[j] <= scale, "price {} of column {j} above 0", v[j]);
+            if !used[j] {
+                assert_eq!(v[j], 0.0, "unassigned column {j} has price {}", v[j]);
+            }
+        }
+    }
+    x.iter().enumerate().map(|(i, &j)| c[i * cols + j]).sum()
+}
+
+fn random_matrix(rng: &mut ChaCha8Rng, rows: usize, cols: usize, kind: u32) -> Vec<f64> {
+    match kind {
+        // Small integers: many exact ties.
+        0 => (0..rows * cols).map(|_| f64::from(rng.random_range(0..5u8))).collect(),
+        // Uniform.
+        1 => (0..rows * cols).map(|_| rng.random_range(-1.0..1.0)).collect(),
+        // Euclidean distances between random points.
+        _ => {
+            let mut pt = || (rng.random_range(0.0..3.2f64), rng.random_range(0.0..2.0f64));
+            let q: Vec<_> = (0..rows).map(|_| pt()).collect();
+            let p: Vec<_> = (0..cols).map(|_| pt()).collect();
+            q.iter()
+                .flat_map(|a| p.iter().map(move |b| (a.0 - b.0).hypot(a.1 - b.1)))
+                .collect()
+        }
+    }
+}
+
+fn check_all_paths<K: Kernels>(k: K, seed: u64) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let shapes = [(1, 1), (1, 9), (7, 7), (5, 40), (40, 40), (60, 150), (150, 150), (120, 300)];
+    for (rows, cols) in shapes {
+        for kind in 0..3 {
+            let c = random_matrix(&mut rng, rows, cols, kind);
+            let (xd, vd) = solve_with(k, false, &c, rows, cols);
+            let (xs, vs) = solve_with(k, true, &c, rows, cols);
+            let dense = certify(&c, rows, cols, &xd, &vd);
+            let sparse = certify(&c, rows, cols, &xs, &vs);
+            assert!(
+                (dense - sparse).abs() <= 1e-9 * (1.0 + dense.abs()),
+                "{rows}x{cols} kind {kind}: dense {dense} sparse {sparse}"
+            );
+        }
+    }
+}
+
+#[test]
+fn portable_paths_are_optimal() {
+    check_all_paths(Portable, 1);
+    check_all_paths(Portable, 2);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn avx2_paths_are_optimal_and_match_portable() {
+    let Some(k) = Avx2::detect() else {
+        return; // nothing to compare on this CPU
+    };
+    check_all_paths(k, 3);
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    for kind in 0..3 {
+        let c = random_matrix(&mut rng, 130, 157, kind);
+        for sparse in [false, true] {
+            let a = solve_with(k, sparse, &c, 130, 157);
+            let b = solve_with(Portable, sparse, &c, 130, 157);
+            assert_eq!(a.0, b.0, "kind {kind} sparse {sparse}");
+        }
+    }
+}
+
+#[test]
+fn kernels_agree() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    for n in [0, 1, 3, 4, 7, 8, 9, 31, 64, 133] {
+        let row: Vec<f64> = (0..n).map(|_| rng.random_range(-2.0..2.0)).collect();
+        let v: Vec<f64> = (0..n).map(|_| rng.random_range(-2.0..2.0)).collect();
+        let mut d = vec![0.0; n];
+        let min = Portable.init(&row, &v, &mut d);
+        let expect = d.iter().copied().fold(f64::INFINITY, f64::min);
+        assert_eq!(min, expect);
+        assert_eq!(Portable.row_min(&row, &v), expect);
+        assert_eq!(Portable.min(&d), expect);
+        if n > 0 {
+            let at = Portable.first_at(&d, min);
+            assert_eq!(d[at], min);
+            assert!(d[..at].iter().all(|&x| x > min));
+        }
+        let mut pred = vec![usize::MAX; n];
+        let relaxed = Portable.relax(&v, &row, &mut d, &mut pred, 0.5, 7);
+        for j in 0..n {
+            let cand = v[j] - row[j] - 0.5;
+            assert_eq!(d[j], cand.min(row[j] - v[j]));
+            assert_eq!(pred[j] == 7, cand < row[j] - v[j]);
+        }
+        assert_eq!(relaxed, d.iter().copied().fold(f64::INFINITY, f64::min));
+        #[cfg(target_arch = "x86_64")]
+        if let Some(k) = Avx2::detect() {
+            let mut d2 = vec![0.0; n];
+            assert_eq!(k.init(&row, &v, &mut d2), min);
+            assert_eq!(k.row_min(&row, &v), expect);
+            let mut pred2 = vec![usize::MAX; n];
+            assert_eq!(k.relax(&v, &row, &mut d2, &mut pred2, 0.5, 7), relaxed);
+            assert_eq!((d2.clone(), pred2), (d.clone(), pred.clone()));
+            assert_eq!(k.min(&d2), relaxed);
+            if n > 0 {
+                assert_eq!(k.first_at(&d2, relaxed), Portable.first_at(&d, relaxed));
+            }
+        }
+    }
+}

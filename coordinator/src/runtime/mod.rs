@@ -1,0 +1,9 @@
+//! The runtime side of the coordinator: start the swarm's processes, hand
+//! out assignments, supervise, report.
+
+pub mod children;
+pub mod convergence;
+pub mod launch;
+pub mod ports;
+pub mod report;
+pub mod run;

@@ -1,0 +1,120 @@
+//! The coordinator's iceoryx2 ports: it is the supervisor, so it reads the
+//! whole swarm's snapshot; it writes each robot's assignment and the sim's
+//! control.
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use swarm_msgs::ipc::{self, IpcError, Svc};
+use swarm_msgs::{Assignment, Names, Pose, SimCommand, SimControl, SimStatus};
+
+/// Why the coordinator could not attach to its swarm.
+#[derive(Debug, thiserror::Error)]
+pub enum PortsError {
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    #[error("cannot create the {port} port of {service}: {detail}. Only one coordinator may drive a swarm: is another `coordinator run` using this --swarm name?")]
+    Port {
+        port: &'static str,
+        service: String,
+        detail: String,
+    },
+}
+
+fn port_err(port: &'static str, service: String) -> impl FnOnce(String) -> PortsError {
+    move |detail| PortsError::Port {
+        port,
+        service,
+        detail,
+    }
+}
+
+/// The newest snapshot: status and every pose in robot order.
+#[derive(Debug, Clone, Default)]
+pub struct Snapshot {
+    pub status: SimStatus,
+    pub poses: Vec<Pose>,
+}
+
+pub struct Ports {
+    pub names: Names,
+    pub node: Node<Svc>,
+    pub snapshot: Subscriber<Svc, [Pose], SimStatus>,
+    pub stepped: Listener<Svc>,
+    pub control: Publisher<Svc, SimControl, ()>,
+    pub assignments: Vec<Publisher<Svc, Assignment, ()>>,
+    control_seq: u64,
+}
+
+impl Ports {
+    pub fn open(names: &Names, robots: usize, domain: Option<&str>) -> Result<Self, PortsError> {
+        let node = ipc::create_node(&names.coordinator_node(), domain)?;
+        let snapshot = ipc::snapshot(&node, names)?
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port_err("subscriber", names.snapshot())(format!("{e:?}")))?;
+        let stepped = ipc::stepped(&node, names)?
+            .listener_builder()
+            .create()
+            .map_err(|e| port_err("listener", names.stepped())(format!("{e:?}")))?;
+        let control = ipc::sim_control(&node, names)?
+            .publisher_builder()
+            .create()
+            .map_err(|e| port_err("publisher", names.sim_control())(format!("{e:?}")))?;
+        let mut assignments = Vec::with_capacity(robots);
+        for k in 0..robots as u32 {
+            assignments.push(
+                ipc::assignment(&node, names, k)?
+                    .publisher_builder()
+                    .create()
+                    .map_err(|e| port_err("publisher", names.assignment(k))(format!("{e:?}")))?,
+            );
+        }
+        Ok(Self {
+            names: names.clone(),
+            node,
+            snapshot,
+            stepped,
+            control,
+            assignments,
+            control_seq: 0,
+        })
+    }
+
+    /// Sends a control command to the sim.
+    pub fn control(&mut self, command: SimCommand) {
+        self.control_seq += 1;
+        let msg = SimControl {
+            seq: self.control_seq,
+            command: command as u32,
+            _reserved: 0,
+        };
+        if let Err(e) = self.control.send_copy(msg) {
+            tracing::warn!("sim control not sent: {e:?}");
+        }
+    }
+
+    /// Publishes one robot's assignment.
+    pub fn assign(&self, a: &Assignment) {
+        if let Some(p) = self.assignments.get(a.robot as usize)
+            && let Err(e) = p.send_copy(*a)
+        {
+            tracing::warn!("robot {}: assignment not sent: {e:?}", a.robot);
+        }
+    }
+
+    /// Waits up to `timeout` for the sim to step, then returns the newest
+    /// snapshot (None if nothing new arrived).
+    pub fn next_snapshot(&self, timeout: std::time::Duration) -> Option<Snapshot> {
+        let _ = self.stepped.timed_wait(|_| {}, timeout);
+        let mut newest = None;
+        while let Ok(Some(sample)) = self.snapshot.receive() {
+            newest = Some(Snapshot {
+                status: *sample.user_header(),
+                poses: sample.payload().to_vec(),
+            });
+        }
+        newest
+    }
+}

@@ -1,0 +1,227 @@
+//! `coordinator run`: sketch in, converged swarm (and a report) out.
+
+use super::convergence::{ConvergenceWatch, EDGE_TOLERANCE_M, max_edge_error, targets_within_tolerance};
+use super::launch::{LaunchConfig, Swarm};
+use super::ports::{Ports, Snapshot};
+use super::report::{Recorder, RunReport, percentile};
+use crate::plan::Vec2;
+use crate::plan::align::align_with_triangles;
+use crate::plan::formation::{Formation, FormationParams, plan_formation};
+use crate::plan::graph::FormationGraph;
+use crate::plan::targets::Extraction;
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::time::{Duration, Instant};
+use swarm_msgs::{Names, SimCommand};
+
+/// Everything a run needs beyond the extracted targets.
+#[derive(Debug, Clone)]
+pub struct RunConfig {
+    pub launch: LaunchConfig,
+    pub formation: FormationParams,
+    pub max_sim_time_s: f64,
+    /// How long the criterion must hold, simulated seconds.
+    pub hold_s: f64,
+    pub record: bool,
+    pub graph_name: String,
+}
+
+/// What a run produced.
+pub struct RunOutcome {
+    pub report: RunReport,
+    pub formation: Formation,
+    pub recorder: Option<Recorder>,
+    /// Every assigned robot's path, in target order (for the figure).
+    pub paths: Vec<Vec<[f64; 2]>>,
+    /// Every robot's last pose, in robot order.
+    pub last_poses: Vec<swarm_msgs::Pose>,
+}
+
+fn positions_of(snapshot: &Snapshot, robots: &[usize]) -> Vec<[f64; 2]> {
+    robots
+        .iter()
+        .map(|&r| {
+            let p = &snapshot.poses[r];
+            [p.x, p.y]
+        })
+        .collect()
+}
+
+/// Starts the swarm, plans from the robots' actual poses, supervises until
+/// converged or out of time, shuts every process down.
+pub fn run(extraction: &Extraction, cfg: &RunConfig) -> anyhow::Result<RunOutcome> {
+    let wall = Instant::now();
+    let names = Names::new(&cfg.launch.swarm)?;
+    let n_robots = cfg.launch.robots;
+    // Ports first: the coordinator owns the assignment services (one
+    // publisher each), so a second coordinator on this swarm fails here.
+    let mut ports = Ports::open(&names, n_robots, cfg.launch.domain.as_deref())?;
+    let mut swarm = Swarm::spawn(&cfg.launch)?;
+    let startup = Duration::from_secs(15) + Duration::from_millis(40 * n_robots as u64);
+    let first = swarm.wait_ready(&ports, startup)?;
+    let robots: Vec<Vec2> = first.poses.iter().map(|p| Vec2::new(p.x, p.y)).collect();
+    let formation = plan_formation(&extraction.targets, &robots, &cfg.formation)
+        .context("cannot plan the formation")?;
+    let epoch = 1;
+    for a in formation.assignments(epoch, n_robots) {
+        ports.assign(&a);
+    }
+    wait_for_epoch(&ports, &mut swarm, epoch)?;
+    ports.control(SimCommand::Run);
+
+    let bar = progress_bar();
+    let mut watch = ConvergenceWatch::new(EDGE_TOLERANCE_M, cfg.hold_s);
+    let mut recorder = cfg.record.then(Recorder::new);
+    let mut latencies = Vec::new();
+    let mut paths: Vec<Vec<[f64; 2]>> = vec![Vec::new(); formation.robot_for_target.len()];
+    let mut last = first;
+    let mut converged_at = None;
+    let outcome;
+    loop {
+        if let Some(status) = swarm.sim.try_exited() {
+            outcome = format!("the sim exited ({status})");
+            break;
+        }
+        let Some(snap) = ports.next_snapshot(Duration::from_millis(200)) else {
+            continue;
+        };
+        if snap.poses.len() != n_robots || snap.status.paused == 1 {
+            continue;
+        }
+        let positions = positions_of(&snap, &formation.robot_for_target);
+        let err = max_edge_error(&positions, &formation.edges);
+        if let Some(rec) = recorder.as_mut() {
+            rec.record(&snap.poses);
+        }
+        if snap.status.step % 3 == 0 {
+            for (path, p) in paths.iter_mut().zip(&positions) {
+                path.push(*p);
+            }
+        }
+        latencies.push(snap.status.step_latency_us);
+        let in_place = targets_within_tolerance(&positions, &formation.edges, EDGE_TOLERANCE_M);
+        bar.set_message(format!(
+            "step {}  t = {:.1} s  worst edge {:.3} m  {in_place}/{} robots in place",
+            snap.status.step,
+            snap.status.time_s,
+            err,
+            formation.robot_for_target.len()
+        ));
+        bar.tick();
+        let time_s = snap.status.time_s;
+        last = snap;
+        if let Some(t) = watch.update(time_s, err) {
+            converged_at = Some(t);
+            outcome = format!("formed in {t:.1} s of simulated time");
+            break;
+        }
+        if time_s >= cfg.max_sim_time_s {
+            outcome = format!("not formed within {:.0} s (worst edge {err:.3} m)", cfg.max_sim_time_s);
+            break;
+        }
+    }
+    bar.finish_and_clear();
+    ports.control(SimCommand::Shutdown);
+    let sim_pid = swarm.sim.pid();
+    let agent_pids = swarm.agent_pids();
+    swarm.shutdown(Duration::from_secs(3));
+
+    let last_poses = last.poses.clone();
+    let report = build_report(
+        &formation, cfg, &last, converged_at, outcome, wall, sim_pid, agent_pids, &mut latencies,
+    );
+    Ok(RunOutcome {
+        report,
+        formation,
+        recorder,
+        paths,
+        last_poses,
+    })
+}
+
+/// Waits until every responsive agent echoes `epoch` in its commands.
+fn wait_for_epoch(ports: &Ports, swarm: &mut Swarm, epoch: u64) -> anyhow::Result<()> {
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(10) {
+        if let Some(status) = swarm.sim.try_exited() {
+            anyhow::bail!("the sim exited while the assignments went out ({status})");
+        }
+        if let Some(s) = ports.next_snapshot(Duration::from_millis(50))
+            && s.status.min_epoch >= epoch
+            && s.status.epoch_lagging == 0
+        {
+            return Ok(());
+        }
+    }
+    anyhow::bail!("the agents did not take their assignments within 10 s")
+}
+
+fn progress_bar() -> ProgressBar {
+    let bar = ProgressBar::new_spinner();
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} {msg}").unwrap_or_else(|_| ProgressStyle::default_spinner()),
+    );
+    bar.enable_steady_tick(Duration::from_millis(200));
+    bar
+}
+
+#[allow(clippy::too_many_arguments)]
+fn build_report(
+    formation: &Formation,
+    cfg: &RunConfig,
+    last: &Snapshot,
+    converged_at: Option<f64>,
+    outcome: String,
+    wall: Instant,
+    sim_pid: u32,
+    agent_pids: Vec<u32>,
+    latencies: &mut [u64],
+) -> RunReport {
+    let final_positions = positions_of(last, &formation.robot_for_target);
+    let targets: Vec<Vec2> = formation.targets.iter().map(|q| Vec2::new(q[0], q[1])).collect();
+    let realized: Vec<Vec2> = final_positions.iter().map(|p| Vec2::new(p[0], p[1])).collect();
+    let graph = FormationGraph {
+        n: targets.len(),
+        edges: formation
+            .edges
+            .iter()
+            .map(|&(i, j, d)| crate::plan::graph::Edge {
+                i,
+                j,
+                desired_distance: d,
+            })
+            .collect(),
+    };
+    let alignment = align_with_triangles(&targets, &realized, &graph.triangles()).ok();
+    RunReport {
+        converged: converged_at.is_some(),
+        robots: cfg.launch.robots,
+        targets: targets.len(),
+        sim_time_s: last.status.time_s,
+        convergence_time_s: converged_at,
+        wall_time_s: wall.elapsed().as_secs_f64(),
+        steps: last.status.step,
+        max_edge_error_m: max_edge_error(&final_positions, &formation.edges),
+        rotation_deg: alignment.as_ref().map_or(0.0, |a| a.theta_deg()),
+        translation_m: alignment.as_ref().map_or([0.0; 2], |a| [a.tau.x, a.tau.y]),
+        alignment_rms_m: alignment.as_ref().map_or(0.0, |a| a.rms_residual),
+        reflected: alignment.as_ref().is_some_and(|a| a.reflected),
+        contacts: last.status.contacts,
+        rejected_commands: last.status.rejected_commands,
+        clamped_commands: last.status.clamped_commands,
+        target_positions: formation.targets.clone(),
+        final_positions,
+        assignment: formation.robot_for_target.clone(),
+        edges: formation.edges.iter().map(|&(i, j, d)| [i as f64, j as f64, d]).collect(),
+        law: formation.law.name().to_string(),
+        graph: cfg.graph_name.clone(),
+        mode: cfg.launch.mode.clone(),
+        seed: cfg.launch.seed,
+        swarm: cfg.launch.swarm.clone(),
+        sim_pid,
+        agent_pids,
+        step_latency_p50_us: percentile(latencies, 50.0),
+        step_latency_p99_us: percentile(latencies, 99.0),
+        outcome,
+    }
+}

@@ -1,0 +1,227 @@
+//! How every process opens its iceoryx2 node and services, in one place, so
+//! that all of them agree on the settings (iceoryx2 treats an opener's
+//! settings as minimum requirements on an existing service).
+//!
+//! The configuration is built in code rather than read from
+//! `config/iceoryx2.toml`: a process started from any working directory gets
+//! the same limits, and iceoryx2 prints no "no config file" warning.
+
+use crate::limits::{MAX_ROBOTS, POSE_MAX_SUBSCRIBERS, ROBOT_SERVICE_MAX_NODES};
+use crate::names::Names;
+use crate::{Assignment, Command, Pose, Proximity, SimControl, SimStatus};
+use iceoryx2::config::Config;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::{event, publish_subscribe};
+
+/// The iceoryx2 service flavour every process uses (inter-process).
+pub type Svc = ipc::Service;
+/// A publish-subscribe service of payload `P` (no user header).
+pub type PubSub<P> = publish_subscribe::PortFactory<Svc, P, ()>;
+/// The snapshot service: all poses, with the step's status as user header.
+pub type SnapshotService = publish_subscribe::PortFactory<Svc, [Pose], SimStatus>;
+/// An event service.
+pub type Event = event::PortFactory<Svc>;
+
+/// Why a node or a service could not be opened. Each variant says what the
+/// user can do about it.
+#[derive(Debug, thiserror::Error)]
+pub enum IpcError {
+    #[error("cannot create the iceoryx2 node {name:?}: {detail}. Check that /dev/shm is writable and not full (df -h /dev/shm)")]
+    Node { name: String, detail: String },
+    #[error("cannot open the iceoryx2 service {service:?}: {detail}. If another swarm with the same --swarm name is running, pick another name")]
+    Service { service: String, detail: String },
+    #[error("{0:?} is not a valid iceoryx2 name")]
+    Name(String),
+}
+
+/// The iceoryx2 configuration of this product, for one domain. A domain is
+/// a separate iceoryx2 namespace on the host (its own file prefix), so two
+/// domains never share memory.
+pub fn config(domain: Option<&str>) -> Config {
+    let mut cfg = Config::default();
+    let event = &mut cfg.defaults.event;
+    event.max_listeners = 16;
+    event.max_notifiers = MAX_ROBOTS + 16;
+    event.max_nodes = MAX_ROBOTS + 32;
+    event.event_id_max_value = MAX_ROBOTS + 16;
+    let ps = &mut cfg.defaults.publish_subscribe;
+    ps.max_subscribers = POSE_MAX_SUBSCRIBERS;
+    ps.max_nodes = ROBOT_SERVICE_MAX_NODES;
+    if let Some(domain) = domain
+        && let Ok(prefix) = FileName::new(format!("iox2_{domain}_").as_bytes())
+    {
+        cfg.global.prefix = prefix;
+    }
+    cfg
+}
+
+/// Creates the node of one process. Logging from iceoryx2 itself is limited
+/// to errors; the product logs through `tracing`.
+pub fn create_node(name: &str, domain: Option<&str>) -> Result<Node<Svc>, IpcError> {
+    set_log_level(LogLevel::Error);
+    let node_name = NodeName::new(name).map_err(|_| IpcError::Name(name.to_string()))?;
+    NodeBuilder::new()
+        .name(&node_name)
+        .config(&config(domain))
+        // The processes handle SIGINT/SIGTERM themselves (signal-hook).
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<Svc>()
+        .map_err(|e| IpcError::Node {
+            name: name.to_string(),
+            detail: format!("{e:?}"),
+        })
+}
+
+fn service_name(name: &str) -> Result<ServiceName, IpcError> {
+    ServiceName::new(name).map_err(|_| IpcError::Name(name.to_string()))
+}
+
+fn service_error(service: &str) -> impl FnOnce(String) -> IpcError + '_ {
+    move |detail| IpcError::Service {
+        service: service.to_string(),
+        detail,
+    }
+}
+
+/// One robot's pose (sim -> the robot, its neighbours). History 1 so a
+/// late or restarted agent sees the last pose at once.
+pub fn pose(node: &Node<Svc>, names: &Names, robot: u32) -> Result<PubSub<Pose>, IpcError> {
+    let name = names.pose(robot);
+    node.service_builder(&service_name(&name)?)
+        .publish_subscribe::<Pose>()
+        .max_publishers(1)
+        .max_subscribers(POSE_MAX_SUBSCRIBERS)
+        .max_nodes(ROBOT_SERVICE_MAX_NODES)
+        .history_size(1)
+        .subscriber_max_buffer_size(2)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| service_error(&name)(format!("{e:?}")))
+}
+
+/// One robot's proximity reading (sim -> the robot only).
+pub fn proximity(
+    node: &Node<Svc>,
+    names: &Names,
+    robot: u32,
+) -> Result<PubSub<Proximity>, IpcError> {
+    let name = names.proximity(robot);
+    node.service_builder(&service_name(&name)?)
+        .publish_subscribe::<Proximity>()
+        .max_publishers(1)
+        .max_subscribers(4)
+        .max_nodes(8)
+        .history_size(1)
+        .subscriber_max_buffer_size(2)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| service_error(&name)(format!("{e:?}")))
+}
+
+/// One robot's command (the robot's agent -> sim). One publisher: a second
+/// process claiming to drive the same robot is refused.
+pub fn command(node: &Node<Svc>, names: &Names, robot: u32) -> Result<PubSub<Command>, IpcError> {
+    let name = names.command(robot);
+    node.service_builder(&service_name(&name)?)
+        .publish_subscribe::<Command>()
+        .max_publishers(1)
+        .max_subscribers(4)
+        .max_nodes(8)
+        .history_size(0)
+        .subscriber_max_buffer_size(4)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| service_error(&name)(format!("{e:?}")))
+}
+
+/// One robot's assignment (coordinator -> the robot). One publisher: only
+/// the coordinator; history 1 so a restarted agent gets it at once.
+pub fn assignment(
+    node: &Node<Svc>,
+    names: &Names,
+    robot: u32,
+) -> Result<PubSub<Assignment>, IpcError> {
+    let name = names.assignment(robot);
+    node.service_builder(&service_name(&name)?)
+        .publish_subscribe::<Assignment>()
+        .max_publishers(1)
+        .max_subscribers(4)
+        .max_nodes(8)
+        .history_size(1)
+        .subscriber_max_buffer_size(2)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| service_error(&name)(format!("{e:?}")))
+}
+
+/// The whole swarm once per step (sim -> coordinator).
+pub fn snapshot(node: &Node<Svc>, names: &Names) -> Result<SnapshotService, IpcError> {
+    let name = names.snapshot();
+    node.service_builder(&service_name(&name)?)
+        .publish_subscribe::<[Pose]>()
+        .user_header::<SimStatus>()
+        .max_publishers(1)
+        .max_subscribers(8)
+        .max_nodes(16)
+        .history_size(1)
+        .subscriber_max_buffer_size(4)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| service_error(&name)(format!("{e:?}")))
+}
+
+/// Run / pause / shut down (coordinator -> sim).
+pub fn sim_control(node: &Node<Svc>, names: &Names) -> Result<PubSub<SimControl>, IpcError> {
+    let name = names.sim_control();
+    node.service_builder(&service_name(&name)?)
+        .publish_subscribe::<SimControl>()
+        .max_publishers(1)
+        .max_subscribers(4)
+        .max_nodes(8)
+        .history_size(1)
+        .subscriber_max_buffer_size(4)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| service_error(&name)(format!("{e:?}")))
+}
+
+/// The plan in force as a postcard record (coordinator -> a later one).
+pub fn plan(node: &Node<Svc>, names: &Names) -> Result<PubSub<[u8]>, IpcError> {
+    let name = names.plan();
+    node.service_builder(&service_name(&name)?)
+        .publish_subscribe::<[u8]>()
+        .max_publishers(1)
+        .max_subscribers(4)
+        .max_nodes(8)
+        .history_size(1)
+        .subscriber_max_buffer_size(2)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| service_error(&name)(format!("{e:?}")))
+}
+
+fn event_service(node: &Node<Svc>, name: &str, notifiers: usize) -> Result<Event, IpcError> {
+    node.service_builder(&service_name(name)?)
+        .event()
+        .max_notifiers(notifiers)
+        .max_listeners(8)
+        .max_nodes(notifiers + 16)
+        .event_id_max_value(MAX_ROBOTS + 16)
+        .open_or_create()
+        .map_err(|e| service_error(name)(format!("{e:?}")))
+}
+
+/// Sim -> one agent: "a new step's poses are out".
+pub fn tick(node: &Node<Svc>, names: &Names, robot: u32) -> Result<Event, IpcError> {
+    event_service(node, &names.tick(robot), 4)
+}
+
+/// Agents -> sim: "my command is out" (event id = robot id).
+pub fn command_ready(node: &Node<Svc>, names: &Names) -> Result<Event, IpcError> {
+    event_service(node, &names.command_ready(), MAX_ROBOTS + 16)
+}
+
+/// Sim -> coordinator: "a snapshot is out".
+pub fn stepped(node: &Node<Svc>, names: &Names) -> Result<Event, IpcError> {
+    event_service(node, &names.stepped(), 4)
+}

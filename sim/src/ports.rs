@@ -1,0 +1,111 @@
+//! The simulator's iceoryx2 ports: per robot a pose and a proximity
+//! publisher, a tick notifier and a command subscriber; for the swarm the
+//! command-ready listener, the snapshot publisher, the stepped notifier and
+//! the control subscriber.
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use swarm_msgs::ipc::{self, IpcError, Svc};
+use swarm_msgs::{Command, Names, Pose, Proximity, SimControl, SimStatus};
+
+/// Why the simulator could not attach to the swarm.
+#[derive(Debug, thiserror::Error)]
+pub enum PortsError {
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    #[error("cannot create the {port} port of {service}: {detail}. Is another sim already running for this swarm? Stop it, or pick another --swarm name")]
+    Port {
+        port: &'static str,
+        service: String,
+        detail: String,
+    },
+}
+
+fn port_err(port: &'static str, service: String) -> impl FnOnce(String) -> PortsError {
+    move |detail| PortsError::Port {
+        port,
+        service,
+        detail,
+    }
+}
+
+/// Every port the simulator owns.
+pub struct Ports {
+    pub node: Node<Svc>,
+    pub poses: Vec<Publisher<Svc, Pose, ()>>,
+    pub proximity: Vec<Publisher<Svc, Proximity, ()>>,
+    pub ticks: Vec<Notifier<Svc>>,
+    pub commands: Vec<Subscriber<Svc, Command, ()>>,
+    pub command_ready: Listener<Svc>,
+    pub snapshot: Publisher<Svc, [Pose], SimStatus>,
+    pub stepped: Notifier<Svc>,
+    pub control: Subscriber<Svc, SimControl, ()>,
+}
+
+impl Ports {
+    /// Opens (or creates) every service of `robots` robots under `names`.
+    pub fn open(names: &Names, robots: usize, domain: Option<&str>) -> Result<Self, PortsError> {
+        let node = ipc::create_node(&names.sim_node(), domain)?;
+        let mut poses = Vec::with_capacity(robots);
+        let mut proximity = Vec::with_capacity(robots);
+        let mut ticks = Vec::with_capacity(robots);
+        let mut commands = Vec::with_capacity(robots);
+        for k in 0..robots as u32 {
+            let s = ipc::pose(&node, names, k)?;
+            poses.push(
+                s.publisher_builder()
+                    .create()
+                    .map_err(|e| port_err("publisher", names.pose(k))(format!("{e:?}")))?,
+            );
+            let s = ipc::proximity(&node, names, k)?;
+            proximity.push(
+                s.publisher_builder()
+                    .create()
+                    .map_err(|e| port_err("publisher", names.proximity(k))(format!("{e:?}")))?,
+            );
+            let s = ipc::tick(&node, names, k)?;
+            ticks.push(
+                s.notifier_builder()
+                    .create()
+                    .map_err(|e| port_err("notifier", names.tick(k))(format!("{e:?}")))?,
+            );
+            let s = ipc::command(&node, names, k)?;
+            commands.push(
+                s.subscriber_builder()
+                    .create()
+                    .map_err(|e| port_err("subscriber", names.command(k))(format!("{e:?}")))?,
+            );
+        }
+        let command_ready = ipc::command_ready(&node, names)?
+            .listener_builder()
+            .create()
+            .map_err(|e| port_err("listener", names.command_ready())(format!("{e:?}")))?;
+        let snapshot = ipc::snapshot(&node, names)?
+            .publisher_builder()
+            .initial_max_slice_len(robots.max(1))
+            .create()
+            .map_err(|e| port_err("publisher", names.snapshot())(format!("{e:?}")))?;
+        let stepped = ipc::stepped(&node, names)?
+            .notifier_builder()
+            .create()
+            .map_err(|e| port_err("notifier", names.stepped())(format!("{e:?}")))?;
+        let control = ipc::sim_control(&node, names)?
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port_err("subscriber", names.sim_control())(format!("{e:?}")))?;
+        Ok(Self {
+            node,
+            poses,
+            proximity,
+            ticks,
+            commands,
+            command_ready,
+            snapshot,
+            stepped,
+            control,
+        })
+    }
+}

@@ -1,0 +1,319 @@
+//! The simulator's main loop: publish the step's poses, wait for the
+//! agents' commands (lockstep) or for the next period (realtime), integrate.
+
+use crate::physics::World;
+use crate::ports::Ports;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+use swarm_msgs::{Pose, Proximity, SimCommand, SimStatus};
+
+/// How simulated time advances.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Mode {
+    /// Step t + 1 as soon as every live agent answered step t.
+    Lockstep,
+    /// One step per 1/30 s of wall-clock time.
+    Realtime,
+}
+
+/// Settings of the loop.
+#[derive(Debug, Clone)]
+pub struct RunnerConfig {
+    pub mode: Mode,
+    /// Lockstep: how long to wait for a silent agent before stepping without
+    /// it (it is then not waited for until it answers again).
+    pub deadline: Duration,
+    /// Realtime: the wall-clock step period.
+    pub period: Duration,
+    /// While paused, how often the current step is re-published.
+    pub paused_period: Duration,
+    /// Sensing radius of the proximity reading, metres.
+    pub sensing_radius: f64,
+    /// Stop after this many steps (None: until told to shut down).
+    pub max_steps: Option<u64>,
+    /// Start running without waiting for a Run from the coordinator.
+    pub start_running: bool,
+}
+
+impl Default for RunnerConfig {
+    fn default() -> Self {
+        Self {
+            mode: Mode::Lockstep,
+            deadline: Duration::from_millis(250),
+            period: Duration::from_secs_f64(1.0 / 30.0),
+            paused_period: Duration::from_millis(50),
+            sensing_radius: 0.5,
+            max_steps: None,
+            start_running: false,
+        }
+    }
+}
+
+/// What a robot's agent last did, as the sim sees it.
+#[derive(Debug, Clone, Copy, Default)]
+struct AgentState {
+    /// Waited for in lockstep (answered recently).
+    responsive: bool,
+    /// The step of the last command received.
+    last_step: Option<u64>,
+    /// The epoch the last command echoed.
+    epoch: u64,
+    /// The command for the current step, if in.
+    pending: Option<(f64, f64)>,
+}
+
+/// Why the loop ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Exit {
+    Shutdown,
+    Signal,
+    MaxSteps,
+}
+
+/// The loop itself. Owns the world and the ports.
+pub struct Runner {
+    world: World,
+    ports: Ports,
+    cfg: RunnerConfig,
+    agents: Vec<AgentState>,
+    proximity: Vec<Proximity>,
+    poses: Vec<Pose>,
+    paused: bool,
+    foreign_commands: u64,
+    last_latency_us: u64,
+}
+
+impl Runner {
+    pub fn new(world: World, ports: Ports, cfg: RunnerConfig) -> Self {
+        let n = world.len();
+        let paused = !cfg.start_running;
+        Self {
+            world,
+            ports,
+            cfg,
+            agents: vec![AgentState::default(); n],
+            proximity: Vec::with_capacity(n),
+            poses: vec![Pose::default(); n],
+            paused,
+            foreign_commands: 0,
+            last_latency_us: 0,
+        }
+    }
+
+    /// Runs until shut down, signalled or out of steps.
+    pub fn run(&mut self, stop: &Arc<AtomicBool>) -> Exit {
+        loop {
+            if stop.load(Ordering::Relaxed) {
+                return Exit::Signal;
+            }
+            if let Some(SimCommand::Shutdown) = self.read_control() {
+                return Exit::Shutdown;
+            }
+            if let Some(max) = self.cfg.max_steps
+                && self.world.step_count() >= max
+            {
+                return Exit::MaxSteps;
+            }
+            let published = Instant::now();
+            self.publish();
+            let wait = if self.paused {
+                self.cfg.paused_period
+            } else {
+                match self.cfg.mode {
+                    Mode::Lockstep => self.cfg.deadline,
+                    Mode::Realtime => self.cfg.period,
+                }
+            };
+            let all_in = self.collect(published + wait, stop);
+            self.last_latency_us = all_in.map_or(wait.as_micros() as u64, |t| {
+                t.duration_since(published).as_micros() as u64
+            });
+            if self.paused || self.cfg.mode == Mode::Realtime {
+                // Keep the period: sleep out the rest of it.
+                let end = published + wait;
+                while Instant::now() < end && !stop.load(Ordering::Relaxed) {
+                    std::thread::sleep((end - Instant::now()).min(Duration::from_millis(5)));
+                }
+            }
+            if !self.paused {
+                self.integrate();
+            }
+        }
+    }
+
+    /// Applies the latest control message; returns it.
+    fn read_control(&mut self) -> Option<SimCommand> {
+        let mut last = None;
+        while let Ok(Some(sample)) = self.ports.control.receive() {
+            last = sample.command();
+        }
+        match last {
+            Some(SimCommand::Run) => self.paused = false,
+            Some(SimCommand::Pause) => self.paused = true,
+            _ => {}
+        }
+        last
+    }
+
+    /// Publishes every robot's pose and proximity reading, the snapshot,
+    /// then wakes every agent and the coordinator.
+    fn publish(&mut self) {
+        let step = self.world.step_count();
+        let time_s = self.world.time_s();
+        for (k, robot) in self.world.robots().iter().enumerate() {
+            self.poses[k] = Pose {
+                step,
+                time_s,
+                x: robot.x,
+                y: robot.y,
+                theta: robot.theta,
+                v: robot.v,
+                w: robot.w,
+                robot: k as u32,
+                flags: if robot.halted { Pose::FLAG_HALTED } else { 0 },
+            };
+        }
+        if let Err(e) = self
+            .world
+            .proximity_all(self.cfg.sensing_radius, &mut self.proximity)
+        {
+            tracing::warn!("proximity not computed: {e}");
+            self.proximity.resize(self.poses.len(), Proximity::default());
+        }
+        for k in 0..self.poses.len() {
+            // A send fails only if the shared memory is gone; the next step
+            // retries, so a failure is logged and not fatal.
+            if let Err(e) = self.ports.poses[k].send_copy(self.poses[k]) {
+                tracing::warn!("robot {k}: pose not sent: {e:?}");
+            }
+            let mut reading = self.proximity[k];
+            reading.step = step;
+            let _ = self.ports.proximity[k].send_copy(reading);
+        }
+        self.send_snapshot(step, time_s);
+        for (k, tick) in self.ports.ticks.iter().enumerate() {
+            if let Err(e) = tick.notify() {
+                tracing::debug!("robot {k}: tick not delivered: {e:?}");
+            }
+        }
+        let _ = self.ports.stepped.notify();
+    }
+
+    fn status(&self, step: u64, time_s: f64) -> SimStatus {
+        let counters = self.world.counters();
+        let responsive: Vec<&AgentState> = self.agents.iter().filter(|a| a.responsive).collect();
+        let min_epoch = responsive.iter().map(|a| a.epoch).min().unwrap_or(0);
+        SimStatus {
+            step,
+            time_s,
+            contacts: counters.contacts,
+            rejected_commands: counters.rejected_commands + self.foreign_commands,
+            clamped_commands: counters.clamped_commands,
+            halted: self.world.robots().iter().filter(|r| r.halted).count() as u32,
+            robots: self.world.len() as u32,
+            step_latency_us: self.last_latency_us,
+            responsive: responsive.len() as u32,
+            paused: self.paused as u32,
+            min_epoch,
+            epoch_lagging: responsive.iter().filter(|a| a.epoch != min_epoch).count() as u32,
+            mode: (self.cfg.mode == Mode::Realtime) as u32,
+        }
+    }
+
+    fn send_snapshot(&mut self, step: u64, time_s: f64) {
+        let status = self.status(step, time_s);
+        match self.ports.snapshot.loan_slice_uninit(self.poses.len()) {
+            Ok(sample) => {
+                let poses = &self.poses;
+                let mut sample = sample.write_from_fn(|i| poses[i]);
+                *sample.user_header_mut() = status;
+                let _ = sample.send();
+            }
+            Err(e) => tracing::warn!("snapshot not sent: {e:?}"),
+        }
+    }
+
+    /// Collects commands until every responsive agent answered the current
+    /// step (returns when that happened) or `until` passes (returns None;
+    /// the silent agents stop being waited for).
+    fn collect(&mut self, until: Instant, stop: &Arc<AtomicBool>) -> Option<Instant> {
+        let step = self.world.step_count();
+        for a in &mut self.agents {
+            a.pending = None;
+        }
+        // Commands may already be in from agents that answered quickly.
+        for k in 0..self.agents.len() {
+            self.drain(k, step);
+        }
+        loop {
+            if self.all_answered() {
+                return Some(Instant::now());
+            }
+            let now = Instant::now();
+            if now >= until || stop.load(Ordering::Relaxed) {
+                break;
+            }
+            let mut woken: Vec<usize> = Vec::new();
+            let _ = self.ports.command_ready.timed_wait(
+                |ev| woken.push(ev.id.as_value()),
+                (until - now).min(Duration::from_millis(20)),
+            );
+            for k in woken {
+                if k < self.agents.len() {
+                    self.drain(k, step);
+                }
+            }
+        }
+        for (k, a) in self.agents.iter_mut().enumerate() {
+            if a.responsive && a.pending.is_none() && !self.paused {
+                tracing::info!("robot {k}: no command for step {step}; not waiting for it");
+                a.responsive = false;
+            }
+        }
+        None
+    }
+
+    fn all_answered(&self) -> bool {
+        let mut any = false;
+        for a in &self.agents {
+            if a.responsive {
+                any = true;
+                if a.pending.is_none() {
+                    return false;
+                }
+            }
+        }
+        any || self.paused
+    }
+
+    /// Reads every command robot `k`'s agent sent; keeps the newest.
+    fn drain(&mut self, k: usize, step: u64) {
+        while let Ok(Some(cmd)) = self.ports.commands[k].receive() {
+            if cmd.robot as usize != k {
+                self.foreign_commands += 1;
+                tracing::warn!("robot {k}: command claims robot {}; rejected", cmd.robot);
+                continue;
+            }
+            let a = &mut self.agents[k];
+            a.last_step = Some(cmd.step);
+            a.epoch = cmd.epoch;
+            let current = cmd.step == step;
+            if current || self.cfg.mode == Mode::Realtime {
+                a.pending = Some((cmd.v, cmd.w));
+                a.responsive = true;
+            }
+        }
+    }
+
+    /// Hands the commands to the physics (which refuses or clamps bad ones)
+    /// and advances one step.
+    fn integrate(&mut self) {
+        for k in 0..self.agents.len() {
+            if let Some((v, w)) = self.agents[k].pending {
+                self.world.set_command(k, v, w);
+            }
+        }
+        self.world.step();
+    }
+}
