@@ -14,7 +14,9 @@ use swarm_msgs::{Assignment, Command, Names, Pose, Proximity};
 pub enum PortsError {
     #[error(transparent)]
     Ipc(#[from] IpcError),
-    #[error("cannot create the {port} port of {service}: {detail}. Is another agent already running with this --id? Each robot takes exactly one agent")]
+    #[error(
+        "cannot create the {port} port of {service}: {detail}. Is another agent already running with this --id? Each robot takes exactly one agent"
+    )]
     Port {
         port: &'static str,
         service: String,

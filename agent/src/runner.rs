@@ -154,9 +154,12 @@ impl Agent {
         let Some(own) = self.own else {
             return Ok(());
         };
-        let (v, w) =
-            self.controller
-                .command(&self.assignment, &own, &self.neighbour_poses, &self.proximity);
+        let (v, w) = self.controller.command(
+            &self.assignment,
+            &own,
+            &self.neighbour_poses,
+            &self.proximity,
+        );
         let cmd = Command {
             step: own.step,
             epoch: self.assignment.epoch,

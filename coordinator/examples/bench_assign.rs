@@ -8,7 +8,8 @@
 //! written to OUT_FILE as N*N little-endian f64, row-major. Only the `solve`
 //! call is timed (validation and tie rule included, matrix construction
 //! excluded), REPS times; prints
-//! `ours n=N reps=REPS median_ms=M min_ms=M cost=C`.
+//! `ours n=N reps=REPS median_ms=M min_ms=M cpu_median_ms=M cost=C` (wall
+//! clock, plus this thread's CPU time for reference).
 
 use std::io::Write;
 use std::process::ExitCode;
@@ -55,19 +56,40 @@ fn run(args: &[String]) -> Result<(), String> {
     write_matrix(out, &c).map_err(|e| format!("writing {out}: {e}"))?;
 
     let mut times = Vec::with_capacity(reps);
+    let mut cpu_times = Vec::with_capacity(reps);
     let mut cost = f64::NAN;
     for _ in 0..reps {
-        let t = Instant::now();
+        let (t, cpu) = (Instant::now(), thread_cpu_ms());
         let s = solve(&c, n, n).map_err(|e| e.to_string())?;
+        cpu_times.push(thread_cpu_ms() - cpu);
         times.push(t.elapsed().as_secs_f64() * 1e3);
         cost = s.cost;
     }
     times.sort_by(f64::total_cmp);
+    cpu_times.sort_by(f64::total_cmp);
     println!(
-        "ours n={n} reps={reps} median_ms={:.4} min_ms={:.4} cost={cost:.17e}",
-        times[reps / 2], times[0]
+        "ours n={n} reps={reps} median_ms={:.4} min_ms={:.4} cpu_median_ms={:.4} cost={cost:.17e}",
+        times[reps / 2],
+        times[0],
+        cpu_times[reps / 2]
     );
     Ok(())
+}
+
+/// CPU time of this thread in ms: less disturbed than wall time when other
+/// processes share the cores (reported alongside, not used for the ratio).
+fn thread_cpu_ms() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; the clock id is a
+    // constant supported on Linux.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    if rc != 0 {
+        return f64::NAN;
+    }
+    ts.tv_sec as f64 * 1e3 + ts.tv_nsec as f64 * 1e-6
 }
 
 fn write_matrix(path: &str, c: &[f64]) -> std::io::Result<()> {

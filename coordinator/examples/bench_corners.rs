@@ -68,7 +68,11 @@ fn main() -> anyhow::Result<()> {
         let t1 = Instant::now();
         let corners = good_features_to_track(&log, &params)?;
         let t2 = Instant::now();
-        Ok((corners, (t1 - t0).as_secs_f64() * 1e3, (t2 - t1).as_secs_f64() * 1e3))
+        Ok((
+            corners,
+            (t1 - t0).as_secs_f64() * 1e3,
+            (t2 - t1).as_secs_f64() * 1e3,
+        ))
     };
     for _ in 0..args.warmup {
         run()?;
@@ -94,6 +98,7 @@ fn main() -> anyhow::Result<()> {
         "block_size": args.block_size,
         "max_corners": args.max_corners,
         "runs": args.runs,
+        "min_ms": total_ms.iter().copied().fold(f64::INFINITY, f64::min),
         "median_ms": median(total_ms),
         "log_median_ms": median(log_ms),
         "corners_median_ms": median(corner_ms),

@@ -115,16 +115,32 @@ impl Pen {
 fn letter_a(pen: &mut Pen) {
     // Bowl: an open loop on the left, then the stem down the right side
     // with a small tail, as a lowercase "a" written in two strokes.
-    pen.arc((560.0, 470.0), 190.0, 210.0, -0.35 * PI, 1.65 * PI);
-    pen.stroke(&[(770.0, 180.0), (760.0, 400.0), (765.0, 640.0), (810.0, 690.0)]);
+    pen.arc((550.0, 430.0), 215.0, 225.0, -0.3 * PI, 1.7 * PI);
+    pen.stroke(&[
+        (775.0, 200.0),
+        (772.0, 430.0),
+        (777.0, 650.0),
+        (830.0, 715.0),
+    ]);
 }
 
 fn square(pen: &mut Pen) {
-    pen.stroke(&[(340.0, 120.0), (940.0, 120.0), (940.0, 680.0), (340.0, 680.0), (340.0, 120.0)]);
+    pen.stroke(&[
+        (340.0, 120.0),
+        (940.0, 120.0),
+        (940.0, 680.0),
+        (340.0, 680.0),
+        (340.0, 120.0),
+    ]);
 }
 
 fn triangle(pen: &mut Pen) {
-    pen.stroke(&[(640.0, 90.0), (1030.0, 700.0), (250.0, 700.0), (640.0, 90.0)]);
+    pen.stroke(&[
+        (640.0, 90.0),
+        (1030.0, 700.0),
+        (250.0, 700.0),
+        (640.0, 90.0),
+    ]);
 }
 
 fn star(pen: &mut Pen) {
@@ -143,7 +159,8 @@ fn heart(pen: &mut Pen) {
         .map(|i| {
             let t = TAU * i as f64 / 160.0;
             let x = 16.0 * t.sin().powi(3);
-            let y = 13.0 * t.cos() - 5.0 * (2.0 * t).cos() - 2.0 * (3.0 * t).cos() - (4.0 * t).cos();
+            let y =
+                13.0 * t.cos() - 5.0 * (2.0 * t).cos() - 2.0 * (3.0 * t).cos() - (4.0 * t).cos();
             (640.0 + 20.0 * x, 380.0 - 20.0 * y)
         })
         .collect();
@@ -156,14 +173,29 @@ fn arrow(pen: &mut Pen) {
 }
 
 fn house(pen: &mut Pen) {
-    pen.stroke(&[(330.0, 360.0), (330.0, 720.0), (950.0, 720.0), (950.0, 360.0)]);
+    pen.stroke(&[
+        (330.0, 360.0),
+        (330.0, 720.0),
+        (950.0, 720.0),
+        (950.0, 360.0),
+    ]);
     pen.stroke(&[(260.0, 400.0), (640.0, 80.0), (1020.0, 400.0)]);
-    pen.stroke(&[(560.0, 720.0), (560.0, 520.0), (720.0, 520.0), (720.0, 720.0)]);
+    pen.stroke(&[
+        (560.0, 720.0),
+        (560.0, 520.0),
+        (720.0, 520.0),
+        (720.0, 720.0),
+    ]);
 }
 
 fn zigzag(pen: &mut Pen) {
     let pts: Vec<P> = (0..=6)
-        .map(|i| (180.0 + i as f64 * 155.0, if i % 2 == 0 { 620.0 } else { 180.0 }))
+        .map(|i| {
+            (
+                180.0 + i as f64 * 155.0,
+                if i % 2 == 0 { 620.0 } else { 180.0 },
+            )
+        })
         .collect();
     pen.stroke(&pts);
 }
@@ -180,13 +212,16 @@ fn grid_dense(pen: &mut Pen) {
     }
 }
 
+/// Draws one sketch with the given pen.
+type Draw = fn(&mut Pen);
+
 fn main() -> anyhow::Result<()> {
     let out: PathBuf = std::env::args_os()
         .nth(1)
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/sketches"));
     std::fs::create_dir_all(&out)?;
-    let sketches: [(&str, fn(&mut Pen)); 9] = [
+    let sketches: [(&str, Draw); 9] = [
         ("letter_a", letter_a),
         ("square", square),
         ("triangle", triangle),
@@ -203,7 +238,9 @@ fn main() -> anyhow::Result<()> {
         workspace: Workspace::new(12.0, 8.0, 0.2)?,
         ..TargetParams::default()
     };
-    println!("| sketch | targets (default: 3.2 x 2.0 m, d_min 0.35, N 20) | targets (N unlimited) | targets (12 x 8 m, d_min 0.3, N 2000) |");
+    println!(
+        "| sketch | targets (default: 3.2 x 2.0 m, d_min 0.35, N 20) | targets (N unlimited) | targets (12 x 8 m, d_min 0.3, N 2000) |"
+    );
     println!("|---|---|---|---|");
     for (seed, (name, draw)) in sketches.iter().enumerate() {
         let mut pen = Pen::new(seed as u64 + 1);

@@ -2,6 +2,7 @@
 //! launches and supervises the swarm ([`runtime`]), and serves the sketch
 //! page.
 
+pub mod cli;
 pub mod figure;
 pub mod plan;
 pub mod runtime;

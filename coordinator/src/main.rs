@@ -2,7 +2,7 @@
 //! sketch page. This file only wires the subcommands together.
 
 use clap::Parser;
-use coordinator::cli::{Cli, Command, plan_cmd, run_cmd};
+use coordinator::cli::{Cli, Command, inspect_cmd, plan_cmd, run_cmd};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -17,6 +17,7 @@ fn main() -> ExitCode {
         Command::Plan(args) => plan_cmd::run(args).map(|()| true),
         Command::Run(args) => run_cmd::run_sketch(&args.sketch, &args.run, None),
         Command::Demo(args) => run_cmd::demo(args),
+        Command::Inspect(args) => inspect_cmd::run(args).map(|()| true),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

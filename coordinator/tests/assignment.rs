@@ -124,7 +124,9 @@ fn grid_point() -> impl Strategy<Value = Vec2> + Clone {
 }
 
 /// (targets, robots) with 1 <= n <= 6 and n <= N <= 8.
-fn instance(p: impl Strategy<Value = Vec2> + Clone) -> impl Strategy<Value = (Vec<Vec2>, Vec<Vec2>)> {
+fn instance(
+    p: impl Strategy<Value = Vec2> + Clone,
+) -> impl Strategy<Value = (Vec<Vec2>, Vec<Vec2>)> {
     (1usize..=6)
         .prop_flat_map(move |n| (Just(n), n..=8usize))
         .prop_flat_map(move |(n, big_n)| {
@@ -145,8 +147,27 @@ fn matrix() -> impl Strategy<Value = (Vec<f64>, usize, usize)> {
         })
 }
 
+/// Medium matrices (up to 40 x 60) with heavy ties: here the
+/// shortest-path phase and its price updates do most of the work.
+fn medium_matrix() -> impl Strategy<Value = (Vec<f64>, usize, usize)> {
+    (1usize..=40)
+        .prop_flat_map(|n| (Just(n), n..=60usize))
+        .prop_flat_map(|(n, m)| {
+            let entry = prop_oneof![(0i32..6).prop_map(f64::from), 0.0..1.0f64];
+            (prop::collection::vec(entry, n * m), Just(n), Just(m))
+        })
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
+
+    #[test]
+    fn medium_matrix_matches_hungarian((c, rows, cols) in medium_matrix()) {
+        let s = solve(&c, rows, cols).unwrap();
+        assert_injective(&s.col_for_row, cols);
+        let h = hungarian(&c, rows, cols);
+        prop_assert!(close(s.cost, h), "{}x{}: got {} optimum {}", rows, cols, s.cost, h);
+    }
 
     #[test]
     fn geometric_assignment_is_optimal((targets, robots) in instance(point())) {
@@ -223,7 +244,11 @@ fn all_equal_costs_give_identity() {
     for (rows, cols) in [(1, 1), (5, 5), (3, 7), (40, 40), (40, 65)] {
         let c = vec![2.5; rows * cols];
         let s = solve(&c, rows, cols).unwrap();
-        assert_eq!(s.col_for_row, (0..rows).collect::<Vec<_>>(), "{rows}x{cols}");
+        assert_eq!(
+            s.col_for_row,
+            (0..rows).collect::<Vec<_>>(),
+            "{rows}x{cols}"
+        );
         assert_eq!(s.cost, 2.5 * rows as f64);
     }
 }
@@ -244,18 +269,32 @@ fn all_robots_on_one_point() {
 
 #[test]
 fn single_robot_single_target() {
-    let a = assign(&[Vec2::new(1.0, 2.0)], &[Vec2::new(4.0, 6.0)], AssignmentCost::Euclidean).unwrap();
+    let a = assign(
+        &[Vec2::new(1.0, 2.0)],
+        &[Vec2::new(4.0, 6.0)],
+        AssignmentCost::Euclidean,
+    )
+    .unwrap();
     assert_eq!(a.robot_for_target, vec![0]);
     assert!(a.parked.is_empty());
     assert!(close(a.cost, 5.0));
-    let s = assign(&[Vec2::new(1.0, 2.0)], &[Vec2::new(4.0, 6.0)], AssignmentCost::Squared).unwrap();
+    let s = assign(
+        &[Vec2::new(1.0, 2.0)],
+        &[Vec2::new(4.0, 6.0)],
+        AssignmentCost::Squared,
+    )
+    .unwrap();
     assert!(close(s.cost, 25.0));
     assert!(close(s.total_distance, 5.0));
 }
 
 #[test]
 fn one_target_takes_the_nearest_robot() {
-    let robots = [Vec2::new(3.0, 0.0), Vec2::new(0.5, 0.5), Vec2::new(-2.0, 0.0)];
+    let robots = [
+        Vec2::new(3.0, 0.0),
+        Vec2::new(0.5, 0.5),
+        Vec2::new(-2.0, 0.0),
+    ];
     let a = assign(&[Vec2::new(0.0, 0.0)], &robots, AssignmentCost::Squared).unwrap();
     assert_eq!(a.robot_for_target, vec![1]);
     assert_eq!(a.parked, vec![0, 2]);
@@ -288,7 +327,10 @@ fn square_300_matches_hungarian() {
     assert!(close(s.cost, hungarian(&c, 300, 300)));
     // Uniform random costs, no geometry.
     let u: Vec<f64> = (0..300 * 300).map(|_| rng.random_range(0.0..1.0)).collect();
-    assert!(close(solve(&u, 300, 300).unwrap().cost, hungarian(&u, 300, 300)));
+    assert!(close(
+        solve(&u, 300, 300).unwrap().cost,
+        hungarian(&u, 300, 300)
+    ));
 }
 
 /// n = 2000 smoke test: injective, cost consistent, and no pair of targets
@@ -323,13 +365,23 @@ fn rejects_non_finite_costs() {
     let mut c = vec![1.0; 12];
     c[6] = f64::NAN;
     match solve(&c, 3, 4) {
-        Err(AssignError::NonFiniteCost { row: 1, col: 2, value }) => assert!(value.is_nan()),
+        Err(AssignError::NonFiniteCost {
+            row: 1,
+            col: 2,
+            value,
+        }) => assert!(value.is_nan()),
         other => panic!("expected NonFiniteCost at (1, 2), got {other:?}"),
     }
     c[6] = f64::NEG_INFINITY;
-    assert!(matches!(solve(&c, 3, 4), Err(AssignError::NonFiniteCost { row: 1, col: 2, .. })));
+    assert!(matches!(
+        solve(&c, 3, 4),
+        Err(AssignError::NonFiniteCost { row: 1, col: 2, .. })
+    ));
     c[6] = 1e299;
-    assert!(matches!(solve(&c, 3, 4), Err(AssignError::CostTooLarge { row: 1, col: 2, .. })));
+    assert!(matches!(
+        solve(&c, 3, 4),
+        Err(AssignError::CostTooLarge { row: 1, col: 2, .. })
+    ));
 }
 
 #[test]
@@ -354,14 +406,39 @@ fn rejects_non_finite_positions() {
 fn rejects_bad_shapes() {
     let p = [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0)];
     let err = assign(&p, &p[..1], AssignmentCost::Squared).unwrap_err();
-    assert_eq!(err, AssignError::TooFewRobots { targets: 2, robots: 1 });
-    assert!(err.to_string().contains("1 robots but 2 targets: need at least as many robots as targets"));
-    assert_eq!(assign(&p, &[], AssignmentCost::Squared), Err(AssignError::NoRobots));
-    assert_eq!(assign(&[], &p, AssignmentCost::Squared), Err(AssignError::NoTargets));
-    assert_eq!(solve(&[1.0; 6], 3, 2), Err(AssignError::TooFewRobots { targets: 3, robots: 2 }));
+    assert_eq!(
+        err,
+        AssignError::TooFewRobots {
+            targets: 2,
+            robots: 1
+        }
+    );
+    assert!(
+        err.to_string()
+            .contains("1 robots but 2 targets: need at least as many robots as targets")
+    );
+    assert_eq!(
+        assign(&p, &[], AssignmentCost::Squared),
+        Err(AssignError::NoRobots)
+    );
+    assert_eq!(
+        assign(&[], &p, AssignmentCost::Squared),
+        Err(AssignError::NoTargets)
+    );
+    assert_eq!(
+        solve(&[1.0; 6], 3, 2),
+        Err(AssignError::TooFewRobots {
+            targets: 3,
+            robots: 2
+        })
+    );
     assert_eq!(
         solve(&[1.0; 5], 2, 3),
-        Err(AssignError::ShapeMismatch { len: 5, rows: 2, cols: 3 })
+        Err(AssignError::ShapeMismatch {
+            len: 5,
+            rows: 2,
+            cols: 3
+        })
     );
     assert_eq!(solve(&[], 0, 3), Err(AssignError::NoTargets));
 }

@@ -4,13 +4,16 @@
 use coordinator::plan::Vec2;
 use coordinator::plan::align::{align, triangle_orientation_flips};
 use coordinator::plan::graph::{
-    COLLINEAR_TOLERANCE_M, Edge, GraphError, max_line_deviation, GraphKind, GraphParams, build, build_with_report};
+    COLLINEAR_TOLERANCE_M, Edge, GraphError, GraphKind, GraphParams, build, build_with_report,
+    max_line_deviation,
+};
 use coordinator::plan::rigidity::{
     dense_rigidity_rank, is_infinitesimally_rigid, rigidity_rank, sparse_rigidity_rank,
 };
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::f64::consts::PI;
 
 /// `n` points at least `spacing` apart in a square of area `3 n spacing^2`.
 fn spaced_points(n: usize, spacing: f64, seed: u64) -> Vec<Vec2> {
@@ -28,7 +31,10 @@ fn spaced_points(n: usize, spacing: f64, seed: u64) -> Vec<Vec2> {
 
 fn rigid_motion(points: &[Vec2], theta: f64, tau: Vec2) -> Vec<Vec2> {
     let (s, c) = theta.sin_cos();
-    points.iter().map(|p| Vec2::new(c * p.x - s * p.y, s * p.x + c * p.y) + tau).collect()
+    points
+        .iter()
+        .map(|p| Vec2::new(c * p.x - s * p.y, s * p.x + c * p.y) + tau)
+        .collect()
 }
 
 fn pairs(edges: &[Edge]) -> Vec<(usize, usize)> {
@@ -47,7 +53,12 @@ fn min_spacing(points: &[Vec2]) -> f64 {
 
 #[test]
 fn square_gives_five_delaunay_edges_and_is_rigid() {
-    let square = [Vec2::new(0.0, 0.0), Vec2::new(0.5, 0.0), Vec2::new(0.5, 0.5), Vec2::new(0.0, 0.5)];
+    let square = [
+        Vec2::new(0.0, 0.0),
+        Vec2::new(0.5, 0.0),
+        Vec2::new(0.5, 0.5),
+        Vec2::new(0.0, 0.5),
+    ];
     let g = build(&square, &GraphParams::with_kind(GraphKind::Delaunay)).unwrap();
     assert_eq!(g.edges.len(), 5);
     assert!(is_infinitesimally_rigid(&square, &g.edges));
@@ -56,7 +67,11 @@ fn square_gives_five_delaunay_edges_and_is_rigid() {
 
 #[test]
 fn triangle_gives_a_rigid_triangle() {
-    let t = [Vec2::new(0.0, 0.0), Vec2::new(0.6, 0.1), Vec2::new(0.2, 0.5)];
+    let t = [
+        Vec2::new(0.0, 0.0),
+        Vec2::new(0.6, 0.1),
+        Vec2::new(0.2, 0.5),
+    ];
     for kind in GraphKind::ALL {
         let g = build(&t, &GraphParams::with_kind(kind)).unwrap();
         assert_eq!(pairs(&g.edges), vec![(0, 1), (0, 2), (1, 2)]);
@@ -78,15 +93,26 @@ fn one_and_two_targets() {
 
 #[test]
 fn a_straight_line_is_refused_with_what_to_draw() {
-    let line: Vec<Vec2> = (0..7).map(|k| Vec2::new(0.4 * k as f64, 0.3 * k as f64)).collect();
+    let line: Vec<Vec2> = (0..7)
+        .map(|k| Vec2::new(0.4 * k as f64, 0.3 * k as f64))
+        .collect();
     let err = build(&line, &GraphParams::default()).unwrap_err();
     assert!(matches!(err, GraphError::Collinear { .. }));
     assert!(
-        err.to_string().contains("This sketch is a straight line: add a bend so the robots can hold its shape"),
+        err.to_string().contains(
+            "This sketch is a straight line: add a bend so the robots can hold its shape"
+        ),
         "{err}"
     );
-    let three = [Vec2::new(0.0, 0.0), Vec2::new(0.5, 0.0), Vec2::new(1.0, 0.0)];
-    assert!(matches!(build(&three, &GraphParams::default()), Err(GraphError::Collinear { .. })));
+    let three = [
+        Vec2::new(0.0, 0.0),
+        Vec2::new(0.5, 0.0),
+        Vec2::new(1.0, 0.0),
+    ];
+    assert!(matches!(
+        build(&three, &GraphParams::default()),
+        Err(GraphError::Collinear { .. })
+    ));
 }
 
 #[test]
@@ -95,7 +121,8 @@ fn bounded_degree_on_100_and_500_targets_is_rigid_with_degree_at_most_8() {
         for seed in seeds {
             let p = spaced_points(n, 0.35, seed);
             assert!(min_spacing(&p) >= 0.35);
-            let (g, report) = build_with_report(&p, &GraphParams::with_kind(GraphKind::BoundedDegree)).unwrap();
+            let (g, report) =
+                build_with_report(&p, &GraphParams::with_kind(GraphKind::BoundedDegree)).unwrap();
             assert!(g.max_degree() <= 8, "n {n}: max degree {}", g.max_degree());
             assert_eq!(report.degree_cap_exceeded_edges, 0);
             assert_eq!(rigidity_rank(&p, &g.edges), 2 * n - 3);
@@ -108,11 +135,22 @@ fn bounded_degree_on_100_and_500_targets_is_rigid_with_degree_at_most_8() {
 
 #[test]
 fn reference_counterexample_is_reflected() {
-    let targets = [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(0.5, -0.1)];
-    let realized = [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(0.5, 0.1)];
+    let targets = [
+        Vec2::new(0.0, 0.0),
+        Vec2::new(1.0, 0.0),
+        Vec2::new(0.5, -0.1),
+    ];
+    let realized = [
+        Vec2::new(0.0, 0.0),
+        Vec2::new(1.0, 0.0),
+        Vec2::new(0.5, 0.1),
+    ];
     let a = align(&targets, &realized).unwrap();
     assert!(a.reflected);
-    assert_eq!(triangle_orientation_flips(&targets, &realized, &[[0, 1, 2]]), Ok((1, 1)));
+    assert_eq!(
+        triangle_orientation_flips(&targets, &realized, &[[0, 1, 2]]),
+        Ok((1, 1))
+    );
 }
 
 proptest! {
@@ -124,11 +162,13 @@ proptest! {
     fn graphs_and_rank_are_invariant_under_rigid_motion(
         seed in any::<u64>(),
         n in 4usize..40,
-        theta in -3.14f64..3.14,
+        theta in -PI..PI,
         tx in -5.0f64..5.0,
         ty in -5.0f64..5.0,
     ) {
         let p = spaced_points(n, 0.35, seed);
+        // A few random sets of 4-5 points are nearly straight: refused, tested elsewhere.
+        prop_assume!(max_line_deviation(&p) >= COLLINEAR_TOLERANCE_M);
         let moved = rigid_motion(&p, theta, Vec2::new(tx, ty));
         for kind in [GraphKind::Delaunay, GraphKind::DelaunayKnn, GraphKind::BoundedDegree] {
             let params = GraphParams::with_kind(kind);
@@ -140,11 +180,18 @@ proptest! {
         }
     }
 
-    /// The fast path and the SVD agree, rigid or not.
+    /// The fast path and the SVD agree, rigid or not (nearly straight sets,
+    /// which the builder refuses, are checked with all pairs).
     #[test]
     fn sparse_rank_matches_svd(seed in any::<u64>(), n in 3usize..60, drop in 0usize..20) {
         let p = spaced_points(n, 0.35, seed);
-        let mut e = build(&p, &GraphParams::with_kind(GraphKind::Delaunay)).unwrap().edges;
+        let mut e = match build(&p, &GraphParams::with_kind(GraphKind::Delaunay)) {
+            Ok(g) => g.edges,
+            Err(GraphError::Collinear { .. }) => {
+                (0..n).flat_map(|i| (i + 1..n).map(move |j| (i, j))).map(|(i, j)| Edge::between(&p, i, j)).collect()
+            }
+            Err(other) => return Err(TestCaseError::fail(other.to_string())),
+        };
         let drop = drop.min(e.len());
         e.drain(..drop);
         prop_assert_eq!(sparse_rigidity_rank(&p, &e), dense_rigidity_rank(&p, &e));
@@ -156,14 +203,15 @@ proptest! {
     fn alignment_recovers_rotation_and_translation(
         seed in any::<u64>(),
         n in 3usize..30,
-        theta in -3.1f64..3.1,
+        theta in -PI..PI,
         tx in -2.0f64..2.0,
         ty in -2.0f64..2.0,
     ) {
         let q = spaced_points(n, 0.35, seed);
         let tau = Vec2::new(tx, ty);
         let a = align(&q, &rigid_motion(&q, theta, tau)).unwrap();
-        prop_assert!((a.theta_rad - theta).abs() < 1e-9);
+        let wrapped = (a.theta_rad - theta + PI).rem_euclid(2.0 * PI) - PI;
+        prop_assert!(wrapped.abs() < 1e-9, "theta {} vs {}", a.theta_rad, theta);
         prop_assert!((a.tau - tau).norm() < 1e-9);
         prop_assert!(a.rms_residual < 1e-9 && a.max_residual < 1e-9);
         prop_assert!(!a.reflected);
@@ -177,7 +225,7 @@ proptest! {
     fn mirrored_realization_is_reflected(
         seed in any::<u64>(),
         n in 3usize..30,
-        axis in 0.0f64..3.14,
+        axis in 0.0..PI,
         theta in -3.1f64..3.1,
     ) {
         let q = spaced_points(n, 0.35, seed);
@@ -201,7 +249,11 @@ fn measure_bounded_degree_and_rank_paths() {
     use std::time::Instant;
     for n in [20usize, 100, 500, 2000] {
         let p = spaced_points(n, 0.35, 42);
-        for kind in [GraphKind::Delaunay, GraphKind::DelaunayKnn, GraphKind::BoundedDegree] {
+        for kind in [
+            GraphKind::Delaunay,
+            GraphKind::DelaunayKnn,
+            GraphKind::BoundedDegree,
+        ] {
             let t = Instant::now();
             let (g, r) = build_with_report(&p, &GraphParams::with_kind(kind)).unwrap();
             let build_s = t.elapsed().as_secs_f64();

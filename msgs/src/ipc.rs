@@ -26,9 +26,13 @@ pub type Event = event::PortFactory<Svc>;
 /// user can do about it.
 #[derive(Debug, thiserror::Error)]
 pub enum IpcError {
-    #[error("cannot create the iceoryx2 node {name:?}: {detail}. Check that /dev/shm is writable and not full (df -h /dev/shm)")]
+    #[error(
+        "cannot create the iceoryx2 node {name:?}: {detail}. Check that /dev/shm is writable and not full (df -h /dev/shm)"
+    )]
     Node { name: String, detail: String },
-    #[error("cannot open the iceoryx2 service {service:?}: {detail}. If another swarm with the same --swarm name is running, pick another name")]
+    #[error(
+        "cannot open the iceoryx2 service {service:?}: {detail}. If another swarm with the same --swarm name is running, pick another name"
+    )]
     Service { service: String, detail: String },
     #[error("{0:?} is not a valid iceoryx2 name")]
     Name(String),
@@ -154,6 +158,10 @@ pub fn assignment(
         .map_err(|e| service_error(&name)(format!("{e:?}")))
 }
 
+/// Snapshots a slow coordinator may fall behind before it loses one (it
+/// evaluates every step, so that lockstep runs are reproducible).
+pub const SNAPSHOT_BUFFER: usize = 256;
+
 /// The whole swarm once per step (sim -> coordinator).
 pub fn snapshot(node: &Node<Svc>, names: &Names) -> Result<SnapshotService, IpcError> {
     let name = names.snapshot();
@@ -164,7 +172,7 @@ pub fn snapshot(node: &Node<Svc>, names: &Names) -> Result<SnapshotService, IpcE
         .max_subscribers(8)
         .max_nodes(16)
         .history_size(1)
-        .subscriber_max_buffer_size(4)
+        .subscriber_max_buffer_size(SNAPSHOT_BUFFER)
         .enable_safe_overflow(true)
         .open_or_create()
         .map_err(|e| service_error(&name)(format!("{e:?}")))

@@ -18,8 +18,8 @@ use std::time::Instant;
 
 fn main() -> anyhow::Result<()> {
     println!(
-        "{:>5} {:>11} {:>9} {:>12} {:>12} {:>9} {:>8}",
-        "N", "arena m", "steps", "step us", "prox_all us", "contacts", "blocked"
+        "{:>5} {:>11} {:>7} {:>9} {:>9} {:>9} {:>9} {:>9} {:>8}",
+        "N", "arena m", "steps", "step us", "best", "prox us", "best", "contacts", "blocked"
     );
     for (n, w, h, steps) in [
         (20, 3.2, 2.0, 5000),
@@ -38,11 +38,13 @@ fn bench(n: usize, width: f64, height: f64, steps: usize) -> anyhow::Result<()> 
     let poses = random_poses(n, &arena, 0.2, 42)?;
     let mut world = World::new(arena, RobotParams::default(), &poses)?;
     let mut rng = ChaCha8Rng::seed_from_u64(7);
-    let mut goals: Vec<(f64, f64)> = (0..n)
-        .map(|_| random_goal(&mut rng, &arena))
-        .collect();
+    let mut goals: Vec<(f64, f64)> = (0..n).map(|_| random_goal(&mut rng, &arena)).collect();
     let mut proximity = Vec::new();
     let (mut step_s, mut prox_s) = (0.0, 0.0);
+    // Best 100-step chunk: the machine is shared, so the mean carries the
+    // other processes' load; the best chunk is closer to the code's cost.
+    let (mut chunk_step, mut chunk_prox) = (0.0, 0.0);
+    let (mut best_step, mut best_prox) = (f64::INFINITY, f64::INFINITY);
     for k in 0..steps + 50 {
         for (i, goal) in goals.iter_mut().enumerate() {
             let r = world.robots()[i];
@@ -59,18 +61,28 @@ fn bench(n: usize, width: f64, height: f64, steps: usize) -> anyhow::Result<()> 
         world.proximity_all(DEFAULT_SENSING_RADIUS, &mut proximity)?;
         let t2 = Instant::now();
         if k >= 50 {
-            step_s += (t1 - t0).as_secs_f64();
-            prox_s += (t2 - t1).as_secs_f64();
+            let (a, b) = ((t1 - t0).as_secs_f64(), (t2 - t1).as_secs_f64());
+            step_s += a;
+            prox_s += b;
+            chunk_step += a;
+            chunk_prox += b;
+            if (k - 50) % 100 == 99 {
+                best_step = best_step.min(chunk_step / 100.0);
+                best_prox = best_prox.min(chunk_prox / 100.0);
+                (chunk_step, chunk_prox) = (0.0, 0.0);
+            }
         }
     }
     let c = world.counters();
     println!(
-        "{:>5} {:>11} {:>9} {:>12.1} {:>12.1} {:>9} {:>8}",
+        "{:>5} {:>11} {:>7} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>9} {:>8}",
         n,
         format!("{width}x{height}"),
         steps,
         step_s / steps as f64 * 1e6,
+        best_step * 1e6,
         prox_s / steps as f64 * 1e6,
+        best_prox * 1e6,
         c.contacts,
         c.blocked_moves
     );

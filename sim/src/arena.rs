@@ -277,10 +277,7 @@ mod tests {
         assert!((p.max_wheel_speed - 12.5).abs() < 1e-12);
         assert!((p.max_angular_speed - 3.6364).abs() < 1e-4);
         p.validate().unwrap();
-        let bad = RobotParams {
-            dt: f64::NAN,
-            ..p
-        };
+        let bad = RobotParams { dt: f64::NAN, ..p };
         assert!(matches!(
             bad.validate(),
             Err(ParamsError::NotPositive { name: "dt", .. })

@@ -72,8 +72,15 @@ pub enum InitialError {
 pub enum PoseError {
     #[error("robot diameter {diameter} m must be a finite number above zero")]
     BadDiameter { diameter: f64 },
-    #[error("robot {robot} has a non-finite pose ({x}, {y}, {theta}): every coordinate must be a number")]
-    NonFinite { robot: usize, x: f64, y: f64, theta: f64 },
+    #[error(
+        "robot {robot} has a non-finite pose ({x}, {y}, {theta}): every coordinate must be a number"
+    )]
+    NonFinite {
+        robot: usize,
+        x: f64,
+        y: f64,
+        theta: f64,
+    },
     #[error(
         "robot {robot} at ({x:.3}, {y:.3}) is outside the arena: centres must lie in [{x_lo:.3}, {x_hi:.3}] x [{y_lo:.3}, {y_hi:.3}] m (the arena minus the robot radius); move it or use a larger --arena"
     )]
@@ -123,7 +130,10 @@ pub fn random_poses(
     if !(spacing.is_finite() && spacing >= MIN_SPACING) {
         return Err(InitialError::BadSpacing { spacing });
     }
-    let (x0, y0) = (arena.x_min + PLACEMENT_MARGIN_X, arena.y_min + PLACEMENT_MARGIN_Y);
+    let (x0, y0) = (
+        arena.x_min + PLACEMENT_MARGIN_X,
+        arena.y_min + PLACEMENT_MARGIN_Y,
+    );
     let (w, h) = (
         arena.width() - 2.0 * PLACEMENT_MARGIN_X,
         arena.height() - 2.0 * PLACEMENT_MARGIN_Y,
@@ -252,10 +262,7 @@ pub fn read_poses_csv(text: &str) -> Result<Vec<[f64; 3]>, InitialError> {
             });
         }
         let mut pose = [0.0; 3];
-        for (slot, (text, column)) in pose
-            .iter_mut()
-            .zip(fields.iter().zip(["x", "y", "theta"]))
-        {
+        for (slot, (text, column)) in pose.iter_mut().zip(fields.iter().zip(["x", "y", "theta"])) {
             let value: f64 = text.parse().map_err(|_| InitialError::CsvNumber {
                 line,
                 column,
@@ -341,7 +348,8 @@ mod tests {
 
     #[test]
     fn header_comments_and_default_theta() {
-        let poses = read_poses_csv("# layout\nx, y, theta\n\n0.5,0.25\n-1,0.5,1.5 # turned\n").unwrap();
+        let poses =
+            read_poses_csv("# layout\nx, y, theta\n\n0.5,0.25\n-1,0.5,1.5 # turned\n").unwrap();
         assert_eq!(poses, vec![[0.5, 0.25, 0.0], [-1.0, 0.5, 1.5]]);
     }
 

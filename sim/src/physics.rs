@@ -9,17 +9,20 @@
 //! 2. The Robotarium's Euler unicycle update (REFERENCE.md, "Dynamics"):
 //!    `x += dt v cos(th); y += dt v sin(th); th += dt w`, th wrapped to
 //!    (-pi, pi]; then each disc is clamped inside the walls.
-//! 3. Overlap resolution ([`contacts`]): no two centres ever end closer than
-//!    the diameter.
+//! 3. Overlap resolution (module `contacts`: push apart along centre lines,
+//!    undo the step's move as a last resort): no two centres ever end closer
+//!    than the diameter.
 //! 4. Contact counting: a contact event is a pair whose centres come within
 //!    `RobotParams::contact_distance` (the Robotarium's 0.135 m collision
-//!    diameter) at a step when they were not within it the step before.
+//!    diameter) at a step when they were not within it the step before
+//!    (pairs already that close at the start are not counted).
 //!
-//! Neighbour work goes through a uniform grid ([`grid`]) rebuilt each step,
+//! Neighbour work goes through a uniform grid (module `grid`) rebuilt each step,
 //! so a step is O(N). Buffers are reused: after construction a step
-//! allocates nothing (except when more pairs touch at once than ever
-//! before). No hash maps and no threads: the same inputs give bit-identical
-//! results.
+//! allocates nothing (the pair buffers hold 4 N pairs; the densest packing,
+//! hexagonal, has 3 N pairs within 0.135 m). No hash maps and no threads:
+//! the same inputs give bit-identical results on the same build and
+//! platform (sin and cos come from the platform's libm).
 
 mod command;
 mod contacts;
@@ -31,6 +34,7 @@ pub use proximity::{DEFAULT_SENSING_RADIUS, Nearby, ProximityError};
 
 use crate::arena::{Arena, ArenaError, ParamsError, RobotParams};
 use crate::initial::{PoseError, validate_poses};
+use contacts::Contacts;
 use grid::Grid;
 use std::f64::consts::{PI, TAU};
 use swarm_msgs::Pose;
@@ -113,10 +117,8 @@ pub struct World {
     /// Positions before the current step's motion.
     prev: Vec<[f64; 2]>,
     grid: Grid,
-    /// Pairs within the contact distance now (sorted, i < j).
-    touching: Vec<(u32, u32)>,
-    /// The buffer the next step's pairs are written into.
-    touching_next: Vec<(u32, u32)>,
+    /// Touching pairs and the overlap resolution's buffers.
+    contacts: Contacts,
     step: u64,
     counters: Counters,
 }
@@ -164,27 +166,18 @@ impl World {
         // Cells a hair wider than the contact distance so rounding in the
         // cell index never hides a pair at exactly that distance.
         let mut grid = Grid::new(&arena, params.contact_distance * (1.0 + 1e-9), robots.len());
-        let mut touching = Vec::with_capacity(4 * robots.len());
-        // No robot moved: nothing overlaps, so this only lists the pairs
+        let mut contacts = Contacts::new(robots.len());
+        // No robot moved, so nothing overlaps: this only records the pairs
         // touching at the start (not counted as contact events).
         let prev: Vec<[f64; 2]> = robots.iter().map(|r| [r.x, r.y]).collect();
-        contacts::resolve_and_detect(
-            &mut grid,
-            &mut robots,
-            &prev,
-            &arena,
-            &params,
-            &[],
-            &mut touching,
-        );
+        contacts.resolve(&mut grid, &mut robots, &prev, &arena, &params);
         Ok(World {
             arena,
             params,
             timeout: DEFAULT_COMMAND_TIMEOUT_STEPS,
             commands: vec![CommandSlot::default(); robots.len()],
             prev,
-            touching_next: Vec::with_capacity(touching.capacity()),
-            touching,
+            contacts,
             grid,
             robots,
             step: 0,
@@ -256,11 +249,9 @@ impl World {
             halted += stale as u32;
             *prev = [robot.x, robot.y];
             let th = robot.theta;
-            let (x, y) = self.arena.clamp_disc(
-                robot.x + dt * v * th.cos(),
-                robot.y + dt * v * th.sin(),
-                r,
-            );
+            let (x, y) =
+                self.arena
+                    .clamp_disc(robot.x + dt * v * th.cos(), robot.y + dt * v * th.sin(), r);
             *robot = RobotState {
                 x,
                 y,
@@ -270,18 +261,15 @@ impl World {
                 halted: stale,
             };
         }
-        let (new_contacts, undone) = contacts::resolve_and_detect(
+        let (new_contacts, undone) = self.contacts.resolve(
             &mut self.grid,
             &mut self.robots,
             &self.prev,
             &self.arena,
             &self.params,
-            &self.touching,
-            &mut self.touching_next,
         );
         self.counters.contacts += new_contacts;
         self.counters.blocked_moves += undone;
-        std::mem::swap(&mut self.touching, &mut self.touching_next);
         self.counters.halted = halted;
         self.step += 1;
     }
@@ -323,7 +311,7 @@ impl World {
 
     /// Pairs (i < j) currently within the contact distance, sorted.
     pub fn touching_pairs(&self) -> &[(u32, u32)] {
-        &self.touching
+        self.contacts.touching()
     }
 
     /// The arena.

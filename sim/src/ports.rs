@@ -16,7 +16,9 @@ use swarm_msgs::{Command, Names, Pose, Proximity, SimControl, SimStatus};
 pub enum PortsError {
     #[error(transparent)]
     Ipc(#[from] IpcError),
-    #[error("cannot create the {port} port of {service}: {detail}. Is another sim already running for this swarm? Stop it, or pick another --swarm name")]
+    #[error(
+        "cannot create the {port} port of {service}: {detail}. Is another sim already running for this swarm? Stop it, or pick another --swarm name"
+    )]
     Port {
         port: &'static str,
         service: String,

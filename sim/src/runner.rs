@@ -179,7 +179,8 @@ impl Runner {
             .proximity_all(self.cfg.sensing_radius, &mut self.proximity)
         {
             tracing::warn!("proximity not computed: {e}");
-            self.proximity.resize(self.poses.len(), Proximity::default());
+            self.proximity
+                .resize(self.poses.len(), Proximity::default());
         }
         for k in 0..self.poses.len() {
             // A send fails only if the shared memory is gone; the next step

@@ -1,17 +1,15 @@
 //! The physics library's behaviour: motion, limits, timeout, contacts, walls,
-//! proximity, determinism, initial poses and allocation-free stepping.
+//! determinism and allocation-free stepping. Proximity and initial poses
+//! are tested in `proximity.rs` and `initial_poses.rs`.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sim::arena::{Arena, RobotParams};
-use sim::initial::{InitialError, PoseError, random_poses, read_poses_csv, validate_poses};
-use sim::physics::{
-    CommandOutcome, DEFAULT_SENSING_RADIUS, Nearby, RejectReason, World, WorldError,
-};
+use sim::initial::random_poses;
+use sim::physics::{CommandOutcome, RejectReason, World, WorldError};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::f64::consts::PI;
-use swarm_msgs::Proximity;
 
 // ---- allocation counting (per thread, so parallel tests do not interfere)
 
@@ -63,7 +61,11 @@ fn assert_valid(w: &World) {
     let d2 = p.diameter * p.diameter;
     for (i, r) in w.robots().iter().enumerate() {
         assert!(r.x.is_finite() && r.y.is_finite() && r.theta.is_finite());
-        assert!(r.theta > -PI && r.theta <= PI, "theta {} not wrapped", r.theta);
+        assert!(
+            r.theta > -PI && r.theta <= PI,
+            "theta {} not wrapped",
+            r.theta
+        );
         assert!(
             w.arena().contains_disc(r.x, r.y, p.radius()),
             "robot {i} at ({}, {}) left the arena",
@@ -73,7 +75,11 @@ fn assert_valid(w: &World) {
     }
     for i in 0..w.len() {
         for j in i + 1..w.len() {
-            assert!(dist2(w, i, j) >= d2, "robots {i} and {j} overlap at step {}", w.step_count());
+            assert!(
+                dist2(w, i, j) >= d2,
+                "robots {i} and {j} overlap at step {}",
+                w.step_count()
+            );
         }
     }
 }
@@ -116,7 +122,10 @@ fn turning_follows_the_arc_within_euler_error() {
     let (v, om) = (0.1, 0.5);
     let (x, y) = ((v / om) * (om * t).sin(), (v / om) * (1.0 - (om * t).cos()));
     let r = w.robots()[0];
-    assert!((r.x - x).abs() < 2e-3 && (r.y - y).abs() < 2e-3, "{r:?} vs ({x}, {y})");
+    assert!(
+        (r.x - x).abs() < 2e-3 && (r.y - y).abs() < 2e-3,
+        "{r:?} vs ({x}, {y})"
+    );
     assert!((r.theta - om * t).abs() < 1e-12);
 }
 
@@ -159,7 +168,11 @@ fn commands_are_clamped_like_the_robotarium() {
 fn non_finite_commands_are_rejected_counted_and_never_integrated() {
     let mut w = world(&[[0.0, 0.0, 0.0]]);
     assert_eq!(w.set_command(0, 0.1, 0.0), CommandOutcome::Accepted);
-    for (v, om) in [(f64::NAN, 0.0), (0.0, f64::INFINITY), (f64::NEG_INFINITY, f64::NAN)] {
+    for (v, om) in [
+        (f64::NAN, 0.0),
+        (0.0, f64::INFINITY),
+        (f64::NEG_INFINITY, f64::NAN),
+    ] {
         assert!(matches!(
             w.set_command(0, v, om),
             CommandOutcome::Rejected {
@@ -174,7 +187,10 @@ fn non_finite_commands_are_rejected_counted_and_never_integrated() {
     assert!(matches!(
         w.set_command(7, 0.1, 0.0),
         CommandOutcome::Rejected {
-            reason: RejectReason::UnknownRobot { robot: 7, robots: 1 }
+            reason: RejectReason::UnknownRobot {
+                robot: 7,
+                robots: 1
+            }
         }
     ));
     assert_eq!(w.counters().rejected_commands, 4);
@@ -195,14 +211,20 @@ fn a_robot_halts_when_its_commands_stop() {
     w.step();
     let after = w.robots()[0];
     assert!(after.halted && after.v == 0.0 && after.w == 0.0);
-    assert_eq!((after.x, after.y, after.theta), (before.x, before.y, before.theta));
+    assert_eq!(
+        (after.x, after.y, after.theta),
+        (before.x, before.y, before.theta)
+    );
     assert_eq!(w.counters().halted, 1);
     assert_eq!(w.pose(0).unwrap().flags, swarm_msgs::Pose::FLAG_HALTED);
     w.set_command(0, 0.1, 0.0);
     w.step();
     assert!(!w.robots()[0].halted);
     assert_eq!(w.counters().halted, 0);
-    assert!(matches!(w.set_command_timeout_steps(0), Err(WorldError::ZeroTimeout)));
+    assert!(matches!(
+        w.set_command_timeout_steps(0),
+        Err(WorldError::ZeroTimeout)
+    ));
 }
 
 // ---- contacts and walls
@@ -219,7 +241,9 @@ fn head_on_robots_never_overlap_and_each_touch_counts_once() {
         min_d2 = min_d2.min(dist2(&w, 0, 1));
         assert!(dist2(&w, 0, 1) >= d2);
     }
-    assert!(min_d2 < d2 * 1.0001, "they should be pressed together");
+    // Pressed together: within 1 mm of touching.
+    let d = w.params().diameter;
+    assert!(min_d2.sqrt() < d + 1e-3, "they should be pressed together");
     assert_eq!(w.counters().contacts, 1);
     assert_eq!(w.touching_pairs(), &[(0, 1)]);
     // Back off until apart, then meet again: a second contact.
@@ -300,79 +324,6 @@ fn random_swarm_keeps_the_invariants() {
     }
 }
 
-// ---- proximity
-
-#[test]
-fn proximity_is_nearest_first_within_radius_at_most_eight() {
-    // Robot 0 at the origin; robots at distances 0.15, 0.2, ..., 0.6 along a
-    // spiral (ids shuffled so order comes from distance, not id).
-    let mut poses = vec![[0.0, 0.0, 0.0]];
-    let dists = [0.45, 0.15, 0.6, 0.3, 0.2, 0.5, 0.25, 0.35, 0.4, 0.55];
-    for (k, &d) in dists.iter().enumerate() {
-        let a = k as f64 * 2.4;
-        poses.push([d * a.cos(), d * a.sin(), 0.0]);
-    }
-    let w = world(&poses);
-    let mut p = Proximity::default();
-    w.proximity(0, DEFAULT_SENSING_RADIUS, &mut p).unwrap();
-    assert_eq!(p.count, 8);
-    let got: Vec<f64> = p.readings().iter().map(|r| r.dx.hypot(r.dy)).collect();
-    let want = [0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5];
-    for (g, e) in got.iter().zip(want) {
-        assert!((g - e).abs() < 1e-12, "{got:?}");
-    }
-    // dx, dy = other minus self.
-    let first = p.readings()[0];
-    assert!((first.dx - poses[2][0]).abs() < 1e-15 && (first.dy - poses[2][1]).abs() < 1e-15);
-    // A smaller radius keeps fewer; the limit comes from the buffer.
-    let mut near = [Nearby::default(); 3];
-    assert_eq!(w.nearest(0, 0.22, &mut near).unwrap(), 2);
-    assert_eq!((near[0].robot, near[1].robot), (2, 5));
-    assert!(w.nearest(0, f64::NAN, &mut near).is_err());
-    assert!(w.nearest(99, 0.5, &mut near).is_err());
-    let mut all = Vec::new();
-    w.proximity_all(0.5, &mut all).unwrap();
-    assert_eq!(all.len(), w.len());
-    assert_eq!(all[0], p);
-}
-
-fn brute_force(w: &World, robot: usize, radius: f64, max: usize) -> Vec<(f64, u32)> {
-    let me = w.robots()[robot];
-    let mut v: Vec<(f64, u32)> = w
-        .robots()
-        .iter()
-        .enumerate()
-        .filter(|&(j, _)| j != robot)
-        .map(|(j, r)| ((r.x - me.x).powi(2) + (r.y - me.y).powi(2), j as u32))
-        .filter(|&(d2, _)| d2 <= radius * radius)
-        .collect();
-    v.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    v.truncate(max);
-    v
-}
-
-#[test]
-fn grid_proximity_matches_brute_force_on_500_robots() {
-    let arena = Arena::centered(7.0, 5.0).unwrap();
-    let poses = random_poses(500, &arena, 0.2, 21).unwrap();
-    let mut w = World::new(arena, RobotParams::default(), &poses).unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(8);
-    for round in 0..3 {
-        for _ in 0..40 {
-            random_commands(&mut w, &mut rng);
-            w.step();
-        }
-        for (radius, max) in [(0.5, 8), (1.3, 20), (0.12, 8)] {
-            let mut out = vec![Nearby::default(); max];
-            for robot in 0..w.len() {
-                let n = w.nearest(robot, radius, &mut out).unwrap();
-                let got: Vec<(f64, u32)> = out[..n].iter().map(|o| (o.distance_sq, o.robot)).collect();
-                assert_eq!(got, brute_force(&w, robot, radius, max), "round {round} robot {robot}");
-            }
-        }
-    }
-}
-
 // ---- determinism and allocation
 
 #[test]
@@ -389,7 +340,15 @@ fn identical_runs_are_bit_identical() {
         let bits: Vec<[u64; 5]> = w
             .robots()
             .iter()
-            .map(|r| [r.x.to_bits(), r.y.to_bits(), r.theta.to_bits(), r.v.to_bits(), r.w.to_bits()])
+            .map(|r| {
+                [
+                    r.x.to_bits(),
+                    r.y.to_bits(),
+                    r.theta.to_bits(),
+                    r.v.to_bits(),
+                    r.w.to_bits(),
+                ]
+            })
             .collect();
         (bits, w.counters(), w.touching_pairs().to_vec())
     };
@@ -427,102 +386,4 @@ fn stepping_allocates_nothing_after_warm_up() {
         w.proximity_all(0.5, &mut prox).unwrap();
     }
     assert_eq!(allocations() - before, 0, "a step allocated");
-}
-
-// ---- initial poses
-
-#[test]
-fn random_poses_respect_spacing_and_are_reproducible() {
-    let arena = Arena::centered(12.0, 8.0).unwrap();
-    let a = random_poses(500, &arena, 0.2, 7).unwrap();
-    assert_eq!(a, random_poses(500, &arena, 0.2, 7).unwrap());
-    assert_ne!(a, random_poses(500, &arena, 0.2, 8).unwrap());
-    check_layout(&a, &arena, 0.2);
-    // Dense: 100 robots in the Robotarium's 2.5 x 1.5 m box (lattice fallback).
-    let small = Arena::default();
-    let b = random_poses(100, &small, 0.2, 1).unwrap();
-    check_layout(&b, &small, 0.2);
-    assert_eq!(b, random_poses(100, &small, 0.2, 1).unwrap());
-    World::new(small, RobotParams::default(), &b).unwrap();
-    assert!(random_poses(0, &small, 0.2, 1).unwrap().is_empty());
-}
-
-fn check_layout(poses: &[[f64; 3]], arena: &Arena, spacing: f64) {
-    for p in poses {
-        assert!(p[0] >= arena.x_min + 0.35 && p[0] <= arena.x_max - 0.35);
-        assert!(p[1] >= arena.y_min + 0.25 && p[1] <= arena.y_max - 0.25);
-        assert!(p[2] > -PI && p[2] <= PI);
-    }
-    for i in 0..poses.len() {
-        for j in i + 1..poses.len() {
-            let d = (poses[i][0] - poses[j][0]).hypot(poses[i][1] - poses[j][1]);
-            assert!(d >= spacing, "robots {i} and {j} only {d} m apart");
-        }
-    }
-}
-
-#[test]
-fn random_poses_explain_what_does_not_fit() {
-    let arena = Arena::default();
-    let err = random_poses(500, &arena, 0.2, 1).unwrap_err();
-    assert!(matches!(err, InitialError::CannotPlace { n: 500, capacity: 104, .. }), "{err:?}");
-    let msg = err.to_string();
-    assert!(msg.contains("cannot place 500 robots 0.2 m apart in a 2.50 x 1.50 m box"), "{msg}");
-    assert!(msg.contains("--arena"), "{msg}");
-    assert!(matches!(
-        random_poses(5, &arena, 0.1, 1),
-        Err(InitialError::BadSpacing { .. })
-    ));
-    assert!(matches!(
-        random_poses(5, &arena, f64::NAN, 1),
-        Err(InitialError::BadSpacing { .. })
-    ));
-    let tiny = Arena::centered(0.5, 0.5).unwrap();
-    assert!(matches!(random_poses(1, &tiny, 0.2, 1), Err(InitialError::NoRoom { .. })));
-}
-
-#[test]
-fn csv_errors_name_the_line() {
-    let err = read_poses_csv("x,y\n0,0\n1,abc\n").unwrap_err();
-    assert!(matches!(err, InitialError::CsvNumber { line: 3, column: "y", .. }), "{err:?}");
-    assert!(err.to_string().starts_with("line 3:"), "{err}");
-    let err = read_poses_csv("# poses\n0,0\n\n0.5,NaN\n").unwrap_err();
-    assert!(matches!(err, InitialError::CsvNonFinite { line: 4, column: "y", .. }), "{err:?}");
-    let err = read_poses_csv("0,0\n1,2,3,4\n").unwrap_err();
-    assert!(matches!(err, InitialError::CsvColumns { line: 2, found: 4 }), "{err:?}");
-    let err = read_poses_csv("0,0,inf\n").unwrap_err();
-    assert!(matches!(err, InitialError::CsvNonFinite { line: 1, column: "theta", .. }));
-    let err = read_poses_csv("0\n").unwrap_err();
-    assert!(matches!(err, InitialError::CsvColumns { line: 1, found: 1 }), "{err:?}");
-    assert_eq!(read_poses_csv("# nothing\n\n").unwrap_err(), InitialError::EmptyCsv);
-    assert_eq!(read_poses_csv("x,y,theta\n").unwrap_err(), InitialError::EmptyCsv);
-    assert_eq!(
-        read_poses_csv("x,y\r\n0.1, 0.2\r\n-0.3,0.4,1\r\n").unwrap(),
-        vec![[0.1, 0.2, 0.0], [-0.3, 0.4, 1.0]]
-    );
-}
-
-#[test]
-fn world_refuses_bad_starts() {
-    let arena = Arena::default();
-    let p = RobotParams::default();
-    let bad = |poses: &[[f64; 3]]| World::new(arena, p, poses).unwrap_err();
-    assert!(matches!(
-        bad(&[[f64::NAN, 0.0, 0.0]]),
-        WorldError::Pose(PoseError::NonFinite { robot: 0, .. })
-    ));
-    assert!(matches!(
-        bad(&[[0.0, 0.0, 0.0], [0.0, 0.99, 0.0]]),
-        WorldError::Pose(PoseError::Outside { robot: 1, .. })
-    ));
-    assert!(matches!(
-        bad(&[[0.0, 0.0, 0.0], [0.1, 0.0, 0.0]]),
-        WorldError::Pose(PoseError::Overlap { a: 0, b: 1, .. })
-    ));
-    let err = bad(&[[0.0, 0.0, 0.0], [0.1, 0.0, 0.0]]).to_string();
-    assert!(err.contains("robots 0 and 1 overlap"), "{err}");
-    assert!(validate_poses(&[[0.0, 0.0, 0.0], [0.11, 0.0, 0.0]], &arena, p.diameter).is_ok());
-    // Headings are wrapped on entry.
-    let w = World::new(arena, p, &[[0.0, 0.0, 3.0 * PI]]).unwrap();
-    assert!((w.robots()[0].theta - PI).abs() < 1e-12);
 }

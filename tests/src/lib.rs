@@ -44,16 +44,28 @@ pub fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-/// A child killed (SIGKILL) and reaped when dropped.
+/// A child started in its own process group; when dropped (or timed out)
+/// the whole group, the coordinator and every sim and agent it started, is
+/// killed with SIGKILL and reaped, so a failing test leaves nothing running.
 pub struct Guard(pub Option<Child>);
 
 impl Guard {
+    /// Starts `cmd` as the leader of a new process group.
     pub fn spawn(cmd: &mut Command) -> Self {
+        use std::os::unix::process::CommandExt;
         Self(Some(
             cmd.stdin(Stdio::null())
+                .process_group(0)
                 .spawn()
                 .expect("the binary starts"),
         ))
+    }
+
+    fn kill_group(pid: u32) {
+        // SAFETY: kill(2) on the process group this guard created.
+        unsafe {
+            libc::kill(-(pid as libc::pid_t), libc::SIGKILL);
+        }
     }
 
     pub fn pid(&self) -> u32 {
@@ -67,9 +79,11 @@ impl Guard {
         loop {
             match child.try_wait() {
                 Ok(Some(_)) => return child.wait_with_output().expect("output readable"),
-                Ok(None) if start.elapsed() < limit => std::thread::sleep(Duration::from_millis(50)),
+                Ok(None) if start.elapsed() < limit => {
+                    std::thread::sleep(Duration::from_millis(50))
+                }
                 _ => {
-                    let _ = child.kill();
+                    Self::kill_group(child.id());
                     let out = child.wait_with_output().expect("output readable");
                     panic!(
                         "timed out after {limit:?}; stderr:\n{}",
@@ -84,7 +98,7 @@ impl Guard {
 impl Drop for Guard {
     fn drop(&mut self) {
         if let Some(mut c) = self.0.take() {
-            let _ = c.kill();
+            Self::kill_group(c.id());
             let _ = c.wait();
         }
     }

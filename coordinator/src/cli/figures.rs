@@ -40,12 +40,21 @@ pub fn plan(
 }
 
 /// The converged robots over the aligned target shape, with their paths.
-pub fn run(outcome: &RunOutcome, final_poses: &[[f64; 3]], parked: &[[f64; 2]], path: &Path) -> anyhow::Result<()> {
+pub fn run(
+    outcome: &RunOutcome,
+    final_poses: &[[f64; 3]],
+    parked: &[[f64; 2]],
+    path: &Path,
+) -> anyhow::Result<()> {
     let f = &outcome.formation;
     let targets: Vec<Vec2> = f.targets.iter().map(|q| Vec2::new(q[0], q[1])).collect();
     let realized: Vec<Vec2> = final_poses.iter().map(|p| Vec2::new(p[0], p[1])).collect();
     let aligned: Vec<[f64; 2]> = match align(&targets, &realized) {
-        Ok(a) => targets.iter().map(|q| a.apply(*q)).map(|p| [p.x, p.y]).collect(),
+        Ok(a) => targets
+            .iter()
+            .map(|q| a.apply(*q))
+            .map(|p| [p.x, p.y])
+            .collect(),
         Err(_) => f.targets.clone(),
     };
     let r = &outcome.report;
@@ -57,7 +66,10 @@ pub fn run(outcome: &RunOutcome, final_poses: &[[f64; 3]], parked: &[[f64; 2]], 
             r.max_edge_error_m
         )
     } else {
-        format!("Not formed after {:.1} s (max edge error {:.3} m)", r.sim_time_s, r.max_edge_error_m)
+        format!(
+            "Not formed after {:.1} s (max edge error {:.3} m)",
+            r.sim_time_s, r.max_edge_error_m
+        )
     };
     draw_run_figure(
         &RunFigure {

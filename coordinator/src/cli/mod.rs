@@ -2,6 +2,7 @@
 
 pub mod common;
 pub mod figures;
+pub mod inspect_cmd;
 pub mod plan_cmd;
 pub mod run_cmd;
 
@@ -23,4 +24,6 @@ pub enum Command {
     Run(run_cmd::RunArgs),
     /// The bundled letter "a" with 20 robots: nothing to download or draw.
     Demo(run_cmd::DemoArgs),
+    /// List a running swarm's services and the processes attached to each.
+    Inspect(inspect_cmd::InspectArgs),
 }

@@ -68,7 +68,11 @@ pub struct DemoArgs {
 }
 
 /// Runs a sketch; exit status 0 only when the formation converged.
-pub fn run_sketch(sketch: &SketchArgs, opts: &RunOptions, gray: Option<image::GrayImage>) -> anyhow::Result<bool> {
+pub fn run_sketch(
+    sketch: &SketchArgs,
+    opts: &RunOptions,
+    gray: Option<image::GrayImage>,
+) -> anyhow::Result<bool> {
     let (gray, extraction) = match gray {
         Some(g) => sketch.extract_from(g)?,
         None => sketch.extract()?,
@@ -118,7 +122,11 @@ pub fn run_sketch(sketch: &SketchArgs, opts: &RunOptions, gray: Option<image::Gr
     let r = &outcome.report;
     println!(
         "{}: {} robots, {} targets, {:.1} s simulated in {:.1} s, rotation {:.2} deg, translation ({:+.3}, {:+.3}) m, max edge error {:.4} m, reflected {}, contacts {}",
-        if r.converged { "converged" } else { "NOT converged" },
+        if r.converged {
+            "converged"
+        } else {
+            "NOT converged"
+        },
         r.robots,
         r.targets,
         r.sim_time_s,

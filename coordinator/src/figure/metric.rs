@@ -10,7 +10,8 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use super::draw_err;
 
 /// A chart whose coordinates are workspace metres.
-pub(super) type MetreChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+pub(super) type MetreChart<'a, DB> =
+    ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// Font family of all figure text (the bundled DejaVu Sans).
 pub(super) const FONT: &str = "sans-serif";
@@ -33,7 +34,9 @@ pub(super) fn centred_text<DB: DrawingBackend>(
     let (w, h) = area.dim_in_pixel();
     let mut size = max_size;
     while size > 10.0 {
-        let (tw, _) = area.estimate_text_size(label, &text(size)).map_err(draw_err)?;
+        let (tw, _) = area
+            .estimate_text_size(label, &text(size))
+            .map_err(draw_err)?;
         if f64::from(tw) <= f64::from(w) * 0.96 {
             break;
         }
@@ -55,7 +58,10 @@ pub(super) fn bounds(arena: [f64; 2], points: impl IntoIterator<Item = [f64; 2]>
             hi[k] = hi[k].max(p[k]);
         }
     }
-    [[lo[0] - PAD_M, lo[1] - PAD_M], [hi[0] + PAD_M, hi[1] + PAD_M]]
+    [
+        [lo[0] - PAD_M, lo[1] - PAD_M],
+        [hi[0] + PAD_M, hi[1] + PAD_M],
+    ]
 }
 
 /// Grow `box_` about its centre so that `px` pixels (width, height) show the
@@ -98,15 +104,12 @@ pub(super) fn metre_chart<'a, DB: DrawingBackend>(
     };
     // First pass only measures the plotting area (nothing is drawn without a
     // caption); the second uses ranges with equal metres per pixel.
-    let px = builder(
-        [box_[0][0], box_[1][0]],
-        [box_[0][1], box_[1][1]],
-    )?
-    .plotting_area()
-    .dim_in_pixel();
+    let px = builder([box_[0][0], box_[1][0]], [box_[0][1], box_[1][1]])?
+        .plotting_area()
+        .dim_in_pixel();
     let (x, y, scale) = equal_aspect(box_, px);
     let mut chart = builder(x, y)?;
-    let fmt = |v: &f64| format!("{v:.1}");
+    let fmt = |v: &f64| tick_label(*v);
     chart
         .configure_mesh()
         .x_desc("x (m)")
@@ -129,9 +132,23 @@ pub(super) fn metre_chart<'a, DB: DrawingBackend>(
     Ok((chart, scale))
 }
 
+/// An axis label with one decimal, never "-0.0".
+fn tick_label(v: f64) -> String {
+    let rounded = (v * 10.0).round() / 10.0;
+    format!("{:.1}", if rounded == 0.0 { 0.0 } else { rounded })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tick_labels_have_no_negative_zero() {
+        assert_eq!(tick_label(-0.0), "0.0");
+        assert_eq!(tick_label(-0.000_01), "0.0");
+        assert_eq!(tick_label(-0.4), "-0.4");
+        assert_eq!(tick_label(1.25), "1.3");
+    }
 
     #[test]
     fn bounds_cover_arena_and_points() {

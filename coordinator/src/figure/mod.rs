@@ -9,6 +9,8 @@
 //! Text uses the bundled DejaVu Sans (`assets/fonts/`), so no system font
 //! library is needed.
 
+#[cfg(test)]
+mod check;
 mod metric;
 pub mod plan_figure;
 mod raster;
@@ -256,15 +258,29 @@ pub(crate) fn check_edges(edges: &[(usize, usize, f64)], n: usize) -> Result<(),
 pub(crate) mod test_util {
     use std::path::PathBuf;
 
-    /// A fresh directory under the system temp dir for one test.
-    pub(crate) fn temp_dir(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!(
-            "sketchswarm-figure-{}-{name}",
-            std::process::id()
-        ));
+    /// A fresh directory under the system temp dir for one test, removed
+    /// when dropped.
+    pub(crate) struct TestDir(PathBuf);
+
+    impl TestDir {
+        pub(crate) fn join(&self, name: &str) -> PathBuf {
+            self.0.join(name)
+        }
+    }
+
+    impl Drop for TestDir {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+
+    /// Create the [`TestDir`] `name` (emptied first).
+    pub(crate) fn temp_dir(name: &str) -> TestDir {
+        let dir =
+            std::env::temp_dir().join(format!("sketchswarm-figure-{}-{name}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).expect("create test dir");
-        dir
+        TestDir(dir)
     }
 }
 

@@ -103,13 +103,19 @@ impl Figure for PlanFigure<'_> {
         let caption = format!("(c) corners: {}", self.corners.len());
         let c = panel(c, &caption)?;
         let (x0, y0, scale) = image_panel(&c, &faded(self.sketch), raster)?;
+        let (radius, width) = corner_mark(self.corners.len());
         for &(x, y) in self.corners {
             let px = (
-                x0 + (f64::from(x) * scale).round() as i32,
-                y0 + (f64::from(y) * scale).round() as i32,
+                // Corners are pixel indices; draw them at pixel centres.
+                x0 + ((f64::from(x) + 0.5) * scale).round() as i32,
+                y0 + ((f64::from(y) + 0.5) * scale).round() as i32,
             );
-            c.draw(&Circle::new(px, 6, RGBColor(214, 39, 40).stroke_width(2)))
-                .map_err(draw_err)?;
+            c.draw(&Circle::new(
+                px,
+                radius,
+                RGBColor(214, 39, 40).stroke_width(width),
+            ))
+            .map_err(draw_err)?;
         }
 
         let caption = format!(
@@ -125,7 +131,10 @@ impl Figure for PlanFigure<'_> {
 impl PlanFigure<'_> {
     /// Panel (d): targets as dots labelled with their index, graph edges as
     /// grey lines, over the arena.
-    fn draw_targets<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw_targets<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+    ) -> Result<(), String> {
         let (mut chart, _) = metre_chart(area, self.arena, self.targets.iter().copied(), 15.0)?;
         let q = |i: usize| (self.targets[i][0], self.targets[i][1]);
         chart
@@ -166,6 +175,13 @@ fn image_panel<DB: DrawingBackend>(
     let (x0, y0, w, h) = fit(img.dimensions(), area.dim_in_pixel());
     draw_gray(area, &resample(img, w, h), (x0, y0), raster)?;
     Ok((x0, y0, f64::from(w) / f64::from(img.width())))
+}
+
+/// Radius and stroke width (pixels) of a corner mark: smaller when there
+/// are many corners, so a dense scribble's marks do not merge into a blot.
+fn corner_mark(count: usize) -> (i32, u32) {
+    let radius = (6.0 * (300.0 / count.max(1) as f64).sqrt()).clamp(2.0, 6.0);
+    (radius.round() as i32, if radius > 3.5 { 2 } else { 1 })
 }
 
 /// The edge response as an image: |response| over its maximum, drawn dark
@@ -210,14 +226,19 @@ mod tests {
         let mut log = vec![0.0f32; (w * h) as usize];
         for y in 200..600u32 {
             for x in 400..880u32 {
-                let border = x < 410 || x >= 870 || y < 210 || y >= 590;
+                let border = !(410..870).contains(&x) || !(210..590).contains(&y);
                 if border {
                     sketch.put_pixel(x, y, Luma([20]));
                     log[(y * w + x) as usize] = if (x + y) % 2 == 0 { 3.0 } else { -2.0 };
                 }
             }
         }
-        let corners = vec![(405.0, 205.0), (875.0, 205.0), (875.0, 595.0), (405.0, 595.0)];
+        let corners = vec![
+            (405.0, 205.0),
+            (875.0, 205.0),
+            (875.0, 595.0),
+            (405.0, 595.0),
+        ];
         let targets = vec![[-0.6, 0.4], [0.6, 0.4], [0.6, -0.4], [-0.6, -0.4]];
         let d = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
         let pairs = [(0, 1), (1, 2), (2, 3), (3, 0), (0, 2)];
@@ -249,7 +270,8 @@ mod tests {
     #[test]
     fn writes_decodable_png_of_canvas_size() {
         let d = data();
-        let path = temp_dir("plan-png").join("plan.png");
+        let dir = temp_dir("plan-png");
+        let path = dir.join("plan.png");
         draw_plan_figure(&figure(&d), &path).unwrap();
         let img = image::open(&path).expect("decodable PNG");
         assert_eq!((img.width(), img.height()), SIZE);
@@ -263,7 +285,8 @@ mod tests {
     #[test]
     fn writes_svg() {
         let d = data();
-        let path = temp_dir("plan-svg").join("plan.svg");
+        let dir = temp_dir("plan-svg");
+        let path = dir.join("plan.svg");
         draw_plan_figure(&figure(&d), &path).unwrap();
         let svg = std::fs::read_to_string(&path).unwrap();
         assert!(svg.contains("<svg"));
@@ -273,9 +296,13 @@ mod tests {
     #[test]
     fn rejects_other_extensions() {
         let d = data();
-        let path = temp_dir("plan-ext").join("plan.jpg");
+        let dir = temp_dir("plan-ext");
+        let path = dir.join("plan.jpg");
         let err = draw_plan_figure(&figure(&d), &path).unwrap_err();
-        assert!(matches!(err, FigureError::UnsupportedExtension { .. }), "{err}");
+        assert!(
+            matches!(err, FigureError::UnsupportedExtension { .. }),
+            "{err}"
+        );
         assert!(err.to_string().contains(".png or .svg"));
         assert!(!path.exists());
     }
@@ -283,7 +310,8 @@ mod tests {
     #[test]
     fn missing_directory_is_an_error() {
         let d = data();
-        let path = temp_dir("plan-missing").join("no/such/dir/plan.png");
+        let dir = temp_dir("plan-missing");
+        let path = dir.join("no/such/dir/plan.png");
         let err = draw_plan_figure(&figure(&d), &path).unwrap_err();
         assert!(matches!(err, FigureError::Write { .. }), "{err}");
         assert!(err.to_string().contains("no/such/dir/plan.png"));
@@ -292,7 +320,8 @@ mod tests {
     #[test]
     fn rejects_inconsistent_data() {
         let d = data();
-        let path = temp_dir("plan-bad").join("plan.png");
+        let dir = temp_dir("plan-bad");
+        let path = dir.join("plan.png");
         let mut fig = figure(&d);
         fig.log = (&d.log[1..], d.sketch.width(), d.sketch.height());
         assert!(matches!(
@@ -313,6 +342,13 @@ mod tests {
         fig.edges = &[];
         assert!(draw_plan_figure(&fig, &path).is_err());
         assert!(!path.exists());
+    }
+
+    #[test]
+    fn corner_marks_shrink_for_dense_sketches() {
+        assert_eq!(corner_mark(10), (6, 2));
+        assert_eq!(corner_mark(3000), (2, 1));
+        assert!(corner_mark(600).0 < 6);
     }
 
     #[test]

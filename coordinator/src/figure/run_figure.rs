@@ -137,7 +137,7 @@ impl RunFigure<'_> {
                     .map(|&(i, j, _)| PathElement::new(vec![q(i), q(j)], EDGE.stroke_width(1))),
             )
             .map_err(draw_err)?;
-        let ring = r_px + r_px / 3 + 2;
+        let ring = ring_radius(r_px);
         chart
             .draw_series(
                 (0..self.targets_aligned.len())
@@ -149,7 +149,11 @@ impl RunFigure<'_> {
             let points: Vec<(f64, f64)> = path.iter().map(|p| (p[0], p[1])).collect();
             if let Some(&start) = points.first() {
                 chart
-                    .draw_series(std::iter::once(Circle::new(start, 4, colour.stroke_width(2))))
+                    .draw_series(std::iter::once(Circle::new(
+                        start,
+                        4,
+                        colour.stroke_width(2),
+                    )))
                     .map_err(draw_err)?;
             }
             chart
@@ -207,6 +211,11 @@ impl RunFigure<'_> {
     }
 }
 
+/// Radius of a target ring around a robot disc of `r_px` pixels.
+fn ring_radius(r_px: i32) -> i32 {
+    r_px + r_px / 3 + 2
+}
+
 /// A one-line key under the chart explaining the marks.
 fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r_px: i32) -> Result<(), String> {
     let (w, h) = area.dim_in_pixel();
@@ -219,7 +228,10 @@ fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r_px: i32) -> 
         "spare robot",
     ];
     let gap = 36;
-    let glyph_w = 2 * r_px + 10;
+    // Legend marks at their size in the chart, as far as the strip allows.
+    let ring = ring_radius(r_px).min(h as i32 / 2 - 2);
+    let disc = r_px.min(h as i32 / 2 - 4);
+    let glyph_w = 2 * ring + 10;
     let mut widths = Vec::with_capacity(items.len());
     for item in items {
         widths.push(area.estimate_text_size(item, &style).map_err(draw_err)?.0 as i32);
@@ -229,13 +241,13 @@ fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r_px: i32) -> 
     for (k, item) in items.iter().enumerate() {
         let gx = x + glyph_w / 2 - 4;
         match k {
-            0 => area.draw(&Circle::new((gx, cy), r_px.min(h as i32 / 3), BLACK.stroke_width(2))),
-            1 => area.draw(&Circle::new((gx, cy), r_px.min(h as i32 / 3), PALETTE[0].filled())),
+            0 => area.draw(&Circle::new((gx, cy), ring, BLACK.stroke_width(2))),
+            1 => area.draw(&Circle::new((gx, cy), disc, PALETTE[0].filled())),
             2 => area.draw(&PathElement::new(
                 vec![(x, cy), (x + glyph_w - 8, cy)],
                 PALETTE[0].mix(0.75).stroke_width(2),
             )),
-            _ => area.draw(&Circle::new((gx, cy), r_px.min(h as i32 / 3), SPARE.filled())),
+            _ => area.draw(&Circle::new((gx, cy), disc, SPARE.filled())),
         }
         .map_err(draw_err)?;
         x += glyph_w;
@@ -303,7 +315,8 @@ mod tests {
     #[test]
     fn writes_decodable_png_of_canvas_size() {
         let d = data();
-        let path = temp_dir("run-png").join("run.png");
+        let dir = temp_dir("run-png");
+        let path = dir.join("run.png");
         draw_run_figure(&figure(&d), &path).unwrap();
         let img = image::open(&path).expect("decodable PNG").to_rgb8();
         assert_eq!(img.dimensions(), SIZE);
@@ -316,11 +329,12 @@ mod tests {
     #[test]
     fn writes_svg_with_robot_ids() {
         let d = data();
-        let path = temp_dir("run-svg").join("run.svg");
+        let dir = temp_dir("run-svg");
+        let path = dir.join("run.svg");
         draw_run_figure(&figure(&d), &path).unwrap();
         let svg = std::fs::read_to_string(&path).unwrap();
         assert!(svg.contains("<svg"));
-        assert!(svg.contains(">17\n</text>") || svg.contains(">17</text>"), "id 17 missing");
+        assert!(svg.contains("\n17\n</text>"), "robot id 17 missing");
     }
 
     #[test]
@@ -328,7 +342,10 @@ mod tests {
         let d = data();
         let dir = temp_dir("run-errors");
         let err = draw_run_figure(&figure(&d), &dir.join("run.bmp")).unwrap_err();
-        assert!(matches!(err, FigureError::UnsupportedExtension { .. }), "{err}");
+        assert!(
+            matches!(err, FigureError::UnsupportedExtension { .. }),
+            "{err}"
+        );
         let err = draw_run_figure(&figure(&d), &dir.join("absent/run.svg")).unwrap_err();
         assert!(matches!(err, FigureError::Write { .. }), "{err}");
         assert!(err.to_string().contains("check the directory exists"));
@@ -337,11 +354,15 @@ mod tests {
     #[test]
     fn rejects_mismatched_or_non_finite_data() {
         let d = data();
-        let path = temp_dir("run-bad").join("run.png");
+        let dir = temp_dir("run-bad");
+        let path = dir.join("run.png");
         let mut fig = figure(&d);
         fig.robot_ids = &d.ids[..2];
         let err = draw_run_figure(&fig, &path).unwrap_err();
-        assert!(err.to_string().contains("3 targets but 2 robot ids"), "{err}");
+        assert!(
+            err.to_string().contains("3 targets but 2 robot ids"),
+            "{err}"
+        );
         let poses = [[0.0, 0.0, f64::NAN], [0.0; 3], [0.0; 3]];
         let mut fig = figure(&d);
         fig.final_poses = &poses;

@@ -77,7 +77,9 @@ pub enum AlignError {
     #[error("{which} point {index} has a coordinate that is not a finite number")]
     NonFinite { which: &'static str, index: usize },
     /// A triangle names a point that does not exist.
-    #[error("triangle {triangle} names a point beyond the {n} targets: use triangles of these targets")]
+    #[error(
+        "triangle {triangle} names a point beyond the {n} targets: use triangles of these targets"
+    )]
     TriangleOutOfRange { triangle: usize, n: usize },
 }
 
@@ -103,7 +105,11 @@ pub fn align(targets: &[Vec2], realized: &[Vec2]) -> Result<Alignment, AlignErro
 ///
 /// One point: `theta = 0`, `tau = p - q`. Two points: the rotation of the
 /// segment; never reflected.
-pub fn align_with_triangles(targets: &[Vec2], realized: &[Vec2], triangles: &[[usize; 3]]) -> Result<Alignment, AlignError> {
+pub fn align_with_triangles(
+    targets: &[Vec2],
+    realized: &[Vec2],
+    triangles: &[[usize; 3]],
+) -> Result<Alignment, AlignError> {
     check(targets, realized)?;
     let (flipped, checked) = triangle_orientation_flips(targets, realized, triangles)?;
     let (theta, tau) = kabsch(targets, realized, false);
@@ -112,7 +118,8 @@ pub fn align_with_triangles(targets: &[Vec2], realized: &[Vec2], triangles: &[[u
     let (mirrored_rms, _) = residuals(targets, realized, |q| rotate(theta_m, mirror(q)) + tau_m);
 
     let collinear = targets.len() < 3 || max_line_deviation(targets) < COLLINEAR_TOLERANCE_M;
-    let fit_says = rms > REFLECTION_RESIDUAL_FLOOR_M && mirrored_rms < REFLECTION_RESIDUAL_RATIO * rms;
+    let fit_says =
+        rms > REFLECTION_RESIDUAL_FLOOR_M && mirrored_rms < REFLECTION_RESIDUAL_RATIO * rms;
     let triangles_say = checked > 0 && 2 * flipped > checked && mirrored_rms < rms;
     Ok(Alignment {
         theta_rad: theta,
@@ -132,7 +139,11 @@ pub fn align_with_triangles(targets: &[Vec2], realized: &[Vec2], triangles: &[[u
 /// those among them whose realized signed area has the opposite sign. The
 /// distance law keeps each triangle's orientation from a non-collinear
 /// start, so a mirrored formation flips them all.
-pub fn triangle_orientation_flips(targets: &[Vec2], realized: &[Vec2], triangles: &[[usize; 3]]) -> Result<(usize, usize), AlignError> {
+pub fn triangle_orientation_flips(
+    targets: &[Vec2],
+    realized: &[Vec2],
+    triangles: &[[usize; 3]],
+) -> Result<(usize, usize), AlignError> {
     check(targets, realized)?;
     let n = targets.len();
     if let Some(triangle) = triangles.iter().position(|t| t.iter().any(|&v| v >= n)) {
@@ -142,7 +153,10 @@ pub fn triangle_orientation_flips(targets: &[Vec2], realized: &[Vec2], triangles
     let mut total = 0;
     for &[a, b, c] in triangles {
         let target_area = twice_signed_area(targets[a], targets[b], targets[c]);
-        let longest = [(a, b), (b, c), (a, c)].iter().map(|&(u, v)| (targets[u] - targets[v]).norm_squared()).fold(0.0, f64::max);
+        let longest = [(a, b), (b, c), (a, c)]
+            .iter()
+            .map(|&(u, v)| (targets[u] - targets[v]).norm_squared())
+            .fold(0.0, f64::max);
         if target_area.abs() <= 1e-9 * longest {
             continue;
         }
@@ -159,10 +173,16 @@ fn check(targets: &[Vec2], realized: &[Vec2]) -> Result<(), AlignError> {
         return Err(AlignError::Empty);
     }
     if targets.len() != realized.len() {
-        return Err(AlignError::LengthMismatch { targets: targets.len(), realized: realized.len() });
+        return Err(AlignError::LengthMismatch {
+            targets: targets.len(),
+            realized: realized.len(),
+        });
     }
     for (which, set) in [("target", targets), ("realized", realized)] {
-        if let Some(index) = set.iter().position(|p| !(p.x.is_finite() && p.y.is_finite())) {
+        if let Some(index) = set
+            .iter()
+            .position(|p| !(p.x.is_finite() && p.y.is_finite()))
+        {
             return Err(AlignError::NonFinite { which, index });
         }
     }

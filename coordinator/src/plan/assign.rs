@@ -24,7 +24,6 @@
 mod dijkstra;
 mod kernels;
 mod lapjv;
-mod sparse;
 #[cfg(test)]
 mod tests;
 mod ties;
@@ -34,17 +33,18 @@ use super::Vec2;
 /// Which cost the assignment minimises.
 ///
 /// The default is [`AssignmentCost::Squared`]. Reasons:
-/// - It is the cost of the reflection argument (`phi(sigma) = sum |p_sigma(i)
-///   - q_i|^2`, REFERENCE.md item 3) and of the reference simulation that
-///   measured convergence rates, so the planner matches what was analysed.
-/// - It is the CAPT cost (Turpin, Michael, Kumar 2014): with the minimum
-///   sum-of-squares assignment, robots moving along straight lines with
-///   synchronised arrival never come closer than the start/goal spacing
-///   allows (collision-free if starts and goals are `2 sqrt(2) R` apart).
-///   Minimum total distance guarantees uncrossed segments only, not that
-///   robots never meet on them. Squaring also penalises one long trip more
-///   than two short ones, which shortens the longest journey, and with a
-///   speed cap the longest journey sets the convergence time.
+/// - It is the cost of the reflection argument,
+///   `phi(sigma) = sum |p_sigma(i) - q_i|^2` (REFERENCE.md item 3), and of
+///   the reference simulation that measured convergence rates, so the
+///   planner runs what was analysed.
+/// - It is the CAPT cost (Turpin, Michael, Kumar 2014): under the minimum
+///   sum-of-squares assignment, robots of radius `R` moving on straight
+///   lines with synchronised arrival never collide if the start positions
+///   and the goal positions are each at least `2 sqrt(2) R` apart. The
+///   minimum total distance only guarantees segments that do not cross, not
+///   that robots never meet on them. Squaring also penalises one long trip
+///   more than two short ones, which shortens the longest journey, and with
+///   a speed cap the longest journey sets the time to converge.
 ///
 /// The case for [`AssignmentCost::Euclidean`]: it is the paper's stated cost
 /// and minimises total travel (energy). The robots here do not follow
@@ -99,13 +99,17 @@ pub struct Assignment {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum AssignError {
     /// No targets (rows).
-    #[error("no targets to assign: the formation has 0 points; check that the sketch produced targets before assigning robots")]
+    #[error(
+        "no targets to assign: the formation has 0 points; check that the sketch produced targets before assigning robots"
+    )]
     NoTargets,
     /// No robots (columns).
     #[error("no robots to assign: 0 robots are available; start at least one robot per target")]
     NoRobots,
     /// More targets than robots.
-    #[error("{robots} robots but {targets} targets: need at least as many robots as targets; add robots or draw a simpler sketch (fewer corners)")]
+    #[error(
+        "{robots} robots but {targets} targets: need at least as many robots as targets; add robots or draw a simpler sketch (fewer corners)"
+    )]
     TooFewRobots {
         /// Number of targets `n` (rows).
         targets: usize,
@@ -123,7 +127,9 @@ pub enum AssignError {
         cols: usize,
     },
     /// A cost entry is NaN or infinite.
-    #[error("cost[{row}][{col}] is {value}: every cost must be a finite number; fix the computation that produced it")]
+    #[error(
+        "cost[{row}][{col}] is {value}: every cost must be a finite number; fix the computation that produced it"
+    )]
     NonFiniteCost {
         /// Row of the bad entry.
         row: usize,
@@ -133,7 +139,9 @@ pub enum AssignError {
         value: f64,
     },
     /// A cost entry so large that sums along augmenting paths could overflow.
-    #[error("cost[{row}][{col}] = {value:e} exceeds the limit {limit:e} (1e300 / cols^2); rescale the costs")]
+    #[error(
+        "cost[{row}][{col}] = {value:e} exceeds the limit {limit:e} (1e300 / cols^2); rescale the costs"
+    )]
     CostTooLarge {
         /// Row of the bad entry.
         row: usize,
@@ -145,7 +153,9 @@ pub enum AssignError {
         limit: f64,
     },
     /// A target position is NaN or infinite.
-    #[error("target {index} is at ({x}, {y}): target coordinates must be finite metres; check the workspace scaling")]
+    #[error(
+        "target {index} is at ({x}, {y}): target coordinates must be finite metres; check the workspace scaling"
+    )]
     NonFiniteTarget {
         /// Index into `Q`.
         index: usize,
@@ -155,7 +165,9 @@ pub enum AssignError {
         y: f64,
     },
     /// A robot position is NaN or infinite.
-    #[error("robot {index} is at ({x}, {y}): robot positions must be finite metres; check that robot's pose report")]
+    #[error(
+        "robot {index} is at ({x}, {y}): robot positions must be finite metres; check that robot's pose report"
+    )]
     NonFiniteRobot {
         /// Index into `P`.
         index: usize,
@@ -165,7 +177,9 @@ pub enum AssignError {
         y: f64,
     },
     /// Positions are finite but so far apart that the cost overflows.
-    #[error("target {target} and robot {robot} are too far apart (cost {value:e}); positions must be workspace metres")]
+    #[error(
+        "target {target} and robot {robot} are too far apart (cost {value:e}); positions must be workspace metres"
+    )]
     PositionsTooFar {
         /// Index into `Q`.
         target: usize,
@@ -202,7 +216,11 @@ pub fn solve(cost: &[f64], rows: usize, cols: usize) -> Result<Solution, AssignE
         });
     }
     let limit = cost_limit(cols);
-    for (k, &value) in cost.iter().enumerate() {
+    // Fast vectorisable test first (`!(|x| <= limit)` also catches NaN and
+    // infinities); the slow scan below only runs to name the bad entry.
+    let in_range = |ch: &[f64]| ch.iter().fold(true, |ok, x| ok & (x.abs() <= limit));
+    let all_ok = cost.chunks(256).all(in_range);
+    for (k, &value) in cost.iter().enumerate().filter(|_| !all_ok) {
         if !value.is_finite() || value.abs() > limit {
             let (row, col) = (k / cols, k % cols);
             return Err(if value.is_finite() {

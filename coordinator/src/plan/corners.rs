@@ -22,8 +22,11 @@
 //! map is computed in row-streaming bands over up to two threads, like
 //! [`crate::plan::edges`].
 
-use super::edges::{Grid, band_count, reflect101};
+use super::edges::{Grid, band_count};
+use score::score_map;
 use thiserror::Error;
+
+mod score;
 
 /// A corner in pixel coordinates: `x` to the right, `y` down, integer pixel
 /// centres (as OpenCV returns them without sub-pixel refinement).
@@ -120,8 +123,7 @@ pub fn good_features_to_track(
     params: &CornerParams,
 ) -> Result<Vec<Corner>, CornerError> {
     params.validate()?;
-    let eig = min_eigenvalue_map(response, params.block_size)?;
-    let max = max_value(eig.data());
+    let (eig, max) = score_map(response, params.block_size)?;
     if max <= 0.0 {
         // Flat response (blank or uniform sketch): no corner anywhere.
         return Ok(Vec::new());
@@ -142,217 +144,7 @@ pub(crate) fn corners_from_scores(eig: &Grid, max: f32, params: &CornerParams) -
 /// The Shi-Tomasi score `lambda_min` at every pixel (steps 1-2 of the module
 /// docs), the equivalent of OpenCV's `cornerMinEigenVal(src, blockSize, 3)`.
 pub fn min_eigenvalue_map(response: &Grid, block_size: usize) -> Result<Grid, CornerError> {
-    if block_size == 0 || block_size > MAX_BLOCK_SIZE {
-        return Err(CornerError::InvalidBlockSize(block_size));
-    }
-    let (w, h) = (response.width(), response.height());
-    if w == 0 || h == 0 {
-        return Err(CornerError::EmptyResponse);
-    }
-    let mut out = vec![0.0f32; w * h];
-    let bands = band_count(h);
-    let rows_per_band = h.div_ceil(bands);
-    let finite = std::thread::scope(|scope| {
-        let mut rest: &mut [f32] = &mut out;
-        let mut y0 = 0;
-        let mut handles = Vec::new();
-        let mut finite = true;
-        while y0 < h {
-            let y1 = (y0 + rows_per_band).min(h);
-            let (band, tail) = rest.split_at_mut((y1 - y0) * w);
-            rest = tail;
-            if y1 == h {
-                finite &= eig_band(response, block_size, y0, band);
-            } else {
-                handles.push(scope.spawn(move || eig_band(response, block_size, y0, band)));
-            }
-            y0 = y1;
-        }
-        for handle in handles {
-            finite &= handle.join().expect("corner band thread panicked");
-        }
-        finite
-    });
-    if !finite {
-        return Err(CornerError::NonFiniteResponse);
-    }
-    Ok(Grid::from_vec(w, h, out).expect("w * h scores"))
-}
-
-/// Scratch rows for one band of [`eig_band`].
-struct Scratch {
-    smooth: Vec<f32>,
-    diff: Vec<f32>,
-    dx: Vec<f32>,
-    dy: Vec<f32>,
-    /// Box sums of `Dx^2`, `DxDy`, `Dy^2`: vertical then horizontal.
-    vert: [Vec<f32>; 3],
-    horiz: [Vec<f32>; 3],
-}
-
-/// Scores for rows `y0 .. y0 + out.len() / w`. Returns false if the input
-/// rows it read contain NaN or infinity.
-fn eig_band(src: &Grid, block: usize, y0: usize, out: &mut [f32]) -> bool {
-    let (w, h) = (src.width(), src.height());
-    let lo = block / 2;
-    let hi = block - 1 - lo;
-    let scale = 1.0 / (4.0 * block as f32);
-    let row = |w: usize| vec![0.0f32; w];
-    let mut s = Scratch {
-        smooth: row(w),
-        diff: row(w),
-        dx: row(w),
-        dy: row(w),
-        vert: [row(w), row(w), row(w)],
-        horiz: [row(w), row(w), row(w)],
-    };
-    // `block` rows of tensor products per channel, slot = row % block
-    // (rows needed at once are distinct modulo `block`).
-    let mut ring: [Vec<f32>; 3] = [row(block * w), row(block * w), row(block * w)];
-    let mut tags = vec![usize::MAX; block];
-    let mut bad = 0u32;
-    for (dy, out_row) in out.chunks_exact_mut(w).enumerate() {
-        let y = y0 + dy;
-        for v in &mut s.vert {
-            v.fill(0.0);
-        }
-        for o in -(lo as isize)..=hi as isize {
-            let r = reflect101(y as isize + o, h);
-            let slot = r % block;
-            if tags[slot] != r {
-                bad |= nonfinite_bits(src.row(r));
-                tensor_row(src, r, scale, &mut s, &mut ring, slot * w);
-                tags[slot] = r;
-            }
-            for (v, p) in s.vert.iter_mut().zip(&ring) {
-                for (a, &b) in v.iter_mut().zip(&p[slot * w..(slot + 1) * w]) {
-                    *a += b;
-                }
-            }
-        }
-        for (hz, v) in s.horiz.iter_mut().zip(&s.vert) {
-            box_row(v, lo, hi, hz);
-        }
-        let [sxx, sxy, syy] = &s.horiz;
-        for (((e, &xx), &xy), &yy) in out_row.iter_mut().zip(sxx).zip(sxy).zip(syy) {
-            let a = xx * 0.5;
-            let c = yy * 0.5;
-            *e = (a + c) - ((a - c) * (a - c) + xy * xy).sqrt();
-        }
-    }
-    bad == 0
-}
-
-/// Non-zero if any value is NaN or infinite (branch-free, vectorises).
-fn nonfinite_bits(values: &[f32]) -> u32 {
-    values.iter().fold(0u32, |acc, v| {
-        acc | u32::from(v.to_bits() & 0x7f80_0000 == 0x7f80_0000)
-    })
-}
-
-/// Sobel gradients of row `r` and their products into `ring[..][off..off+w]`.
-fn tensor_row(
-    src: &Grid,
-    r: usize,
-    scale: f32,
-    s: &mut Scratch,
-    ring: &mut [Vec<f32>; 3],
-    off: usize,
-) {
-    let (w, h) = (src.width(), src.height());
-    let up = src.row(reflect101(r as isize - 1, h));
-    let mid = src.row(r);
-    let down = src.row(reflect101(r as isize + 1, h));
-    // Vertical parts: smooth = [1 2 1]^T, diff = [-1 0 1]^T.
-    for ((((sm, df), &u), &m), &d) in s
-        .smooth
-        .iter_mut()
-        .zip(s.diff.iter_mut())
-        .zip(up)
-        .zip(mid)
-        .zip(down)
-    {
-        *sm = u + 2.0 * m + d;
-        *df = d - u;
-    }
-    // Horizontal parts: Dx = [-1 0 1] * smooth, Dy = [1 2 1] * diff.
-    let (sm, df) = (&s.smooth, &s.diff);
-    let at = |v: &[f32], x: isize| v[reflect101(x, w)];
-    for x in [0, w - 1] {
-        let xi = x as isize;
-        s.dx[x] = (at(sm, xi + 1) - at(sm, xi - 1)) * scale;
-        s.dy[x] = (at(df, xi - 1) + 2.0 * df[x] + at(df, xi + 1)) * scale;
-    }
-    if w > 2 {
-        let n = w - 2;
-        for (((dx, &l), &rt), (dy, (&dl, (&dc, &dr)))) in s.dx[1..=n]
-            .iter_mut()
-            .zip(&sm[..n])
-            .zip(&sm[2..])
-            .zip(
-                s.dy[1..=n]
-                    .iter_mut()
-                    .zip(df[..n].iter().zip(df[1..=n].iter().zip(&df[2..]))),
-            )
-        {
-            *dx = (rt - l) * scale;
-            *dy = (dl + 2.0 * dc + dr) * scale;
-        }
-    }
-    let [xx, xy, yy] = ring;
-    for ((((pxx, pxy), pyy), &gx), &gy) in xx[off..off + w]
-        .iter_mut()
-        .zip(xy[off..off + w].iter_mut())
-        .zip(yy[off..off + w].iter_mut())
-        .zip(&s.dx)
-        .zip(&s.dy)
-    {
-        *pxx = gx * gx;
-        *pxy = gx * gy;
-        *pyy = gy * gy;
-    }
-}
-
-/// `out[x] = sum of v[x - lo ..= x + hi]`, REFLECT_101 at the ends.
-fn box_row(v: &[f32], lo: usize, hi: usize, out: &mut [f32]) {
-    let w = v.len();
-    let edge = |x: usize| -> f32 {
-        (-(lo as isize)..=hi as isize)
-            .map(|o| v[reflect101(x as isize + o, w)])
-            .sum()
-    };
-    if w <= lo + hi {
-        for (x, o) in out.iter_mut().enumerate() {
-            *o = edge(x);
-        }
-        return;
-    }
-    let n = w - lo - hi;
-    out[lo..lo + n].copy_from_slice(&v[..n]);
-    for o in 1..=lo + hi {
-        for (a, &b) in out[lo..lo + n].iter_mut().zip(&v[o..o + n]) {
-            *a += b;
-        }
-    }
-    for x in (0..lo).chain(w - hi..w) {
-        out[x] = edge(x);
-    }
-}
-
-/// Largest value (vectorised lane-wise max).
-pub(crate) fn max_value(data: &[f32]) -> f32 {
-    let mut lanes = [f32::NEG_INFINITY; 16];
-    let chunks = data.chunks_exact(16);
-    let tail = chunks.remainder();
-    for c in chunks {
-        for (l, &v) in lanes.iter_mut().zip(c) {
-            *l = if v > *l { v } else { *l };
-        }
-    }
-    lanes
-        .iter()
-        .chain(tail)
-        .fold(f32::NEG_INFINITY, |m, &v| if v > m { v } else { m })
+    score_map(response, block_size).map(|(eig, _)| eig)
 }
 
 /// Candidates (steps 3-4): pixels off the 1-px border whose score exceeds
@@ -362,12 +154,33 @@ pub(crate) fn max_value(data: &[f32]) -> f32 {
 /// Packed as `(score bits << 32) | raster index` for sorting.
 fn local_maxima(eig: &Grid, threshold: f32) -> Vec<u64> {
     let (w, h) = (eig.width(), eig.height());
-    let mut found = Vec::new();
     if w < 3 || h < 3 {
-        return found;
+        return Vec::new();
     }
     let threshold = threshold.max(0.0);
-    for y in 1..h - 1 {
+    let rows = h - 2;
+    let per_band = rows.div_ceil(band_count(h));
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = (1..h - 1)
+            .step_by(per_band)
+            .skip(1)
+            .map(|y0| {
+                scope.spawn(move || maxima_in_rows(eig, threshold, y0, (y0 + per_band).min(h - 1)))
+            })
+            .collect();
+        let mut found = maxima_in_rows(eig, threshold, 1, (1 + per_band).min(h - 1));
+        for handle in handles {
+            found.extend(handle.join().expect("corner band thread panicked"));
+        }
+        found
+    })
+}
+
+/// [`local_maxima`] of rows `y0 .. y1` (all inside the 1-px border).
+fn maxima_in_rows(eig: &Grid, threshold: f32, y0: usize, y1: usize) -> Vec<u64> {
+    let w = eig.width();
+    let mut found = Vec::new();
+    for y in y0..y1 {
         let (up, mid, down) = (eig.row(y - 1), eig.row(y), eig.row(y + 1));
         // Skip runs of 16 sub-threshold pixels cheaply (most of the image).
         for start in (1..w - 1).step_by(16) {

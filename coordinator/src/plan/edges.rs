@@ -17,7 +17,10 @@
 //! the image is split into horizontal bands over up to two threads.
 
 use image::GrayImage;
+use simd::Madd;
 use thiserror::Error;
+
+pub(crate) mod simd;
 
 /// Default Gaussian scale for [`laplacian_of_gaussian`], in pixels.
 ///
@@ -173,10 +176,10 @@ pub(crate) fn reflect101(i: isize, n: usize) -> usize {
     }
 }
 
-/// The non-negative half of the normalised Gaussian kernel
-/// (`w[0]` is the centre), radius `ceil(3 sigma)` (at least 1); computed in
-/// `f64` and rounded to `f32`, as OpenCV's `getGaussianKernel(2r+1, sigma)`.
-pub fn gaussian_half_kernel(sigma: f32) -> Vec<f32> {
+/// The normalised Gaussian kernel, `2r + 1` taps with radius
+/// `r = ceil(3 sigma)` (at least 1); computed in `f64` and rounded to `f32`,
+/// as OpenCV's `getGaussianKernel(2r + 1, sigma, CV_32F)`.
+pub fn gaussian_kernel(sigma: f32) -> Vec<f32> {
     let radius = ((3.0 * sigma as f64).ceil() as usize).max(1);
     let s2 = 2.0 * (sigma as f64) * (sigma as f64);
     let full: Vec<f64> = (0..=2 * radius)
@@ -186,7 +189,7 @@ pub fn gaussian_half_kernel(sigma: f32) -> Vec<f32> {
         })
         .collect();
     let sum: f64 = full.iter().sum();
-    full[radius..].iter().map(|w| (w / sum) as f32).collect()
+    full.iter().map(|w| (w / sum) as f32).collect()
 }
 
 /// Number of horizontal bands (threads) to split `height` rows into.
@@ -218,7 +221,7 @@ pub fn laplacian_of_gaussian(img: &GrayImage, sigma: f32) -> Result<Grid, EdgeEr
     if w == 0 || h == 0 {
         return Err(EdgeError::EmptyImage);
     }
-    let kernel = gaussian_half_kernel(sigma);
+    let kernel = gaussian_kernel(sigma);
     let src: &[u8] = img.as_raw();
     let mut out = Grid::zeros(w, h);
     let bands = band_count(h);
@@ -249,11 +252,43 @@ pub fn laplacian_of_gaussian(img: &GrayImage, sigma: f32) -> Result<Grid, EdgeEr
 
 /// Computes LoG rows `y0 .. y0 + out.len() / w` into `out`.
 fn log_band(src: &[u8], w: usize, h: usize, kernel: &[f32], y0: usize, out: &mut [f32]) {
-    let r = kernel.len() - 1;
+    #[cfg(target_arch = "x86_64")]
+    if simd::has_avx2_fma() {
+        // SAFETY: the CPU supports AVX2 and FMA (checked at run time).
+        unsafe { log_band_avx2(src, w, h, kernel, y0, out) };
+        return;
+    }
+    log_band_impl::<simd::Separate>(src, w, h, kernel, y0, out);
+}
+
+/// [`log_band_impl`] compiled with AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn log_band_avx2(src: &[u8], w: usize, h: usize, kernel: &[f32], y0: usize, out: &mut [f32]) {
+    log_band_impl::<simd::Fused>(src, w, h, kernel, y0, out);
+}
+
+/// Streams the band: horizontal blur rows (ring of `taps` rows), vertical
+/// blur rows (ring of 3), Laplacian. OpenCV's order: horizontal first.
+#[inline(always)]
+fn log_band_impl<M: Madd>(
+    src: &[u8],
+    w: usize,
+    h: usize,
+    kernel: &[f32],
+    y0: usize,
+    out: &mut [f32],
+) {
+    let taps = kernel.len();
+    let r = taps / 2;
     let mut padded = vec![0.0f32; w + 2 * r];
-    // Three blurred rows, slot = row % 3, tagged with the row they hold.
-    let mut ring = vec![0.0f32; 3 * w];
-    let mut tags = [usize::MAX; 3];
+    // Rows needed at once are distinct modulo the ring size, so a row's
+    // slot is its index modulo the ring size, tagged with the row it holds.
+    let mut hring = vec![0.0f32; taps * w];
+    let mut htags = vec![usize::MAX; taps];
+    let mut bring = vec![0.0f32; 3 * w];
+    let mut btags = [usize::MAX; 3];
+    let mut slots = vec![0usize; taps];
     for (dy, out_row) in out.chunks_exact_mut(w).enumerate() {
         let y = y0 + dy;
         let rows = [
@@ -262,225 +297,112 @@ fn log_band(src: &[u8], w: usize, h: usize, kernel: &[f32], y0: usize, out: &mut
             reflect101(y as isize + 1, h),
         ];
         for &row in &rows {
-            let slot = row % 3;
-            if tags[slot] != row {
-                blur_row(
-                    src,
-                    w,
-                    h,
-                    kernel,
-                    row,
-                    &mut padded,
-                    &mut ring[slot * w..(slot + 1) * w],
-                );
-                tags[slot] = row;
+            if btags[row % 3] == row {
+                continue;
             }
+            for (i, slot) in slots.iter_mut().enumerate() {
+                let hr = reflect101((row + i) as isize - r as isize, h);
+                *slot = hr % taps;
+                if htags[*slot] != hr {
+                    let dst = &mut hring[*slot * w..(*slot + 1) * w];
+                    blur_row_horizontal::<M>(&src[hr * w..(hr + 1) * w], kernel, &mut padded, dst);
+                    htags[*slot] = hr;
+                }
+            }
+            let dst = &mut bring[(row % 3) * w..(row % 3 + 1) * w];
+            blur_row_vertical::<M>(&hring, &slots, kernel, dst);
+            btags[row % 3] = row;
         }
-        let up = &ring[(rows[0] % 3) * w..][..w];
-        let mid = &ring[(rows[1] % 3) * w..][..w];
-        let down = &ring[(rows[2] % 3) * w..][..w];
+        let up = &bring[(rows[0] % 3) * w..][..w];
+        let mid = &bring[(rows[1] % 3) * w..][..w];
+        let down = &bring[(rows[2] % 3) * w..][..w];
         laplacian_row(up, mid, down, out_row);
     }
 }
 
-/// One row of the separable Gaussian blur: vertical pass straight from the
-/// `u8` rows into `padded[r..r + w]`, REFLECT_101 padding, horizontal pass.
-fn blur_row(
-    src: &[u8],
-    w: usize,
-    h: usize,
-    kernel: &[f32],
-    y: usize,
-    padded: &mut [f32],
-    out: &mut [f32],
-) {
-    let r = kernel.len() - 1;
-    let row = |i: isize| &src[reflect101(i, h) * w..][..w];
-    {
-        let acc = &mut padded[r..r + w];
-        let k0 = kernel[0];
-        for (a, &p) in acc.iter_mut().zip(row(y as isize)) {
-            *a = k0 * p as f32;
-        }
-        for (k, &wk) in kernel.iter().enumerate().skip(1) {
-            let above = row(y as isize - k as isize);
-            let below = row(y as isize + k as isize);
-            for ((a, &p), &q) in acc.iter_mut().zip(above).zip(below) {
-                *a += wk * (p as f32 + q as f32);
-            }
-        }
+/// Outputs computed per block of the register-blocked loops.
+const LANES: usize = 16;
+
+/// Horizontal Gaussian pass of one `u8` row: REFLECT_101 padding, then
+/// `s = 0; s = madd(p[x + i], k[i], s)` for `i = 0 .. taps` (OpenCV's
+/// order), accumulating `LANES` outputs in registers.
+#[inline(always)]
+fn blur_row_horizontal<M: Madd>(row: &[u8], kernel: &[f32], padded: &mut [f32], out: &mut [f32]) {
+    let w = row.len();
+    let r = kernel.len() / 2;
+    for (p, &v) in padded[r..r + w].iter_mut().zip(row) {
+        *p = v as f32;
     }
     for i in 1..=r {
         padded[r - i] = padded[r + reflect101(-(i as isize), w)];
         padded[r + w - 1 + i] = padded[r + reflect101((w - 1 + i) as isize, w)];
     }
-    let k0 = kernel[0];
-    for (o, &c) in out.iter_mut().zip(&padded[r..r + w]) {
-        *o = k0 * c;
+    let blocks = w / LANES;
+    for (b, o) in out.chunks_exact_mut(LANES).enumerate() {
+        let mut acc = [0.0f32; LANES];
+        for (i, &k) in kernel.iter().enumerate() {
+            let p = &padded[b * LANES + i..b * LANES + i + LANES];
+            for (a, &v) in acc.iter_mut().zip(p) {
+                *a = M::madd(v, k, *a);
+            }
+        }
+        o.copy_from_slice(&acc);
     }
-    for (k, &wk) in kernel.iter().enumerate().skip(1) {
-        let left = &padded[r - k..r - k + w];
-        let right = &padded[r + k..r + k + w];
-        for ((o, &p), &q) in out.iter_mut().zip(left).zip(right) {
-            *o += wk * (p + q);
+    for x in blocks * LANES..w {
+        let mut a = 0.0f32;
+        for (i, &k) in kernel.iter().enumerate() {
+            a = M::madd(padded[x + i], k, a);
+        }
+        out[x] = a;
+    }
+}
+
+/// Vertical Gaussian pass: `s = c * k[r]`, then
+/// `s = madd(above_i + below_i, k[r + i], s)` for `i = 1 ..= r` (OpenCV's
+/// symmetric column filter). `slots[i]` is the ring slot of row `y + i - r`.
+#[inline(always)]
+fn blur_row_vertical<M: Madd>(ring: &[f32], slots: &[usize], kernel: &[f32], out: &mut [f32]) {
+    let w = out.len();
+    let r = kernel.len() / 2;
+    let row = |i: usize| &ring[slots[i] * w..(slots[i] + 1) * w];
+    let k0 = kernel[r];
+    for (o, &c) in out.iter_mut().zip(row(r)) {
+        *o = c * k0;
+    }
+    for i in 1..=r {
+        let k = kernel[r + i];
+        for ((o, &a), &b) in out.iter_mut().zip(row(r - i)).zip(row(r + i)) {
+            *o = M::madd(a + b, k, *o);
         }
     }
 }
 
-/// 4-neighbour Laplacian of the middle row, REFLECT_101 at the row ends.
+/// 4-neighbour Laplacian of the middle row, REFLECT_101 at the row ends,
+/// summed as OpenCV's `filter2D` does: `up + left - 4 c + right + down`.
+#[inline(always)]
 fn laplacian_row(up: &[f32], mid: &[f32], down: &[f32], out: &mut [f32]) {
     let w = mid.len();
     let at = |x: isize| mid[reflect101(x, w)];
-    let edge = |x: usize| up[x] + down[x] + at(x as isize - 1) + at(x as isize + 1) - 4.0 * mid[x];
-    out[0] = edge(0);
-    if w > 1 {
-        out[w - 1] = edge(w - 1);
+    let lap = |u: f32, l: f32, c: f32, rt: f32, d: f32| (((u + l) + c * -4.0) + rt) + d;
+    for x in [0, w - 1] {
+        out[x] = lap(
+            up[x],
+            at(x as isize - 1),
+            mid[x],
+            at(x as isize + 1),
+            down[x],
+        );
     }
     if w > 2 {
-        let inner = out[1..w - 1]
-            .iter_mut()
-            .zip(&up[1..w - 1])
-            .zip(&down[1..w - 1])
-            .zip(&mid[..w - 2])
-            .zip(&mid[2..])
-            .zip(&mid[1..w - 1]);
-        for (((((o, &u), &d), &l), &rt), &c) in inner {
-            *o = u + d + l + rt - 4.0 * c;
+        let n = w - 2;
+        let (u, d) = (&up[1..n + 1], &down[1..n + 1]);
+        let (l, c, rt) = (&mid[..n], &mid[1..n + 1], &mid[2..n + 2]);
+        let o = &mut out[1..n + 1];
+        for i in 0..n {
+            o[i] = lap(u[i], l[i], c[i], rt[i], d[i]);
         }
     }
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use image::Luma;
-
-    #[test]
-    fn reflect101_mirrors_without_repeating_the_edge() {
-        let n = 5;
-        let got: Vec<usize> = (-3..8).map(|i| reflect101(i, n)).collect();
-        assert_eq!(got, vec![3, 2, 1, 0, 1, 2, 3, 4, 3, 2, 1]);
-        assert_eq!(reflect101(-7, 1), 0);
-        assert_eq!(reflect101(3, 2), 1);
-        assert_eq!(reflect101(-2, 2), 0);
-    }
-
-    #[test]
-    fn kernel_is_normalised_and_13_taps_at_sigma_2() {
-        let k = gaussian_half_kernel(2.0);
-        assert_eq!(k.len(), 7);
-        let sum: f32 = k[0] + 2.0 * k[1..].iter().sum::<f32>();
-        assert!((sum - 1.0).abs() < 1e-6, "sum {sum}");
-        assert!(k.windows(2).all(|p| p[0] > p[1]));
-    }
-
-    #[test]
-    fn uniform_image_has_zero_response() {
-        let img = GrayImage::from_pixel(40, 30, Luma([200]));
-        let g = laplacian_of_gaussian(&img, 2.0).unwrap();
-        assert!(g.data().iter().all(|v| v.abs() < 1e-3));
-    }
-
-    /// Straightforward reference: full-image blur (f64) then Laplacian.
-    fn reference_log(img: &GrayImage, sigma: f32) -> Vec<f64> {
-        let (w, h) = (img.width() as usize, img.height() as usize);
-        let k = gaussian_half_kernel(sigma);
-        let r = k.len() as isize - 1;
-        let px = |x: isize, y: isize| {
-            img.get_pixel(reflect101(x, w) as u32, reflect101(y, h) as u32)[0] as f64
-        };
-        let mut v = vec![0.0; w * h];
-        for y in 0..h {
-            for x in 0..w {
-                v[y * w + x] = (-r..=r)
-                    .map(|d| k[d.unsigned_abs()] as f64 * px(x as isize, y as isize + d))
-                    .sum();
-            }
-        }
-        let vv = |x: isize, y: isize| v[reflect101(y, h) * w + reflect101(x, w)];
-        let mut b = vec![0.0; w * h];
-        for y in 0..h as isize {
-            for x in 0..w as isize {
-                b[y as usize * w + x as usize] = (-r..=r)
-                    .map(|d| k[d.unsigned_abs()] as f64 * vv(x + d, y))
-                    .sum();
-            }
-        }
-        let bb = |x: isize, y: isize| b[reflect101(y, h) * w + reflect101(x, w)];
-        let mut out = vec![0.0; w * h];
-        for y in 0..h as isize {
-            for x in 0..w as isize {
-                out[y as usize * w + x as usize] =
-                    bb(x - 1, y) + bb(x + 1, y) + bb(x, y - 1) + bb(x, y + 1) - 4.0 * bb(x, y);
-            }
-        }
-        out
-    }
-
-    fn noisy_image(w: u32, h: u32) -> GrayImage {
-        let mut state = 12345u32;
-        GrayImage::from_fn(w, h, |_, _| {
-            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-            Luma([(state >> 24) as u8])
-        })
-    }
-
-    #[test]
-    fn matches_a_direct_reference_including_borders_and_bands() {
-        // 150 rows -> two bands on a 2-core machine; 5 px wide tests reflection
-        // of a kernel wider than the image.
-        for (w, h, sigma) in [(37, 150, 2.0), (5, 9, 1.5), (1, 1, 2.0), (64, 3, 0.7)] {
-            let img = noisy_image(w, h);
-            let got = laplacian_of_gaussian(&img, sigma).unwrap();
-            let want = reference_log(&img, sigma);
-            for (i, (&g, &r)) in got.data().iter().zip(&want).enumerate() {
-                assert!(
-                    (g as f64 - r).abs() < 1e-3,
-                    "{w}x{h} sigma {sigma}: pixel {i}: {g} vs {r}"
-                );
-            }
-        }
-    }
-
-    #[test]
-    fn dark_stroke_is_positive_inside() {
-        let mut img = GrayImage::from_pixel(60, 60, Luma([255]));
-        for y in 0..60 {
-            for x in 26..34 {
-                img.put_pixel(x, y, Luma([0]));
-            }
-        }
-        let g = laplacian_of_gaussian(&img, 2.0).unwrap();
-        assert!(g.get(27, 30).unwrap() > 1.0, "ink side positive");
-        assert!(g.get(24, 30).unwrap() < -1.0, "paper side negative");
-    }
-
-    #[test]
-    fn rejects_bad_sigma_and_empty_images() {
-        let img = GrayImage::new(4, 4);
-        for s in [0.0, -1.0, f32::NAN, f32::INFINITY, 65.0] {
-            assert!(matches!(
-                laplacian_of_gaussian(&img, s),
-                Err(EdgeError::InvalidSigma(_))
-            ));
-        }
-        assert_eq!(
-            laplacian_of_gaussian(&GrayImage::new(0, 0), 2.0),
-            Err(EdgeError::EmptyImage)
-        );
-    }
-
-    #[test]
-    fn grid_from_vec_checks_length() {
-        assert!(Grid::from_vec(3, 2, vec![0.0; 6]).is_ok());
-        assert!(matches!(
-            Grid::from_vec(3, 2, vec![0.0; 5]),
-            Err(GridError::WrongLength { expected: 6, .. })
-        ));
-        let g = Grid::from_vec(2, 2, vec![0.0, -2.0, 1.0, 0.0]).unwrap();
-        let pic = g.to_gray_image();
-        assert_eq!(pic.as_raw(), &vec![255, 0, 127, 255]);
-        assert_eq!(g.get(1, 0), Some(-2.0));
-        assert_eq!(g.get(2, 0), None);
-    }
-}
+mod tests;

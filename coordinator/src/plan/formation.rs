@@ -71,7 +71,9 @@ pub enum FormationError {
     Graph(#[from] GraphError),
     #[error(transparent)]
     Assign(#[from] AssignError),
-    #[error("target {target} has {degree} neighbours, more than the {MAX_NEIGHBOURS} an assignment carries: use the bounded-degree graph")]
+    #[error(
+        "target {target} has {degree} neighbours, more than the {MAX_NEIGHBOURS} an assignment carries: use the bounded-degree graph"
+    )]
     DegreeTooHigh { target: usize, degree: usize },
     #[error("no targets to form: draw something first")]
     NoTargets,
@@ -122,7 +124,11 @@ pub fn plan_formation(
             (targets.to_vec(), a.robot_for_target, a.parked, 0.0)
         }
         LawChoice::Guarded => {
-            let p = place(targets, robots, &PlacementParams::for_arena(w, h, params.margin))?;
+            let p = place(
+                targets,
+                robots,
+                &PlacementParams::for_arena(w, h, params.margin),
+            )?;
             (p.placed, p.robot_for_target, p.parked, p.theta_rad)
         }
     };

@@ -49,7 +49,11 @@ impl Edge {
     /// from `targets`. Expects `a`, `b` in range.
     pub fn between(targets: &[Vec2], a: usize, b: usize) -> Self {
         let (i, j) = if a < b { (a, b) } else { (b, a) };
-        Self { i, j, desired_distance: (targets[i] - targets[j]).norm() }
+        Self {
+            i,
+            j,
+            desired_distance: (targets[i] - targets[j]).norm(),
+        }
     }
 
     /// The other end of the edge, if `v` is one of its ends.
@@ -120,18 +124,28 @@ impl FormationGraph {
     /// `d_ij` of the edge between `a` and `b` (any order), if there is one.
     pub fn desired_distance(&self, a: usize, b: usize) -> Option<f64> {
         let (i, j) = if a < b { (a, b) } else { (b, a) };
-        self.edges.iter().find(|e| e.i == i && e.j == j).map(|e| e.desired_distance)
+        self.edges
+            .iter()
+            .find(|e| e.i == i && e.j == j)
+            .map(|e| e.desired_distance)
     }
 
     /// The edges as rows `[i, j, d_ij]` (indices as floats), the layout of a
     /// plain numeric edge list.
     pub fn edge_list(&self) -> Vec<[f64; 3]> {
-        self.edges.iter().map(|e| [e.i as f64, e.j as f64, e.desired_distance]).collect()
+        self.edges
+            .iter()
+            .map(|e| [e.i as f64, e.j as f64, e.desired_distance])
+            .collect()
     }
 
     /// Triangles of the graph (3-cliques) as ascending index triples.
     pub fn triangles(&self) -> Vec<[usize; 3]> {
-        let adj: Vec<Vec<usize>> = self.adjacency().into_iter().map(|l| l.into_iter().map(|(v, _)| v).collect()).collect();
+        let adj: Vec<Vec<usize>> = self
+            .adjacency()
+            .into_iter()
+            .map(|l| l.into_iter().map(|(v, _)| v).collect())
+            .collect();
         let mut out = Vec::new();
         for e in &self.edges {
             if e.i >= self.n || e.j >= self.n {
@@ -170,10 +184,14 @@ pub struct BuildReport {
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum GraphError {
     /// No targets at all.
-    #[error("there are no targets: draw at least one stroke, or check the corner detection settings")]
+    #[error(
+        "there are no targets: draw at least one stroke, or check the corner detection settings"
+    )]
     Empty,
     /// A coordinate is NaN or infinite.
-    #[error("target {index} has a coordinate that is not a finite number: check the sketch scaling")]
+    #[error(
+        "target {index} has a coordinate that is not a finite number: check the sketch scaling"
+    )]
     NonFinite { index: usize },
     /// Two targets at the same place.
     #[error(
@@ -186,7 +204,10 @@ pub enum GraphError {
         "This sketch is a straight line: add a bend so the robots can hold its shape \
          (all targets are within {max_deviation_m:.3} m of one line; a bend of at least {tolerance_m} m is needed)"
     )]
-    Collinear { max_deviation_m: f64, tolerance_m: f64 },
+    Collinear {
+        max_deviation_m: f64,
+        tolerance_m: f64,
+    },
     /// The complete graph was asked for too many robots.
     #[error(
         "the complete graph is only built for up to {max} robots (every robot would listen to \
@@ -197,7 +218,9 @@ pub enum GraphError {
     #[error("{0}")]
     InvalidParams(String),
     /// The triangulation library refused the coordinates.
-    #[error("the targets could not be triangulated ({0}): coordinates must be finite metres below 1e60")]
+    #[error(
+        "the targets could not be triangulated ({0}): coordinates must be finite metres below 1e60"
+    )]
     Triangulation(String),
     /// Could not reach rank 2n - 3 even with every candidate edge (only
     /// possible for numerically degenerate input).
@@ -225,7 +248,10 @@ pub fn build(targets: &[Vec2], params: &GraphParams) -> Result<FormationGraph, G
 }
 
 /// [`build`], also returning what was done ([`BuildReport`]).
-pub fn build_with_report(targets: &[Vec2], params: &GraphParams) -> Result<(FormationGraph, BuildReport), GraphError> {
+pub fn build_with_report(
+    targets: &[Vec2],
+    params: &GraphParams,
+) -> Result<(FormationGraph, BuildReport), GraphError> {
     params.validate()?;
     checks::validate_targets(targets)?;
     let n = targets.len();
@@ -238,21 +264,24 @@ pub fn build_with_report(targets: &[Vec2], params: &GraphParams) -> Result<(Form
             GraphKind::DelaunayKnn => construct::delaunay_knn_edges(targets, params.knn_k)?,
             GraphKind::Complete => {
                 if n > kind::COMPLETE_MAX_VERTICES {
-                    return Err(GraphError::CompleteTooLarge { n, max: kind::COMPLETE_MAX_VERTICES });
+                    return Err(GraphError::CompleteTooLarge {
+                        n,
+                        max: kind::COMPLETE_MAX_VERTICES,
+                    });
                 }
                 construct::complete_edges(targets)
             }
             GraphKind::BoundedDegree => {
-                let built = bounded::bounded_degree_edges(targets, params.knn_k, params.max_degree)?;
+                let built =
+                    bounded::bounded_degree_edges(targets, params.knn_k, params.max_degree)?;
                 exceeded = built.cap_exceeded;
                 built.edges
             }
         },
     };
-    let repair_edges = repair::make_rigid(targets, &mut edges)?;
-    edges.sort_by_key(|e| (e.i, e.j));
-    edges.dedup_by_key(|e| (e.i, e.j));
-    let rank = rigidity::rigidity_rank(targets, &edges);
+    edges = construct::normalise(edges);
+    let (repair_edges, rank) = repair::make_rigid(targets, &mut edges);
+    edges = construct::normalise(edges);
     let needed = rigidity::required_rank(n);
     if rank != needed {
         return Err(GraphError::NotRigid { rank, needed });

@@ -123,8 +123,12 @@ pub fn place(
                 .as_ref()
                 .map(|v| v.iter().map(|&j| robots[j]).collect())
                 .unwrap_or_default();
-            let Ok(fit) = align(targets, &chosen) else { break };
-            let new_theta = fit.theta_rad.clamp(-params.max_rotation_rad, params.max_rotation_rad);
+            let Ok(fit) = align(targets, &chosen) else {
+                break;
+            };
+            let new_theta = fit
+                .theta_rad
+                .clamp(-params.max_rotation_rad, params.max_rotation_rad);
             match fit_inside(targets, new_theta, fit.tau, params.bounds) {
                 Some(t) => {
                     theta = new_theta;
@@ -177,7 +181,12 @@ mod tests {
         ];
         let shift = Vec2::new(-0.3, 0.2);
         let robots: Vec<Vec2> = [2, 0, 1].iter().map(|&i| targets[i] + shift).collect();
-        let p = place(&targets, &robots, &PlacementParams::for_arena(3.2, 2.0, 0.2)).unwrap();
+        let p = place(
+            &targets,
+            &robots,
+            &PlacementParams::for_arena(3.2, 2.0, 0.2),
+        )
+        .unwrap();
         assert_eq!(p.robot_for_target, vec![1, 2, 0]);
         assert!(p.cost < 1e-12, "cost {}", p.cost);
         assert!((p.tau - shift).norm() < 1e-9);
@@ -190,7 +199,11 @@ mod tests {
             Vec2::new(1.3, -0.7),
             Vec2::new(0.0, 0.7),
         ];
-        let robots = vec![Vec2::new(1.5, 0.9), Vec2::new(1.4, 0.8), Vec2::new(1.3, 0.9)];
+        let robots = vec![
+            Vec2::new(1.5, 0.9),
+            Vec2::new(1.4, 0.8),
+            Vec2::new(1.3, 0.9),
+        ];
         let params = PlacementParams::for_arena(3.2, 2.0, 0.2);
         let p = place(&targets, &robots, &params).unwrap();
         for q in &p.placed {

@@ -41,10 +41,11 @@ use incremental::IncrementalRank;
 /// of `R` are O(0.1..3) and `sigma_max` O(1..10) m; roundoff in the SVD (or
 /// the Givens merge) is about `max(|E|, 2n) * eps * sigma_max`, below
 /// `8000 * 2.2e-16 = 2e-12` relative even at n = 2000, so 1e-9 stays two to
-/// three orders above noise. Genuine near-flexes in accepted sketches are far
-/// larger: spacing >= 0.35 m and the 0.05 m collinearity floor keep
-/// `sigma_min / sigma_max` of built graphs above ~1e-4 (see the tests),
-/// so the threshold decides only truly degenerate (e.g. exactly collinear)
+/// three orders above noise. Genuine near-flexes of accepted sketches are
+/// far larger: `sigma_min / sigma_max` of built graphs measured >= 2e-2 on
+/// random sets spaced 0.35 m (n <= 80), and >= 3e-5 for the worst shape
+/// tried (40 targets on a straight line, one point bent 0.3 m out of it), so
+/// the threshold only decides truly degenerate (e.g. exactly collinear)
 /// sub-structures.
 pub const RANK_RELATIVE_TOLERANCE: f64 = 1e-9;
 
@@ -59,20 +60,35 @@ pub enum RigidityError {
         "edge {edge} joins points {i} and {j}, but there are only {n} points: \
          build the graph from the same point list you pass here"
     )]
-    EdgeOutOfRange { edge: usize, i: usize, j: usize, n: usize },
+    EdgeOutOfRange {
+        edge: usize,
+        i: usize,
+        j: usize,
+        n: usize,
+    },
     /// A coordinate is NaN or infinite.
-    #[error("point {index} has a coordinate that is not a finite number: check where the points came from")]
+    #[error(
+        "point {index} has a coordinate that is not a finite number: check where the points came from"
+    )]
     NonFinite { index: usize },
 }
 
 /// Checks that every edge names existing points and every point is finite.
 pub fn validate_framework(points: &[Vec2], edges: &[Edge]) -> Result<(), RigidityError> {
-    if let Some(index) = points.iter().position(|p| !(p.x.is_finite() && p.y.is_finite())) {
+    if let Some(index) = points
+        .iter()
+        .position(|p| !(p.x.is_finite() && p.y.is_finite()))
+    {
         return Err(RigidityError::NonFinite { index });
     }
     let n = points.len();
     match edges.iter().position(|e| e.i >= n || e.j >= n) {
-        Some(edge) => Err(RigidityError::EdgeOutOfRange { edge, i: edges[edge].i, j: edges[edge].j, n }),
+        Some(edge) => Err(RigidityError::EdgeOutOfRange {
+            edge,
+            i: edges[edge].i,
+            j: edges[edge].j,
+            n,
+        }),
         None => Ok(()),
     }
 }
@@ -92,7 +108,12 @@ pub fn rigidity_matrix(points: &[Vec2], edges: &[Edge]) -> DMatrix<f64> {
     let n = points.len();
     let mut r = DMatrix::zeros(edges.len(), 2 * n);
     for (row, e) in edges.iter().enumerate() {
-        assert!(e.i < n && e.j < n, "edge ({}, {}) outside {n} points", e.i, e.j);
+        assert!(
+            e.i < n && e.j < n,
+            "edge ({}, {}) outside {n} points",
+            e.i,
+            e.j
+        );
         let d = points[e.i] - points[e.j];
         r[(row, 2 * e.i)] += d.x;
         r[(row, 2 * e.i + 1)] += d.y;
@@ -132,7 +153,10 @@ pub fn is_infinitesimally_rigid(points: &[Vec2], edges: &[Edge]) -> bool {
 }
 
 /// [`is_infinitesimally_rigid`] that reports an invalid framework.
-pub fn try_is_infinitesimally_rigid(points: &[Vec2], edges: &[Edge]) -> Result<bool, RigidityError> {
+pub fn try_is_infinitesimally_rigid(
+    points: &[Vec2],
+    edges: &[Edge],
+) -> Result<bool, RigidityError> {
     if points.len() <= 1 {
         validate_framework(points, edges)?;
         return Ok(true);
@@ -180,7 +204,9 @@ pub(crate) fn sigma_max_estimate(points: &[Vec2], edges: &[Edge]) -> f64 {
         return 0.0;
     }
     // Fixed, non-symmetric start so it is not orthogonal to the top mode.
-    let mut v: Vec<f64> = (0..2 * n).map(|k| 1.0 + ((k * 7919) % 104_729) as f64 / 104_729.0).collect();
+    let mut v: Vec<f64> = (0..2 * n)
+        .map(|k| 1.0 + ((k * 7919) % 104_729) as f64 / 104_729.0)
+        .collect();
     let mut w = vec![0.0; 2 * n];
     let mut lambda = 0.0;
     for _ in 0..60 {

@@ -64,7 +64,9 @@ pub enum DecodeError {
         max: u64,
     },
     /// No known image signature.
-    #[error("the sketch is not an image (no PNG or JPEG signature found): save the drawing as PNG or JPEG")]
+    #[error(
+        "the sketch is not an image (no PNG or JPEG signature found): save the drawing as PNG or JPEG"
+    )]
     NotAnImage,
     /// A known image format other than PNG and JPEG.
     #[error("the sketch is a {0} image, which is not supported: convert it to PNG or JPEG")]
@@ -75,7 +77,9 @@ pub enum DecodeError {
     )]
     Corrupt(String),
     /// Width or height 0.
-    #[error("the sketch image is {width} x {height} pixels: it has no pixels, draw on a non-empty canvas")]
+    #[error(
+        "the sketch image is {width} x {height} pixels: it has no pixels, draw on a non-empty canvas"
+    )]
     ZeroSize {
         /// Width from the header.
         width: u32,
@@ -138,7 +142,16 @@ pub fn decode(bytes: &[u8], limits: &DecodeLimits) -> Result<GrayImage, DecodeEr
         .with_guessed_format()
         .map_err(|e| DecodeError::Corrupt(e.to_string()))?;
     match reader.format() {
-        Some(ImageFormat::Png | ImageFormat::Jpeg) => {}
+        Some(ImageFormat::Png) => {
+            // The png crate reports a 0-pixel header only as "invalid image
+            // dimensions"; read the IHDR ourselves to say what is wrong.
+            if let Some((width, height)) = png_ihdr_size(bytes)
+                && (width == 0 || height == 0)
+            {
+                return Err(DecodeError::ZeroSize { width, height });
+            }
+        }
+        Some(ImageFormat::Jpeg) => {}
         Some(other) => return Err(DecodeError::UnsupportedFormat(format!("{other:?}"))),
         None => return Err(DecodeError::NotAnImage),
     }
@@ -186,6 +199,16 @@ pub fn load(path: &Path, limits: &DecodeLimits) -> Result<GrayImage, DecodeError
     }
     let bytes = std::fs::read(path).map_err(io)?;
     decode(&bytes, limits)
+}
+
+/// Width and height from a PNG's IHDR, which the format requires to be the
+/// first chunk (bytes 8..33: length, "IHDR", width, height, ...).
+fn png_ihdr_size(bytes: &[u8]) -> Option<(u32, u32)> {
+    let be = |at: usize| -> Option<u32> {
+        Some(u32::from_be_bytes(bytes.get(at..at + 4)?.try_into().ok()?))
+    };
+    (bytes.get(12..16)? == b"IHDR").then_some(())?;
+    Some((be(16)?, be(20)?))
 }
 
 fn check_dimensions(width: u32, height: u32, limits: &DecodeLimits) -> Result<(), DecodeError> {
@@ -268,14 +291,22 @@ mod tests {
 
     #[test]
     fn limits_are_enforced_with_the_size_in_the_message() {
-        let img = DynamicImage::ImageLumaA8(image::ImageBuffer::from_pixel(300, 200, LumaA([0, 255])));
+        let img =
+            DynamicImage::ImageLumaA8(image::ImageBuffer::from_pixel(300, 200, LumaA([0, 255])));
         let bytes = png_bytes(&img);
         let small = DecodeLimits {
             max_width: 256,
             ..DecodeLimits::default()
         };
         let err = decode(&bytes, &small).unwrap_err();
-        assert!(matches!(err, DecodeError::TooLarge { width: 300, height: 200, .. }));
+        assert!(matches!(
+            err,
+            DecodeError::TooLarge {
+                width: 300,
+                height: 200,
+                ..
+            }
+        ));
         assert!(err.to_string().contains("300 x 200"), "{err}");
         let tight = DecodeLimits {
             max_decoded_bytes: 100_000,
@@ -299,14 +330,21 @@ mod tests {
     fn other_formats_and_garbage_are_named() {
         let d = DecodeLimits::default();
         assert!(matches!(decode(b"", &d), Err(DecodeError::Empty)));
-        assert!(matches!(decode(b"hello, world", &d), Err(DecodeError::NotAnImage)));
+        assert!(matches!(
+            decode(b"hello, world", &d),
+            Err(DecodeError::NotAnImage)
+        ));
         let gif = b"GIF89a\x01\x00\x01\x00\x00\x00\x00;";
         assert!(matches!(decode(gif, &d), Err(DecodeError::UnsupportedFormat(f)) if f == "Gif"));
     }
 
     #[test]
     fn load_reports_missing_files() {
-        let err = load(Path::new("/nonexistent/sketch.png"), &DecodeLimits::default()).unwrap_err();
+        let err = load(
+            Path::new("/nonexistent/sketch.png"),
+            &DecodeLimits::default(),
+        )
+        .unwrap_err();
         assert!(matches!(err, DecodeError::Io { .. }));
         assert!(err.to_string().contains("/nonexistent/sketch.png"));
     }

@@ -105,7 +105,10 @@ pub enum ExtractError {
 /// A single dot gives one target (a point's blob has one strongest corner
 /// and everything else lies within `d_min` of it at normal scales); deciding
 /// what to do with `n = 1` is the graph stage's job.
-pub fn extract_targets(gray: &GrayImage, params: &TargetParams) -> Result<Extraction, ExtractError> {
+pub fn extract_targets(
+    gray: &GrayImage,
+    params: &TargetParams,
+) -> Result<Extraction, ExtractError> {
     if !(params.d_min.is_finite() && params.d_min > 0.0) {
         return Err(ExtractError::InvalidDMin(params.d_min));
     }
@@ -187,7 +190,10 @@ mod tests {
         let ex = extract_targets(&img, &TargetParams::default()).unwrap();
         assert_eq!(ex.targets.len(), 1);
         let (px, py) = ex.transform.invert(ex.targets[0]);
-        assert!((px - 100.0).abs() < 12.0 && (py - 60.0).abs() < 12.0, "{px} {py}");
+        assert!(
+            (px - 100.0).abs() < 12.0 && (py - 60.0).abs() < 12.0,
+            "{px} {py}"
+        );
     }
 
     #[test]
@@ -197,7 +203,10 @@ mod tests {
         let d = TargetParams::default();
         for bad in [0.0, -0.35, f64::NAN, f64::INFINITY] {
             let p = TargetParams { d_min: bad, ..d };
-            assert!(matches!(extract_targets(&img, &p), Err(ExtractError::InvalidDMin(_))));
+            assert!(matches!(
+                extract_targets(&img, &p),
+                Err(ExtractError::InvalidDMin(_))
+            ));
         }
         let p = TargetParams {
             max_targets: 0,
@@ -205,11 +214,17 @@ mod tests {
         };
         assert_eq!(extract_targets(&img, &p), Err(ExtractError::ZeroMaxTargets));
         let p = TargetParams { sigma: -1.0, ..d };
-        assert!(matches!(extract_targets(&img, &p), Err(ExtractError::Edges(_))));
+        assert!(matches!(
+            extract_targets(&img, &p),
+            Err(ExtractError::Edges(_))
+        ));
         let mut ws = d.workspace;
         ws.margin = 5.0;
         let p = TargetParams { workspace: ws, ..d };
-        assert!(matches!(extract_targets(&img, &p), Err(ExtractError::Workspace(_))));
+        assert!(matches!(
+            extract_targets(&img, &p),
+            Err(ExtractError::Workspace(_))
+        ));
     }
 
     #[test]
@@ -217,7 +232,12 @@ mod tests {
         let mut img = canvas();
         for i in 0..12 {
             let x = 20.0 + i as f32 * 25.0;
-            imageproc::drawing::draw_line_segment_mut(&mut img, (x, 20.0), (x + 10.0, 180.0), Luma([0]));
+            imageproc::drawing::draw_line_segment_mut(
+                &mut img,
+                (x, 20.0),
+                (x + 10.0, 180.0),
+                Luma([0]),
+            );
         }
         let p = TargetParams {
             d_min: 0.1,

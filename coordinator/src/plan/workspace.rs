@@ -45,7 +45,9 @@ impl Default for Workspace {
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum WorkspaceError {
     /// Width or height not finite and positive.
-    #[error("arena size {width} x {height} m is not usable: give a finite, positive width and height in metres (e.g. 3.2 x 2.0)")]
+    #[error(
+        "arena size {width} x {height} m is not usable: give a finite, positive width and height in metres (e.g. 3.2 x 2.0)"
+    )]
     InvalidSize {
         /// Width given.
         width: f64,
@@ -53,7 +55,9 @@ pub enum WorkspaceError {
         height: f64,
     },
     /// Margin negative, non-finite, or leaving no room inside.
-    #[error("arena margin {margin} m is not usable for a {width} x {height} m arena: give a finite margin >= 0 and below half the smaller side")]
+    #[error(
+        "arena margin {margin} m is not usable for a {width} x {height} m arena: give a finite margin >= 0 and below half the smaller side"
+    )]
     InvalidMargin {
         /// Margin given.
         margin: f64,
@@ -63,7 +67,9 @@ pub enum WorkspaceError {
         height: f64,
     },
     /// The image has no pixels.
-    #[error("the sketch image is {width} x {height} pixels: nothing to scale, draw on a non-empty canvas")]
+    #[error(
+        "the sketch image is {width} x {height} pixels: nothing to scale, draw on a non-empty canvas"
+    )]
     EmptyImage {
         /// Width, pixels.
         width: u32,
@@ -86,13 +92,20 @@ impl Workspace {
 
     /// Checks the sizes are finite and positive and the margin leaves room.
     pub fn validate(&self) -> Result<(), WorkspaceError> {
-        if !(self.width.is_finite() && self.height.is_finite() && self.width > 0.0 && self.height > 0.0) {
+        if !(self.width.is_finite()
+            && self.height.is_finite()
+            && self.width > 0.0
+            && self.height > 0.0)
+        {
             return Err(WorkspaceError::InvalidSize {
                 width: self.width,
                 height: self.height,
             });
         }
-        if !(self.margin.is_finite() && self.margin >= 0.0 && 2.0 * self.margin < self.width.min(self.height)) {
+        if !(self.margin.is_finite()
+            && self.margin >= 0.0
+            && 2.0 * self.margin < self.width.min(self.height))
+        {
             return Err(WorkspaceError::InvalidMargin {
                 margin: self.margin,
                 width: self.width,
@@ -110,7 +123,10 @@ impl Workspace {
 
     /// Lower-left and upper-right corners of the inner (target) rectangle.
     pub fn inner_bounds(&self) -> (Vec2, Vec2) {
-        let half = Vec2::new(self.width / 2.0 - self.margin, self.height / 2.0 - self.margin);
+        let half = Vec2::new(
+            self.width / 2.0 - self.margin,
+            self.height / 2.0 - self.margin,
+        );
         (-half, half)
     }
 
@@ -136,7 +152,11 @@ pub struct PixelToWorkspace {
 
 impl PixelToWorkspace {
     /// The scaling that fits a `width x height` px image into `ws`.
-    pub fn fit(width: u32, height: u32, ws: &Workspace) -> Result<PixelToWorkspace, WorkspaceError> {
+    pub fn fit(
+        width: u32,
+        height: u32,
+        ws: &Workspace,
+    ) -> Result<PixelToWorkspace, WorkspaceError> {
         ws.validate()?;
         if width == 0 || height == 0 {
             return Err(WorkspaceError::EmptyImage { width, height });
@@ -174,7 +194,9 @@ impl PixelToWorkspace {
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SeparationError {
     /// `d_min` not finite and positive.
-    #[error("minimum target spacing d_min = {0} m is not usable: give a finite distance > 0 m (the paper uses 0.35)")]
+    #[error(
+        "minimum target spacing d_min = {0} m is not usable: give a finite distance > 0 m (the paper uses 0.35)"
+    )]
     InvalidDMin(f64),
     /// `max_points == 0`.
     #[error("the number of targets N must be at least 1: give the number of robots available")]
@@ -198,15 +220,27 @@ pub enum SeparationError {
 ///
 /// Accepted points are bucketed in square cells of side `d_min`, so each test
 /// looks at 9 cells: linear time for thousands of corners.
-pub fn min_separation(points: &[Vec2], d_min: f64, max_points: usize) -> Result<Vec<usize>, SeparationError> {
+pub fn min_separation(
+    points: &[Vec2],
+    d_min: f64,
+    max_points: usize,
+) -> Result<Vec<usize>, SeparationError> {
     if !(d_min.is_finite() && d_min > 0.0) {
         return Err(SeparationError::InvalidDMin(d_min));
     }
     if max_points == 0 {
         return Err(SeparationError::ZeroMaxPoints);
     }
-    if let Some((index, p)) = points.iter().enumerate().find(|(_, p)| !(p.x.is_finite() && p.y.is_finite())) {
-        return Err(SeparationError::NonFinitePoint { index, x: p.x, y: p.y });
+    if let Some((index, p)) = points
+        .iter()
+        .enumerate()
+        .find(|(_, p)| !(p.x.is_finite() && p.y.is_finite()))
+    {
+        return Err(SeparationError::NonFinitePoint {
+            index,
+            x: p.x,
+            y: p.y,
+        });
     }
     let cell_of = |p: &Vec2| ((p.x / d_min).floor() as i64, (p.y / d_min).floor() as i64);
     let mut cells: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
@@ -266,10 +300,22 @@ mod tests {
 
     #[test]
     fn bad_workspaces_are_rejected() {
-        assert!(matches!(Workspace::new(0.0, 2.0, 0.1), Err(WorkspaceError::InvalidSize { .. })));
-        assert!(matches!(Workspace::new(f64::NAN, 2.0, 0.1), Err(WorkspaceError::InvalidSize { .. })));
-        assert!(matches!(Workspace::new(3.2, 2.0, 1.0), Err(WorkspaceError::InvalidMargin { .. })));
-        assert!(matches!(Workspace::new(3.2, 2.0, -0.1), Err(WorkspaceError::InvalidMargin { .. })));
+        assert!(matches!(
+            Workspace::new(0.0, 2.0, 0.1),
+            Err(WorkspaceError::InvalidSize { .. })
+        ));
+        assert!(matches!(
+            Workspace::new(f64::NAN, 2.0, 0.1),
+            Err(WorkspaceError::InvalidSize { .. })
+        ));
+        assert!(matches!(
+            Workspace::new(3.2, 2.0, 1.0),
+            Err(WorkspaceError::InvalidMargin { .. })
+        ));
+        assert!(matches!(
+            Workspace::new(3.2, 2.0, -0.1),
+            Err(WorkspaceError::InvalidMargin { .. })
+        ));
         assert!(matches!(
             PixelToWorkspace::fit(0, 10, &Workspace::default()),
             Err(WorkspaceError::EmptyImage { .. })
@@ -296,10 +342,14 @@ mod tests {
     fn separation_matches_brute_force_on_many_points() {
         let mut state = 99u64;
         let mut next = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (state >> 11) as f64 / (1u64 << 53) as f64
         };
-        let pts: Vec<Vec2> = (0..3000).map(|_| Vec2::new(next() * 6.0 - 3.0, next() * 4.0 - 2.0)).collect();
+        let pts: Vec<Vec2> = (0..3000)
+            .map(|_| Vec2::new(next() * 6.0 - 3.0, next() * 4.0 - 2.0))
+            .collect();
         let got = min_separation(&pts, 0.3, usize::MAX).unwrap();
         let mut want: Vec<usize> = Vec::new();
         for (i, p) in pts.iter().enumerate() {
@@ -315,9 +365,15 @@ mod tests {
     fn separation_rejects_bad_input() {
         let p = [Vec2::new(0.0, 0.0)];
         for d in [0.0, -1.0, f64::NAN, f64::INFINITY] {
-            assert!(matches!(min_separation(&p, d, 5), Err(SeparationError::InvalidDMin(_))));
+            assert!(matches!(
+                min_separation(&p, d, 5),
+                Err(SeparationError::InvalidDMin(_))
+            ));
         }
-        assert_eq!(min_separation(&p, 0.35, 0), Err(SeparationError::ZeroMaxPoints));
+        assert_eq!(
+            min_separation(&p, 0.35, 0),
+            Err(SeparationError::ZeroMaxPoints)
+        );
         let bad = [Vec2::new(0.0, 0.0), Vec2::new(f64::NAN, 1.0)];
         assert!(matches!(
             min_separation(&bad, 0.35, 5),

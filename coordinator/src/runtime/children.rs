@@ -9,7 +9,9 @@ use std::time::{Duration, Instant};
 /// Why a child process could not be started.
 #[derive(Debug, thiserror::Error)]
 pub enum SpawnError {
-    #[error("cannot find the `{0}` program next to the coordinator ({1}). Build the whole workspace: cargo build --release")]
+    #[error(
+        "cannot find the `{0}` program next to the coordinator ({1}). Build the whole workspace: cargo build --release"
+    )]
     NotFound(&'static str, PathBuf),
     #[error("cannot start `{program}`: {source}")]
     Spawn {
@@ -74,7 +76,9 @@ impl ChildProcess {
 
     /// The exit status if the process has ended (and reaps it).
     pub fn try_exited(&mut self) -> Option<std::process::ExitStatus> {
-        self.child.as_mut().and_then(|c| c.try_wait().ok().flatten())
+        self.child
+            .as_mut()
+            .and_then(|c| c.try_wait().ok().flatten())
     }
 
     /// Sends a signal (e.g. `libc::SIGKILL`) without waiting.

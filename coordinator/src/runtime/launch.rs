@@ -25,7 +25,9 @@ pub enum LaunchError {
     Spawn(#[from] SpawnError),
     #[error("the sim exited during start-up ({0}); its message is above")]
     SimExited(String),
-    #[error("only {answered} of {robots} agents answered within {waited_s:.0} s. Check `ulimit -n` (at least 8 x robots) and the agents' messages above")]
+    #[error(
+        "only {answered} of {robots} agents answered within {waited_s:.0} s. Check `ulimit -n` (at least 8 x robots) and the agents' messages above"
+    )]
     AgentsSilent {
         answered: u32,
         robots: usize,
@@ -91,7 +93,11 @@ impl Swarm {
     }
 
     /// Waits until the sim publishes and every agent answered a step.
-    pub fn wait_ready(&mut self, ports: &Ports, timeout: Duration) -> Result<Snapshot, LaunchError> {
+    pub fn wait_ready(
+        &mut self,
+        ports: &Ports,
+        timeout: Duration,
+    ) -> Result<Snapshot, LaunchError> {
         let start = Instant::now();
         let mut last: Option<Snapshot> = None;
         while start.elapsed() < timeout {

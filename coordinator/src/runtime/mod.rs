@@ -3,6 +3,7 @@
 
 pub mod children;
 pub mod convergence;
+pub mod inspect;
 pub mod launch;
 pub mod ports;
 pub mod report;

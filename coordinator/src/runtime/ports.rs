@@ -14,7 +14,9 @@ use swarm_msgs::{Assignment, Names, Pose, SimCommand, SimControl, SimStatus};
 pub enum PortsError {
     #[error(transparent)]
     Ipc(#[from] IpcError),
-    #[error("cannot create the {port} port of {service}: {detail}. Only one coordinator may drive a swarm: is another `coordinator run` using this --swarm name?")]
+    #[error(
+        "cannot create the {port} port of {service}: {detail}. Only one coordinator may drive a swarm: is another `coordinator run` using this --swarm name?"
+    )]
     Port {
         port: &'static str,
         service: String,
@@ -107,14 +109,24 @@ impl Ports {
     /// Waits up to `timeout` for the sim to step, then returns the newest
     /// snapshot (None if nothing new arrived).
     pub fn next_snapshot(&self, timeout: std::time::Duration) -> Option<Snapshot> {
-        let _ = self.stepped.timed_wait(|_| {}, timeout);
-        let mut newest = None;
+        self.snapshots(timeout).pop()
+    }
+
+    /// Waits up to `timeout` for the sim to step, then returns every
+    /// snapshot received since the last call, oldest first.
+    pub fn snapshots(&self, timeout: std::time::Duration) -> Vec<Snapshot> {
+        if !matches!(self.snapshot.has_samples(), Ok(true)) {
+            let _ = self.stepped.timed_wait(|_| {}, timeout);
+        } else {
+            let _ = self.stepped.try_wait(|_| {});
+        }
+        let mut out = Vec::new();
         while let Ok(Some(sample)) = self.snapshot.receive() {
-            newest = Some(Snapshot {
+            out.push(Snapshot {
                 status: *sample.user_header(),
                 poses: sample.payload().to_vec(),
             });
         }
-        newest
+        out
     }
 }

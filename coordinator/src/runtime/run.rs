@@ -1,6 +1,8 @@
 //! `coordinator run`: sketch in, converged swarm (and a report) out.
 
-use super::convergence::{ConvergenceWatch, EDGE_TOLERANCE_M, max_edge_error, targets_within_tolerance};
+use super::convergence::{
+    ConvergenceWatch, EDGE_TOLERANCE_M, max_edge_error, targets_within_tolerance,
+};
 use super::launch::{LaunchConfig, Swarm};
 use super::ports::{Ports, Snapshot};
 use super::report::{Recorder, RunReport, percentile};
@@ -56,6 +58,11 @@ pub fn run(extraction: &Extraction, cfg: &RunConfig) -> anyhow::Result<RunOutcom
     // Ports first: the coordinator owns the assignment services (one
     // publisher each), so a second coordinator on this swarm fails here.
     let mut ports = Ports::open(&names, n_robots, cfg.launch.domain.as_deref())?;
+    // Ctrl-C or SIGTERM: stop the swarm cleanly instead of orphaning it.
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, std::sync::Arc::clone(&stop))?;
+    }
     let mut swarm = Swarm::spawn(&cfg.launch)?;
     let startup = Duration::from_secs(15) + Duration::from_millis(40 * n_robots as u64);
     let first = swarm.wait_ready(&ports, startup)?;
@@ -82,41 +89,60 @@ pub fn run(extraction: &Extraction, cfg: &RunConfig) -> anyhow::Result<RunOutcom
             outcome = format!("the sim exited ({status})");
             break;
         }
-        let Some(snap) = ports.next_snapshot(Duration::from_millis(200)) else {
-            continue;
-        };
-        if snap.poses.len() != n_robots || snap.status.paused == 1 {
-            continue;
-        }
-        let positions = positions_of(&snap, &formation.robot_for_target);
-        let err = max_edge_error(&positions, &formation.edges);
-        if let Some(rec) = recorder.as_mut() {
-            rec.record(&snap.poses);
-        }
-        if snap.status.step % 3 == 0 {
-            for (path, p) in paths.iter_mut().zip(&positions) {
-                path.push(*p);
-            }
-        }
-        latencies.push(snap.status.step_latency_us);
-        let in_place = targets_within_tolerance(&positions, &formation.edges, EDGE_TOLERANCE_M);
-        bar.set_message(format!(
-            "step {}  t = {:.1} s  worst edge {:.3} m  {in_place}/{} robots in place",
-            snap.status.step,
-            snap.status.time_s,
-            err,
-            formation.robot_for_target.len()
-        ));
-        bar.tick();
-        let time_s = snap.status.time_s;
-        last = snap;
-        if let Some(t) = watch.update(time_s, err) {
-            converged_at = Some(t);
-            outcome = format!("formed in {t:.1} s of simulated time");
+        if stop.load(std::sync::atomic::Ordering::Relaxed) {
+            outcome = "stopped by a signal".to_string();
             break;
         }
-        if time_s >= cfg.max_sim_time_s {
-            outcome = format!("not formed within {:.0} s (worst edge {err:.3} m)", cfg.max_sim_time_s);
+        let batch = ports.snapshots(Duration::from_millis(200));
+        let mut done = None;
+        for snap in batch {
+            if snap.poses.len() != n_robots || snap.status.paused == 1 {
+                continue;
+            }
+            if last.status.step + 1 < snap.status.step && last.status.paused == 0 {
+                tracing::warn!(
+                    "supervisor fell behind: steps {}..{} not evaluated",
+                    last.status.step + 1,
+                    snap.status.step
+                );
+            }
+            let positions = positions_of(&snap, &formation.robot_for_target);
+            let err = max_edge_error(&positions, &formation.edges);
+            if let Some(rec) = recorder.as_mut() {
+                rec.record(&snap.poses);
+            }
+            if snap.status.step % 3 == 0 {
+                for (path, p) in paths.iter_mut().zip(&positions) {
+                    path.push(*p);
+                }
+            }
+            latencies.push(snap.status.step_latency_us);
+            let time_s = snap.status.time_s;
+            let step = snap.status.step;
+            last = snap;
+            if let Some(t) = watch.update(time_s, err) {
+                converged_at = Some(t);
+                done = Some(format!("formed in {t:.1} s of simulated time"));
+                break;
+            }
+            if time_s >= cfg.max_sim_time_s {
+                done = Some(format!(
+                    "not formed within {:.0} s (worst edge {err:.3} m)",
+                    cfg.max_sim_time_s
+                ));
+                break;
+            }
+            if step % 10 == 0 {
+                let in_place =
+                    targets_within_tolerance(&positions, &formation.edges, EDGE_TOLERANCE_M);
+                bar.set_message(format!(
+                    "step {step}  t = {time_s:.1} s  worst edge {err:.3} m  {in_place}/{} robots in place",
+                    formation.robot_for_target.len()
+                ));
+            }
+        }
+        if let Some(d) = done {
+            outcome = d;
             break;
         }
     }
@@ -128,7 +154,15 @@ pub fn run(extraction: &Extraction, cfg: &RunConfig) -> anyhow::Result<RunOutcom
 
     let last_poses = last.poses.clone();
     let report = build_report(
-        &formation, cfg, &last, converged_at, outcome, wall, sim_pid, agent_pids, &mut latencies,
+        &formation,
+        cfg,
+        &last,
+        converged_at,
+        outcome,
+        wall,
+        sim_pid,
+        agent_pids,
+        &mut latencies,
     );
     Ok(RunOutcome {
         report,
@@ -159,7 +193,8 @@ fn wait_for_epoch(ports: &Ports, swarm: &mut Swarm, epoch: u64) -> anyhow::Resul
 fn progress_bar() -> ProgressBar {
     let bar = ProgressBar::new_spinner();
     bar.set_style(
-        ProgressStyle::with_template("{spinner} {msg}").unwrap_or_else(|_| ProgressStyle::default_spinner()),
+        ProgressStyle::with_template("{spinner} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
     );
     bar.enable_steady_tick(Duration::from_millis(200));
     bar
@@ -178,8 +213,15 @@ fn build_report(
     latencies: &mut [u64],
 ) -> RunReport {
     let final_positions = positions_of(last, &formation.robot_for_target);
-    let targets: Vec<Vec2> = formation.targets.iter().map(|q| Vec2::new(q[0], q[1])).collect();
-    let realized: Vec<Vec2> = final_positions.iter().map(|p| Vec2::new(p[0], p[1])).collect();
+    let targets: Vec<Vec2> = formation
+        .targets
+        .iter()
+        .map(|q| Vec2::new(q[0], q[1]))
+        .collect();
+    let realized: Vec<Vec2> = final_positions
+        .iter()
+        .map(|p| Vec2::new(p[0], p[1]))
+        .collect();
     let graph = FormationGraph {
         n: targets.len(),
         edges: formation
@@ -212,7 +254,11 @@ fn build_report(
         target_positions: formation.targets.clone(),
         final_positions,
         assignment: formation.robot_for_target.clone(),
-        edges: formation.edges.iter().map(|&(i, j, d)| [i as f64, j as f64, d]).collect(),
+        edges: formation
+            .edges
+            .iter()
+            .map(|&(i, j, d)| [i as f64, j as f64, d])
+            .collect(),
         law: formation.law.name().to_string(),
         graph: cfg.graph_name.clone(),
         mode: cfg.launch.mode.clone(),

@@ -33,56 +33,87 @@ pub(super) const MAX_PASSES: usize = 32;
 /// Rounds of (find nearby pairs, project) before undoing moves.
 pub(super) const MAX_ROUNDS: usize = 4;
 
-/// Resolves overlaps (see the module docs), then fills `touching` with
-/// every pair (i < j) whose centres are at most `contact_distance` apart,
-/// sorted. `prev` holds every robot's position before this step's motion;
-/// `before` the previous step's touching pairs (sorted). Returns (new
-/// contact events: pairs in `touching` but not in `before`, robot moves
-/// undone). On return the grid matches the final positions.
-///
-/// Cost: one grid rebuild and one pass over nearby pairs when nothing
-/// overlaps; the projection passes run over the short list of nearby pairs
-/// only (pairs within the contact distance cover every pair that can come
-/// to overlap while pushing, unless pushes add up to more than the
-/// contact distance minus the diameter; the next round catches those).
-pub(super) fn resolve_and_detect(
-    grid: &mut Grid,
-    robots: &mut [RobotState],
-    prev: &[[f64; 2]],
-    arena: &Arena,
-    params: &RobotParams,
-    before: &[(u32, u32)],
-    touching: &mut Vec<(u32, u32)>,
-) -> (u64, u64) {
-    let d = params.diameter;
-    let r = params.radius();
-    let target = d + SKIN;
-    grid.rebuild(robots);
-    let mut overlapping = near_pairs(grid, robots, params.contact_distance, d, touching);
-    for _ in 0..MAX_ROUNDS {
-        if !overlapping {
-            break;
+/// The touching pairs and the resolution's buffers and limits.
+#[derive(Debug, Clone)]
+pub(super) struct Contacts {
+    /// Pairs (i < j) within the contact distance now, sorted.
+    touching: Vec<(u32, u32)>,
+    /// Where the next step's pairs are written.
+    next: Vec<(u32, u32)>,
+    passes: usize,
+    rounds: usize,
+}
+
+impl Contacts {
+    /// Buffers sized for `n` robots, the default limits.
+    pub(super) fn new(n: usize) -> Contacts {
+        Contacts {
+            touching: Vec::with_capacity(4 * n),
+            next: Vec::with_capacity(4 * n),
+            passes: MAX_PASSES,
+            rounds: MAX_ROUNDS,
         }
-        for _ in 0..MAX_PASSES {
-            let mut any = false;
-            for &(i, j) in touching.iter() {
-                any |= separate(robots, prev, i as usize, j as usize, d, target, r, arena);
-            }
-            if !any {
+    }
+
+    /// Pairs (i < j) within the contact distance, sorted.
+    pub(super) fn touching(&self) -> &[(u32, u32)] {
+        &self.touching
+    }
+
+    /// Resolves overlaps (see the module docs), then records every pair
+    /// (i < j) whose centres are at most `contact_distance` apart. `prev`
+    /// holds every robot's position before this step's motion. Returns (new
+    /// contact events: pairs touching now but not at the previous call,
+    /// robot moves undone). On return the grid matches the final positions.
+    ///
+    /// Cost: one grid rebuild and one sweep over nearby pairs when nothing
+    /// overlaps. The projection passes run over the short list of pairs
+    /// within the contact distance only: they cover every pair that can
+    /// come to overlap while pushing unless pushes add up to more than the
+    /// contact distance minus the diameter, and the next round catches
+    /// those.
+    pub(super) fn resolve(
+        &mut self,
+        grid: &mut Grid,
+        robots: &mut [RobotState],
+        prev: &[[f64; 2]],
+        arena: &Arena,
+        params: &RobotParams,
+    ) -> (u64, u64) {
+        let d = params.diameter;
+        let r = params.radius();
+        let target = d + SKIN;
+        let c = params.contact_distance;
+        let pairs = &mut self.next;
+        grid.rebuild(robots);
+        let mut overlapping = near_pairs(grid, robots, c, d, pairs);
+        for _ in 0..self.rounds {
+            if !overlapping {
                 break;
             }
+            for _ in 0..self.passes {
+                let mut any = false;
+                for &(i, j) in pairs.iter() {
+                    any |= separate(robots, prev, i as usize, j as usize, d, target, r, arena);
+                }
+                if !any {
+                    break;
+                }
+            }
+            grid.rebuild(robots);
+            overlapping = near_pairs(grid, robots, c, d, pairs);
         }
-        grid.rebuild(robots);
-        overlapping = near_pairs(grid, robots, params.contact_distance, d, touching);
+        let mut undone = 0;
+        while overlapping {
+            undone += undo_overlapping_moves(robots, prev, d, pairs);
+            grid.rebuild(robots);
+            overlapping = near_pairs(grid, robots, c, d, pairs);
+        }
+        pairs.sort_unstable();
+        let new = count_new(pairs, &self.touching);
+        std::mem::swap(&mut self.touching, &mut self.next);
+        (new, undone)
     }
-    let mut undone = 0;
-    while overlapping {
-        undone += undo_overlapping_moves(robots, prev, d, touching);
-        grid.rebuild(robots);
-        overlapping = near_pairs(grid, robots, params.contact_distance, d, touching);
-    }
-    touching.sort_unstable();
-    (count_new(touching, before), undone)
 }
 
 /// The last resort: undoes this step's motion of both robots of every
@@ -216,4 +247,78 @@ fn move_by(robot: &mut RobotState, dx: f64, dy: f64, r: f64, arena: &Arena) {
     let (x, y) = arena.clamp_disc(robot.x + dx, robot.y + dy, r);
     robot.x = x;
     robot.y = y;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at(x: f64, y: f64) -> RobotState {
+        RobotState {
+            x,
+            y,
+            ..RobotState::default()
+        }
+    }
+
+    fn run(
+        prev: &[[f64; 2]],
+        now: &[[f64; 2]],
+        rounds: usize,
+    ) -> (Vec<RobotState>, Contacts, (u64, u64)) {
+        let arena = Arena::default();
+        let params = RobotParams::default();
+        let mut robots: Vec<RobotState> = now.iter().map(|p| at(p[0], p[1])).collect();
+        let mut grid = Grid::new(&arena, params.contact_distance * (1.0 + 1e-9), robots.len());
+        let mut contacts = Contacts::new(robots.len());
+        contacts.rounds = rounds;
+        let out = contacts.resolve(&mut grid, &mut robots, prev, &arena, &params);
+        (robots, contacts, out)
+    }
+
+    #[test]
+    fn projection_pushes_to_just_touching_and_counts_once() {
+        let prev = [[0.0, 0.0], [0.2, 0.0]];
+        let now = [[0.02, 0.0], [0.1, 0.01]];
+        let (robots, mut contacts, (new, undone)) = run(&prev, &now, MAX_ROUNDS);
+        let d = (robots[1].x - robots[0].x).hypot(robots[1].y - robots[0].y);
+        assert!((d - (0.11 + SKIN)).abs() < 1e-12, "d = {d}");
+        assert_eq!((new, undone), (1, 0));
+        assert_eq!(contacts.touching(), &[(0, 1)]);
+        // Same positions again: still touching, no new event.
+        let mut robots = robots;
+        let arena = Arena::default();
+        let mut grid = Grid::new(&arena, 0.135 * (1.0 + 1e-9), 2);
+        let again = contacts.resolve(
+            &mut grid,
+            &mut robots,
+            &prev,
+            &arena,
+            &RobotParams::default(),
+        );
+        assert_eq!(again, (0, 0));
+    }
+
+    #[test]
+    fn undoing_moves_cascades_until_nothing_overlaps() {
+        // Z moves onto X; undoing X puts it back onto Y's new place, so Y is
+        // undone too, though X and Y were far apart after the motion.
+        let prev = [[0.0, 0.0], [0.5, 0.0], [0.3, 0.5]];
+        let now = [[0.3, 0.0], [0.05, 0.0], [0.3, 0.05]];
+        let (robots, contacts, (_, undone)) = run(&prev, &now, 0);
+        assert_eq!(undone, 3);
+        for (r, p) in robots.iter().zip(&prev) {
+            assert_eq!((r.x, r.y), (p[0], p[1]));
+        }
+        assert!(contacts.touching().is_empty());
+    }
+
+    #[test]
+    fn a_robot_that_did_not_move_is_not_counted_as_undone() {
+        let prev = [[0.0, 0.0], [0.2, 0.0]];
+        let now = [[0.15, 0.0], [0.2, 0.0]];
+        let (robots, _, (_, undone)) = run(&prev, &now, 0);
+        assert_eq!(undone, 1);
+        assert_eq!((robots[0].x, robots[1].x), (0.0, 0.2));
+    }
 }

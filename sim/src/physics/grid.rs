@@ -127,12 +127,20 @@ impl Grid {
         }
     }
 
-    /// Calls `f(j)` for every robot in a cell overlapping the square of half
-    /// side `radius` around (x, y): a superset of the robots within `radius`.
+    /// Calls `f(j)` for every robot in a cell overlapping the disc of
+    /// `radius` around (x, y) (row by row, only the columns the disc
+    /// reaches): a superset of the robots within `radius`.
     pub(super) fn for_each_near(&self, x: f64, y: f64, radius: f64, mut f: impl FnMut(usize)) {
-        let (x_lo, y_lo) = self.coords(x - radius, y - radius);
-        let (x_hi, y_hi) = self.coords(x + radius, y + radius);
+        let cell = 1.0 / self.inv_cell;
+        let (_, y_lo) = self.coords(x, y - radius);
+        let (_, y_hi) = self.coords(x, y + radius);
         for cy in y_lo..=y_hi {
+            // Vertical distance from (x, y) to this row's band of cells.
+            let band_lo = self.y0 + cy as f64 * cell;
+            let dy = (band_lo - y).max(y - (band_lo + cell)).max(0.0);
+            let half = (radius * radius - dy * dy).max(0.0).sqrt();
+            let (x_lo, _) = self.coords(x - half, y);
+            let (x_hi, _) = self.coords(x + half, y);
             for cx in x_lo..=x_hi {
                 for &j in self.cell(cx, cy) {
                     f(j as usize);

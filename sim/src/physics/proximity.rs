@@ -34,6 +34,11 @@ pub enum ProximityError {
     BadRadius { radius: f64 },
 }
 
+/// Whether (d2, id) sorts before `n`: nearer, or as near with a lower id.
+fn closer(d2: f64, id: u32, n: &Nearby) -> bool {
+    d2 < n.distance_sq || (d2 == n.distance_sq && id < n.robot)
+}
+
 impl World {
     /// Fills `out` with the robots whose centres are within `radius` of
     /// robot `robot` (itself excluded), nearest first, ties by lower id, at
@@ -68,17 +73,19 @@ impl World {
             if d2 > r2 {
                 return;
             }
-            let key = (d2, j as u32);
-            let before = |n: &Nearby| (n.distance_sq, n.robot) < key;
-            // Insertion into the sorted prefix out[..count].
-            let at = out[..count].partition_point(before);
-            if at >= cap {
+            let id = j as u32;
+            if count == cap && !closer(d2, id, &out[cap - 1]) {
                 return;
             }
-            let end = count.min(cap - 1);
-            out.copy_within(at..end, at + 1);
-            out[at] = Nearby {
-                robot: j as u32,
+            // Insertion into the sorted prefix out[..count], from the back
+            // (when full, the last entry drops out).
+            let mut k = count.min(cap - 1);
+            while k > 0 && closer(d2, id, &out[k - 1]) {
+                out[k] = out[k - 1];
+                k -= 1;
+            }
+            out[k] = Nearby {
+                robot: id,
                 dx,
                 dy,
                 distance_sq: d2,

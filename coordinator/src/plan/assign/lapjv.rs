@@ -5,7 +5,9 @@
 //!
 //! Hand-written because no crate fits: `lapjv` is square-only,
 //! `pathfinding::kuhn_munkres` needs integer weights (and loops forever on
-//! NaN), and `hungarian` / `munkres` are 30-50x slower at n = 200.
+//! NaN), and `hungarian` / `munkres` are 30-50x slower than SciPy at
+//! n = 200, while the planner needs rectangular problems, f64 costs and at
+//! least twice SciPy's speed up to n = 2000.
 //!
 //! Linear programme: minimise `sum c[i][x_i]` with every row assigned to a
 //! distinct column. Dual: prices `v_j` on columns and `u_i` on rows with
@@ -18,20 +20,21 @@
 //! Phases:
 //! 1. (square only) column reduction: each column goes to its cheapest row;
 //!    reduction transfer moves slack from rows assigned once to their column.
-//! 2. augmenting row reduction (two passes, bounded): free rows grab their
-//!    cheapest column, displacing its owner, lowering the column price to the
-//!    row's second-best value.
-//! 3. for each remaining free row, Dijkstra on reduced costs to the nearest
-//!    unassigned column, price update, augmentation along the path.
+//! 2. augmenting row reduction, two passes: each free row takes its cheapest
+//!    column (by reduced cost), displacing its owner, and lowers that
+//!    column's price to its second-best value.
+//! 3. for each row still free (ascending), Dijkstra on reduced costs to the
+//!    nearest unassigned column (`dijkstra.rs`), price update, augmentation.
 //!
+//! Phases 1-2 only produce a good start (on random Euclidean instances they
+//! leave 15-40% of the rows free); phase 3 alone makes the answer optimal.
 //! Inputs are validated by the caller: all entries finite and small enough
-//! that sums of `2 * cols` of them do not overflow, `1 <= rows <= cols`.
+//! that sums along paths do not overflow, `1 <= rows <= cols`.
 
 use super::dijkstra::Dijkstra;
 #[cfg(target_arch = "x86_64")]
 use super::kernels::Avx2;
 use super::kernels::{Kernels, Portable};
-use super::sparse::Sparse;
 
 /// Marker for "no row / no column".
 pub(super) const NONE: usize = usize::MAX;
@@ -41,23 +44,17 @@ pub(super) const NONE: usize = usize::MAX;
 /// On x86-64 CPUs with AVX2 the row kernels use AVX2 (see `kernels.rs`);
 /// the answer is the same either way.
 pub(super) fn solve(c: &[f64], rows: usize, cols: usize) -> Vec<usize> {
-    let sparse = cols >= SPARSE_MIN_COLS;
     #[cfg(target_arch = "x86_64")]
     if let Some(k) = Avx2::detect() {
-        return solve_with(k, sparse, c, rows, cols).0;
+        return solve_with(k, c, rows, cols).0;
     }
-    solve_with(Portable, sparse, c, rows, cols).0
+    solve_with(Portable, c, rows, cols).0
 }
 
-/// From this width on, phase 3 starts on the sparse candidate graph
-/// (`sparse.rs`); below, the dense search is as fast.
-const SPARSE_MIN_COLS: usize = 128;
-
-/// Solves with the given kernels and phase-3 strategy; returns the column
-/// of every row and the final column prices (the optimality certificate).
+/// Solves with the given kernels; returns the column of every row and the
+/// final column prices (the optimality certificate checked by the tests).
 pub(super) fn solve_with<K: Kernels>(
     k: K,
-    sparse: bool,
     c: &[f64],
     rows: usize,
     cols: usize,
@@ -66,7 +63,7 @@ pub(super) fn solve_with<K: Kernels>(
     debug_assert!(rows >= 1 && rows <= cols);
     let mut s = Solver::new(c, rows, cols);
     let mut free = if rows == cols {
-        s.column_reduction()
+        s.column_reduction(k)
     } else {
         (0..rows).collect()
     };
@@ -74,10 +71,7 @@ pub(super) fn solve_with<K: Kernels>(
         if free.is_empty() {
             break;
         }
-        free = s.augmenting_row_reduction(&free);
-    }
-    if sparse && !free.is_empty() {
-        free = Sparse::new(&s).run(k, &mut s, &free);
+        free = s.augmenting_row_reduction(k, &free);
     }
     let mut dijkstra = Dijkstra::new(cols);
     for &row in &free {
@@ -120,7 +114,7 @@ impl<'a> Solver<'a> {
 
     /// Phase 1 (square matrices): column reduction and reduction transfer.
     /// Returns the rows left free, ascending.
-    fn column_reduction(&mut self) -> Vec<usize> {
+    fn column_reduction<K: Kernels>(&mut self, k: K) -> Vec<usize> {
         let (n, m) = (self.rows, self.cols);
         // Column minima, scanning rows in order so the hot loop is
         // contiguous; strict `<` keeps the lowest row on ties.
@@ -129,12 +123,7 @@ impl<'a> Solver<'a> {
         self.v.copy_from_slice(first);
         for i in 1..n {
             let row = self.row(i);
-            for ((vj, bj), &cij) in self.v.iter_mut().zip(best_row.iter_mut()).zip(row) {
-                if cij < *vj {
-                    *vj = cij;
-                    *bj = i;
-                }
-            }
+            k.lower(row, &mut self.v, &mut best_row, i);
         }
         // Lowest column first, so on ties the lower column keeps the row.
         let mut matches = vec![0u32; n];
@@ -146,22 +135,19 @@ impl<'a> Solver<'a> {
             }
         }
         let mut free = Vec::new();
-        for i in 0..n {
-            match matches[i] {
+        for (i, &count) in matches.iter().enumerate() {
+            match count {
                 0 => free.push(i),
                 1 => {
                     // Reduction transfer: u_i becomes the best reduced cost
                     // off the assigned column, lowering that column's price.
                     let j1 = self.x[i];
-                    let row = self.row(i);
-                    let mut mu = f64::INFINITY;
-                    for (j, (&cij, &vj)) in row.iter().zip(&self.v).enumerate() {
-                        let h = cij - vj;
-                        if h < mu && j != j1 {
-                            mu = h;
-                        }
+                    let (u1, at, u2, _) = k.two_smallest(self.row(i), &self.v);
+                    let mu = if at == j1 { u2 } else { u1 };
+                    if mu.is_finite() {
+                        // (infinite only for a 1 x 1 matrix: no other column)
+                        self.v[j1] -= mu;
                     }
-                    self.v[j1] -= mu;
                 }
                 _ => {}
             }
@@ -171,71 +157,34 @@ impl<'a> Solver<'a> {
 
     /// Phase 2: one pass of augmenting row reduction over `free`; returns the
     /// rows still free afterwards.
-    fn augmenting_row_reduction(&mut self, free: &[usize]) -> Vec<usize> {
-        let mut todo: Vec<usize> = free.to_vec();
-        todo.reverse(); // used as a stack: lowest row first
+    fn augmenting_row_reduction<K: Kernels>(&mut self, k: K, free: &[usize]) -> Vec<usize> {
+        // Jonker-Volgenant re-try a displaced row at once; with Euclidean
+        // costs that ping-pongs (4n row visits per pass at n = 200-2000)
+        // and cost more than it saved, so displaced rows wait for the next
+        // pass or phase 3 instead (measured: 2.4x faster at n = 200, no
+        // loss at n = 2000).
         let mut next = Vec::new();
-        // Each immediate re-try lowers a price strictly, but possibly by very
-        // little; the budget bounds the phase, leftovers go to phase 3.
-        let mut budget = 4 * self.rows + 16;
-        while let Some(i) = todo.pop() {
-            let (u1, j1, u2, j2) = self.two_smallest(i);
+        for &i in free {
+            let (u1, j1, u2, j2) = k.two_smallest(self.row(i), &self.v);
             let mut j = j1;
             let mut i0 = self.y[j1];
-            let strict = u1 < u2;
-            if strict {
+            if u1 < u2 {
+                // Lower the price so that row i is indifferent between j1
+                // and its second choice: the most it can pay.
                 self.v[j1] -= u2 - u1;
             } else if i0 != NONE && j2 != NONE {
                 // Tie: take the second column instead of displacing anyone.
                 j = j2;
                 i0 = self.y[j2];
             }
-            if i0 == i {
-                // Already there; nothing moves.
-                continue;
-            }
             if i0 != NONE {
                 self.x[i0] = NONE;
-            }
-            let old = self.x[i];
-            if old != NONE {
-                self.y[old] = NONE;
+                next.push(i0);
             }
             self.x[i] = j;
             self.y[j] = i;
-            if i0 != NONE {
-                if strict && budget > 0 {
-                    budget -= 1;
-                    todo.push(i0);
-                } else {
-                    next.push(i0);
-                }
-            }
         }
         next.sort_unstable();
         next
-    }
-
-    /// Smallest and second-smallest reduced cost `c_ij - v_j` of row `i`
-    /// with their columns (lowest column on ties); `j2 == NONE` if cols == 1.
-    #[inline(always)]
-    fn two_smallest(&self, i: usize) -> (f64, usize, f64, usize) {
-        let row = self.row(i);
-        let (mut u1, mut j1, mut u2, mut j2) = (f64::INFINITY, NONE, f64::INFINITY, NONE);
-        for (j, (&cij, &vj)) in row.iter().zip(&self.v).enumerate() {
-            let h = cij - vj;
-            if h < u2 {
-                if h < u1 {
-                    u2 = u1;
-                    j2 = j1;
-                    u1 = h;
-                    j1 = j;
-                } else {
-                    u2 = h;
-                    j2 = j;
-                }
-            }
-        }
-        (u1, j1, u2, j2)
     }
 }

@@ -2,9 +2,9 @@
 //! 3) and kernel build (portable or AVX2) must return a solution with a
 //! valid optimality certificate, and they must agree on the cost.
 
-use super::kernels::Kernels;
 #[cfg(target_arch = "x86_64")]
 use super::kernels::Avx2;
+use super::kernels::Kernels;
 use super::kernels::Portable;
 use super::lapjv::solve_with;
 use rand::{Rng, SeedableRng};
@@ -43,9 +43,13 @@ fn certify(c: &[f64], rows: usize, cols: usize, x: &[usize], v: &[f64]) -> f64 {
 fn random_matrix(rng: &mut ChaCha8Rng, rows: usize, cols: usize, kind: u32) -> Vec<f64> {
     match kind {
         // Small integers: many exact ties.
-        0 => (0..rows * cols).map(|_| f64::from(rng.random_range(0..5u8))).collect(),
+        0 => (0..rows * cols)
+            .map(|_| f64::from(rng.random_range(0..5u8)))
+            .collect(),
         // Uniform.
-        1 => (0..rows * cols).map(|_| rng.random_range(-1.0..1.0)).collect(),
+        1 => (0..rows * cols)
+            .map(|_| rng.random_range(-1.0..1.0))
+            .collect(),
         // Euclidean distances between random points.
         _ => {
             let mut pt = || (rng.random_range(0.0..3.2f64), rng.random_range(0.0..2.0f64));
@@ -60,18 +64,21 @@ fn random_matrix(rng: &mut ChaCha8Rng, rows: usize, cols: usize, kind: u32) -> V
 
 fn check_all_paths<K: Kernels>(k: K, seed: u64) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let shapes = [(1, 1), (1, 9), (7, 7), (5, 40), (40, 40), (60, 150), (150, 150), (120, 300)];
+    let shapes = [
+        (1, 1),
+        (1, 9),
+        (7, 7),
+        (5, 40),
+        (40, 40),
+        (60, 150),
+        (150, 150),
+        (120, 300),
+    ];
     for (rows, cols) in shapes {
         for kind in 0..3 {
             let c = random_matrix(&mut rng, rows, cols, kind);
-            let (xd, vd) = solve_with(k, false, &c, rows, cols);
-            let (xs, vs) = solve_with(k, true, &c, rows, cols);
-            let dense = certify(&c, rows, cols, &xd, &vd);
-            let sparse = certify(&c, rows, cols, &xs, &vs);
-            assert!(
-                (dense - sparse).abs() <= 1e-9 * (1.0 + dense.abs()),
-                "{rows}x{cols} kind {kind}: dense {dense} sparse {sparse}"
-            );
+            let (x, v) = solve_with(k, &c, rows, cols);
+            certify(&c, rows, cols, &x, &v);
         }
     }
 }
@@ -91,11 +98,12 @@ fn avx2_paths_are_optimal_and_match_portable() {
     check_all_paths(k, 3);
     let mut rng = ChaCha8Rng::seed_from_u64(4);
     for kind in 0..3 {
-        let c = random_matrix(&mut rng, 130, 157, kind);
-        for sparse in [false, true] {
-            let a = solve_with(k, sparse, &c, 130, 157);
-            let b = solve_with(Portable, sparse, &c, 130, 157);
-            assert_eq!(a.0, b.0, "kind {kind} sparse {sparse}");
+        let c = random_matrix(&mut rng, 157, 157, kind);
+        for (rows, cols) in [(130, 157), (157, 157)] {
+            let c = &c[..rows * cols];
+            let a = solve_with(k, c, rows, cols);
+            let b = solve_with(Portable, c, rows, cols);
+            assert_eq!(a, b, "kind {kind} {rows}x{cols}");
         }
     }
 }
@@ -110,8 +118,6 @@ fn kernels_agree() {
         let min = Portable.init(&row, &v, &mut d);
         let expect = d.iter().copied().fold(f64::INFINITY, f64::min);
         assert_eq!(min, expect);
-        assert_eq!(Portable.row_min(&row, &v), expect);
-        assert_eq!(Portable.min(&d), expect);
         if n > 0 {
             let at = Portable.first_at(&d, min);
             assert_eq!(d[at], min);
@@ -129,13 +135,64 @@ fn kernels_agree() {
         if let Some(k) = Avx2::detect() {
             let mut d2 = vec![0.0; n];
             assert_eq!(k.init(&row, &v, &mut d2), min);
-            assert_eq!(k.row_min(&row, &v), expect);
             let mut pred2 = vec![usize::MAX; n];
             assert_eq!(k.relax(&v, &row, &mut d2, &mut pred2, 0.5, 7), relaxed);
             assert_eq!((d2.clone(), pred2), (d.clone(), pred.clone()));
-            assert_eq!(k.min(&d2), relaxed);
             if n > 0 {
                 assert_eq!(k.first_at(&d2, relaxed), Portable.first_at(&d, relaxed));
+            }
+        }
+    }
+}
+
+#[test]
+fn row_selection_kernels_agree() {
+    let mut rng = ChaCha8Rng::seed_from_u64(6);
+    for n in [1, 2, 3, 5, 8, 9, 16, 17, 40, 203] {
+        for ties in [false, true] {
+            // With ties: values from {-0.0, 0.0, 1, 2} so equal minima (and
+            // signed zeros) occur in many lanes at once.
+            let mut draw = || {
+                if ties {
+                    [-0.0, 0.0, 1.0, 2.0][rng.random_range(0..4usize)]
+                } else {
+                    rng.random_range(-2.0..2.0)
+                }
+            };
+            let row: Vec<f64> = (0..n).map(|_| draw()).collect();
+            let v: Vec<f64> = (0..n).map(|_| if ties { 0.0 } else { draw() }).collect();
+            // Reference: lexicographic (value, index) order, zeros equal.
+            let mut order: Vec<usize> = (0..n).collect();
+            order.sort_by(|&a, &b| {
+                (row[a] - v[a])
+                    .partial_cmp(&(row[b] - v[b]))
+                    .unwrap()
+                    .then(a.cmp(&b))
+            });
+            let t = Portable.two_smallest(&row, &v);
+            assert_eq!(t.1, order[0], "n {n} ties {ties}");
+            assert_eq!(t.0, row[order[0]] - v[order[0]]);
+            if n > 1 {
+                assert_eq!((t.2, t.3), (row[order[1]] - v[order[1]], order[1]));
+            } else {
+                assert_eq!((t.2, t.3), (f64::INFINITY, usize::MAX));
+            }
+            let mut low = vec![0.5; n];
+            let mut best = vec![usize::MAX; n];
+            Portable.lower(&row, &mut low, &mut best, 3);
+            for j in 0..n {
+                assert_eq!(low[j], row[j].min(0.5));
+                assert_eq!(best[j] == 3, row[j] < 0.5);
+            }
+            #[cfg(target_arch = "x86_64")]
+            if let Some(k) = Avx2::detect() {
+                let a = k.two_smallest(&row, &v);
+                assert_eq!((a.1, a.3), (t.1, t.3), "n {n} ties {ties}");
+                assert!(a.0 == t.0 && (a.2 == t.2 || (a.2.is_infinite() && t.2.is_infinite())));
+                let mut low2 = vec![0.5; n];
+                let mut best2 = vec![usize::MAX; n];
+                k.lower(&row, &mut low2, &mut best2, 3);
+                assert_eq!((low2, best2), (low.clone(), best.clone()));
             }
         }
     }

@@ -10,6 +10,8 @@
 //! Every step leaves the multiset of chosen entries, hence the cost, exactly
 //! unchanged.
 
+use std::cmp::Ordering;
+
 const NONE: usize = usize::MAX;
 
 /// Applies the tie rule to `col_for_row` in place (see the module doc).
@@ -63,57 +65,38 @@ pub(super) fn canonicalise(c: &[f64], rows: usize, cols: usize, col_for_row: &mu
     }
 }
 
-/// Bits of `x` with -0.0 folded onto +0.0, so equal values hash equally.
-#[inline]
-fn key(x: f64) -> u64 {
-    (x + 0.0).to_bits()
-}
-
-#[inline]
-fn mix(h: u64, x: f64) -> u64 {
-    (h ^ key(x)).wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(29)
-}
-
 /// Classes (size >= 2, ascending indices) of identical columns.
 fn column_classes(c: &[f64], rows: usize, cols: usize) -> Vec<Vec<usize>> {
-    let mut hash = vec![0u64; cols];
-    for row in c.chunks_exact(cols).take(rows) {
-        for (h, &x) in hash.iter_mut().zip(row) {
-            *h = mix(*h, x);
-        }
-    }
-    classes(&hash, |a, b| (0..rows).all(|i| c[i * cols + a] == c[i * cols + b]))
+    let column = |j: usize| (0..rows).map(move |i| c[i * cols + j]);
+    classes(cols, |a, b| cmp_seq(column(a), column(b)))
 }
 
 /// Classes (size >= 2, ascending indices) of identical rows.
 fn row_classes(c: &[f64], rows: usize, cols: usize) -> Vec<Vec<usize>> {
-    let hash: Vec<u64> = c
-        .chunks_exact(cols)
-        .take(rows)
-        .map(|row| row.iter().fold(0u64, |h, &x| mix(h, x)))
-        .collect();
-    let row = |i: usize| &c[i * cols..(i + 1) * cols];
-    classes(&hash, |a, b| row(a) == row(b))
+    let row = |i: usize| c[i * cols..(i + 1) * cols].iter().copied();
+    classes(rows, |a, b| cmp_seq(row(a), row(b)))
 }
 
-/// Groups indices with equal hash, then splits each group by `same`
-/// (guarding against hash collisions); keeps classes of two or more.
-fn classes(hash: &[u64], same: impl Fn(usize, usize) -> bool) -> Vec<Vec<usize>> {
-    let mut idx: Vec<usize> = (0..hash.len()).collect();
-    idx.sort_unstable_by_key(|&k| (hash[k], k));
-    let mut out = Vec::new();
-    for group in idx.chunk_by(|&a, &b| hash[a] == hash[b]) {
-        if group.len() < 2 {
-            continue;
+/// Lexicographic order of two equally long finite sequences; `-0.0` and
+/// `0.0` compare equal. On distinct data the first entry usually decides,
+/// so sorting costs about `n log n` comparisons, not `n^2` work.
+fn cmp_seq(a: impl Iterator<Item = f64>, b: impl Iterator<Item = f64>) -> Ordering {
+    for (x, y) in a.zip(b) {
+        match x.partial_cmp(&y) {
+            Some(Ordering::Equal) | None => {}
+            Some(order) => return order,
         }
-        let mut split: Vec<Vec<usize>> = Vec::new();
-        for &k in group {
-            match split.iter_mut().find(|cl| same(cl[0], k)) {
-                Some(cl) => cl.push(k),
-                None => split.push(vec![k]),
-            }
-        }
-        out.extend(split.into_iter().filter(|cl| cl.len() >= 2));
     }
-    out
+    Ordering::Equal
+}
+
+/// Sorts `0..n` by `cmp` (stable, so equal items stay in index order) and
+/// returns the runs of equal items of length two or more.
+fn classes(n: usize, cmp: impl Fn(usize, usize) -> Ordering) -> Vec<Vec<usize>> {
+    let mut idx: Vec<usize> = (0..n).collect();
+    idx.sort_by(|&a, &b| cmp(a, b));
+    idx.chunk_by(|&a, &b| cmp(a, b) == Ordering::Equal)
+        .filter(|run| run.len() >= 2)
+        .map(<[usize]>::to_vec)
+        .collect()
 }

@@ -2,6 +2,7 @@
 //! OpenCV's selection rules.
 
 use super::*;
+use crate::plan::edges::reflect101;
 
 /// Direct reference of `cornerMinEigenVal` (f64, full images).
 fn reference_eig(g: &Grid, block: usize) -> Vec<f64> {
@@ -58,7 +59,14 @@ fn pseudo_random_grid(w: usize, h: usize, seed: u32) -> Grid {
 
 #[test]
 fn score_map_matches_direct_reference() {
-    for (w, h, block) in [(41, 140, 3), (7, 5, 3), (30, 20, 5), (12, 9, 4), (9, 8, 1), (1, 1, 3)] {
+    for (w, h, block) in [
+        (41, 140, 3),
+        (7, 5, 3),
+        (30, 20, 5),
+        (12, 9, 4),
+        (9, 8, 1),
+        (1, 1, 3),
+    ] {
         let g = pseudo_random_grid(w, h, 7 + w as u32);
         let got = min_eigenvalue_map(&g, block).unwrap();
         let want = reference_eig(&g, block);
@@ -111,6 +119,10 @@ fn scores(w: usize, h: usize, peaks: &[(usize, usize, f32)]) -> Grid {
     Grid::from_vec(w, h, data).unwrap()
 }
 
+fn max_value(data: &[f32]) -> f32 {
+    data.iter().fold(f32::NEG_INFINITY, |m, &v| m.max(v))
+}
+
 fn select(g: &Grid, params: CornerParams) -> Vec<(f32, f32)> {
     let max = max_value(g.data());
     corners_from_scores(g, max, &params)
@@ -147,7 +159,13 @@ fn threshold_border_plateau_and_cap_rules() {
     let g = scores(
         20,
         20,
-        &[(0, 5, 50.0), (4, 4, 7.0), (5, 4, 7.0), (10, 10, 0.4), (15, 15, 2.0)],
+        &[
+            (0, 5, 50.0),
+            (4, 4, 7.0),
+            (5, 4, 7.0),
+            (10, 10, 0.4),
+            (15, 15, 2.0),
+        ],
     );
     let off = CornerParams {
         min_distance_px: 0.0,
@@ -214,4 +232,26 @@ fn bad_parameters_and_inputs_are_errors() {
         good_features_to_track(&Grid::zeros(0, 0), &d),
         Err(CornerError::EmptyResponse)
     );
+}
+
+#[test]
+fn banded_local_maxima_equal_a_brute_force_scan() {
+    // 300 rows: split over threads on a multi-core machine.
+    let g = pseudo_random_grid(97, 300, 3);
+    let thr = 1.0;
+    let mut got = local_maxima(&g, thr);
+    got.sort_unstable();
+    let mut want = Vec::new();
+    for y in 1..299 {
+        for x in 1..96 {
+            let v = g.row(y)[x];
+            let peak = (y - 1..=y + 1).all(|yy| (x - 1..=x + 1).all(|xx| v >= g.row(yy)[xx]));
+            if v > thr && peak {
+                want.push(((v.to_bits() as u64) << 32) | (y * 97 + x) as u64);
+            }
+        }
+    }
+    want.sort_unstable();
+    assert!(want.len() > 100);
+    assert_eq!(got, want);
 }

@@ -26,7 +26,9 @@
 
 use std::collections::HashSet;
 
-use super::construct::{complete_edges, delaunay_knn_edges, edges_from_pairs, knn_pairs, sort_by_length};
+use super::construct::{
+    complete_edges, delaunay_knn_edges, edges_from_pairs, knn_pairs, sort_by_length,
+};
 use super::{Edge, GraphError};
 use crate::plan::Vec2;
 use crate::plan::rigidity::incremental::IncrementalRank;
@@ -42,15 +44,18 @@ pub(crate) struct Bounded {
 
 /// Builds the bounded-degree graph (module docs) over valid targets
 /// (`n >= 3`, distinct, not collinear).
-pub(crate) fn bounded_degree_edges(targets: &[Vec2], k: usize, cap: usize) -> Result<Bounded, GraphError> {
+pub(crate) fn bounded_degree_edges(
+    targets: &[Vec2],
+    k: usize,
+    cap: usize,
+) -> Result<Bounded, GraphError> {
     let n = targets.len();
     let needed = rigidity::required_rank(n);
     let mut local = delaunay_knn_edges(targets, k)?;
     sort_by_length(&mut local);
-    let mut wider = edges_from_pairs(targets, knn_pairs(targets, (3 * k).max(16)).into_iter());
-    sort_by_length(&mut wider);
-
-    let position = ordering::reverse_cuthill_mckee(n, local.iter().chain(&wider).map(|e| (e.i, e.j)));
+    // Order by the local candidates only: the wider ones are rarely used,
+    // and their longer edges would widen the band for every merge.
+    let position = ordering::reverse_cuthill_mckee(n, local.iter().map(|e| (e.i, e.j)));
     let tolerance = RANK_RELATIVE_TOLERANCE * rigidity::sigma_max_estimate(targets, &local);
     let mut state = State {
         targets,
@@ -64,10 +69,12 @@ pub(crate) fn bounded_degree_edges(targets: &[Vec2], k: usize, cap: usize) -> Re
 
     state.pass(&local, Mode::IndependentUnderCap, needed);
     if state.factor.rank() < needed {
+        let mut wider = edges_from_pairs(targets, knn_pairs(targets, (3 * k).max(16)).into_iter());
+        sort_by_length(&mut wider);
         state.pass(&wider, Mode::IndependentUnderCap, needed);
-    }
-    if state.factor.rank() < needed {
-        state.pass(&wider, Mode::IndependentAnyDegree, needed);
+        if state.factor.rank() < needed {
+            state.pass(&wider, Mode::IndependentAnyDegree, needed);
+        }
     }
     if state.factor.rank() < needed {
         let mut all = complete_edges(targets);
@@ -75,7 +82,10 @@ pub(crate) fn bounded_degree_edges(targets: &[Vec2], k: usize, cap: usize) -> Re
         state.pass(&all, Mode::IndependentAnyDegree, needed);
     }
     state.pass(&local, Mode::AnyUnderCap, needed);
-    Ok(Bounded { edges: state.edges, cap_exceeded: state.cap_exceeded })
+    Ok(Bounded {
+        edges: state.edges,
+        cap_exceeded: state.cap_exceeded,
+    })
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -130,6 +140,7 @@ impl State<'_> {
     /// Merges the edge's row; `true` when it raised the rank. A dependent
     /// edge leaves the row space unchanged, so testing it this way is safe.
     fn independent(&mut self, c: &Edge) -> bool {
-        self.factor.add_edge(c.i, c.j, self.targets[c.i], self.targets[c.j])
+        self.factor
+            .add_edge(c.i, c.j, self.targets[c.i], self.targets[c.j])
     }
 }

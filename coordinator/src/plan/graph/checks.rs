@@ -36,7 +36,10 @@ pub fn max_line_deviation(points: &[Vec2]) -> f64 {
     // Direction of largest spread of the 2x2 covariance, in closed form.
     let angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
     let normal = Vec2::new(-angle.sin(), angle.cos());
-    points.iter().map(|p| (p - centroid).dot(&normal).abs()).fold(0.0, f64::max)
+    points
+        .iter()
+        .map(|p| (p - centroid).dot(&normal).abs())
+        .fold(0.0, f64::max)
 }
 
 /// Non-empty, finite, no two targets within [`DUPLICATE_TOLERANCE_M`], and
@@ -45,7 +48,10 @@ pub(crate) fn validate_targets(targets: &[Vec2]) -> Result<(), GraphError> {
     if targets.is_empty() {
         return Err(GraphError::Empty);
     }
-    if let Some(index) = targets.iter().position(|p| !(p.x.is_finite() && p.y.is_finite())) {
+    if let Some(index) = targets
+        .iter()
+        .position(|p| !(p.x.is_finite() && p.y.is_finite()))
+    {
         return Err(GraphError::NonFinite { index });
     }
     if let Some((i, j)) = find_duplicate(targets) {
@@ -53,7 +59,10 @@ pub(crate) fn validate_targets(targets: &[Vec2]) -> Result<(), GraphError> {
     }
     let deviation = max_line_deviation(targets);
     if targets.len() >= 3 && deviation < COLLINEAR_TOLERANCE_M {
-        return Err(GraphError::Collinear { max_deviation_m: deviation, tolerance_m: COLLINEAR_TOLERANCE_M });
+        return Err(GraphError::Collinear {
+            max_deviation_m: deviation,
+            tolerance_m: COLLINEAR_TOLERANCE_M,
+        });
     }
     Ok(())
 }
@@ -92,14 +101,21 @@ mod tests {
 
     #[test]
     fn deviation_does_not_depend_on_the_line_direction() {
-        let pts: Vec<Vec2> = (0..6).map(|k| Vec2::new(0.1 * k as f64, 0.7 * k as f64 + 0.01 * (k % 2) as f64)).collect();
+        let pts: Vec<Vec2> = (0..6)
+            .map(|k| Vec2::new(0.1 * k as f64, 0.7 * k as f64 + 0.01 * (k % 2) as f64))
+            .collect();
         let d = max_line_deviation(&pts);
         assert!(d < 0.01, "{d}");
     }
 
     #[test]
     fn duplicates_are_found_even_when_not_neighbours_in_input_order() {
-        let pts = [Vec2::new(0.0, 0.0), Vec2::new(5.0, 1.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1e-12)];
+        let pts = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(5.0, 1.0),
+            Vec2::new(1.0, 1.0),
+            Vec2::new(0.0, 1e-12),
+        ];
         assert_eq!(find_duplicate(&pts), Some((0, 3)));
         assert_eq!(find_duplicate(&pts[..3]), None);
     }
@@ -107,12 +123,28 @@ mod tests {
     #[test]
     fn validation_order_and_errors() {
         assert_eq!(validate_targets(&[]), Err(GraphError::Empty));
-        assert_eq!(validate_targets(&[Vec2::new(f64::NAN, 0.0)]), Err(GraphError::NonFinite { index: 0 }));
-        let near_line = [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.02), Vec2::new(2.0, 0.0)];
+        assert_eq!(
+            validate_targets(&[Vec2::new(f64::NAN, 0.0)]),
+            Err(GraphError::NonFinite { index: 0 })
+        );
+        let near_line = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(1.0, 0.02),
+            Vec2::new(2.0, 0.0),
+        ];
         let err = validate_targets(&near_line).unwrap_err();
-        assert!(err.to_string().starts_with("This sketch is a straight line: add a bend so the robots can hold its shape"));
-        let bent = [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.2), Vec2::new(2.0, 0.0)];
+        assert!(err.to_string().starts_with(
+            "This sketch is a straight line: add a bend so the robots can hold its shape"
+        ));
+        let bent = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(1.0, 0.2),
+            Vec2::new(2.0, 0.0),
+        ];
         assert_eq!(validate_targets(&bent), Ok(()));
-        assert_eq!(validate_targets(&[Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0)]), Ok(()));
+        assert_eq!(
+            validate_targets(&[Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0)]),
+            Ok(())
+        );
     }
 }

@@ -13,7 +13,9 @@ const FLUSH_TO_ZERO: f64 = 1e-40;
 /// Triangulates `points`; returns the triangulation and, for each spade
 /// vertex index, the first point index inserted there (a later duplicate
 /// lands on the same vertex).
-fn triangulate(points: &[Vec2]) -> Result<(DelaunayTriangulation<Point2<f64>>, Vec<usize>), GraphError> {
+fn triangulate(
+    points: &[Vec2],
+) -> Result<(DelaunayTriangulation<Point2<f64>>, Vec<usize>), GraphError> {
     let flush = |v: f64| if v.abs() < FLUSH_TO_ZERO { 0.0 } else { v };
     let mut triangulation = DelaunayTriangulation::<Point2<f64>>::new();
     let mut point_of_vertex = Vec::with_capacity(points.len());
@@ -34,7 +36,10 @@ pub(crate) fn delaunay_edges(targets: &[Vec2]) -> Result<Vec<Edge>, GraphError> 
     let (triangulation, point_of_vertex) = triangulate(targets)?;
     let pairs = triangulation.undirected_edges().map(|e| {
         let [a, b] = e.vertices();
-        (point_of_vertex[a.fix().index()], point_of_vertex[b.fix().index()])
+        (
+            point_of_vertex[a.fix().index()],
+            point_of_vertex[b.fix().index()],
+        )
     });
     Ok(edges_from_pairs(targets, pairs))
 }
@@ -43,7 +48,10 @@ pub(crate) fn delaunay_edges(targets: &[Vec2]) -> Result<Vec<Edge>, GraphError> 
 /// triples (for a duplicated point, its first index). Empty for fewer than
 /// three points or collinear points.
 pub fn delaunay_triangles(points: &[Vec2]) -> Result<Vec<[usize; 3]>, GraphError> {
-    if let Some(index) = points.iter().position(|p| !(p.x.is_finite() && p.y.is_finite())) {
+    if let Some(index) = points
+        .iter()
+        .position(|p| !(p.x.is_finite() && p.y.is_finite()))
+    {
         return Err(GraphError::NonFinite { index });
     }
     let (triangulation, point_of_vertex) = triangulate(points)?;
@@ -70,7 +78,10 @@ pub(crate) fn delaunay_knn_edges(targets: &[Vec2], k: usize) -> Result<Vec<Edge>
 /// Every pair, sorted by `(i, j)`.
 pub(crate) fn complete_edges(targets: &[Vec2]) -> Vec<Edge> {
     let n = targets.len();
-    (0..n).flat_map(|i| (i + 1..n).map(move |j| (i, j))).map(|(i, j)| Edge::between(targets, i, j)).collect()
+    (0..n)
+        .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
+        .map(|(i, j)| Edge::between(targets, i, j))
+        .collect()
 }
 
 /// Pairs `(i, j)` with `j` among the `k` nearest other targets of `i`
@@ -86,8 +97,13 @@ pub(crate) fn knn_pairs(targets: &[Vec2], k: usize) -> Vec<(usize, usize)> {
     let mut others: Vec<(f64, usize)> = Vec::with_capacity(n);
     for i in 0..n {
         others.clear();
-        others.extend((0..n).filter(|&j| j != i).map(|j| ((targets[i] - targets[j]).norm_squared(), j)));
-        let by_distance = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+        others.extend(
+            (0..n)
+                .filter(|&j| j != i)
+                .map(|j| ((targets[i] - targets[j]).norm_squared(), j)),
+        );
+        let by_distance =
+            |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
         if k < others.len() {
             others.select_nth_unstable_by(k - 1, by_distance);
         }
@@ -98,8 +114,16 @@ pub(crate) fn knn_pairs(targets: &[Vec2], k: usize) -> Vec<(usize, usize)> {
 
 /// Edges for the pairs (either order), dropping self-loops, sorted by
 /// `(i, j)` without repeats.
-pub(crate) fn edges_from_pairs(targets: &[Vec2], pairs: impl Iterator<Item = (usize, usize)>) -> Vec<Edge> {
-    normalise(pairs.filter(|(a, b)| a != b).map(|(a, b)| Edge::between(targets, a, b)).collect())
+pub(crate) fn edges_from_pairs(
+    targets: &[Vec2],
+    pairs: impl Iterator<Item = (usize, usize)>,
+) -> Vec<Edge> {
+    normalise(
+        pairs
+            .filter(|(a, b)| a != b)
+            .map(|(a, b)| Edge::between(targets, a, b))
+            .collect(),
+    )
 }
 
 /// Sorts by `(i, j)` and drops repeats.
@@ -111,7 +135,11 @@ pub(crate) fn normalise(mut edges: Vec<Edge>) -> Vec<Edge> {
 
 /// Sorts shortest first (ties by `(i, j)`, so the order is deterministic).
 pub(crate) fn sort_by_length(edges: &mut [Edge]) {
-    edges.sort_by(|a, b| a.desired_distance.total_cmp(&b.desired_distance).then((a.i, a.j).cmp(&(b.i, b.j))));
+    edges.sort_by(|a, b| {
+        a.desired_distance
+            .total_cmp(&b.desired_distance)
+            .then((a.i, a.j).cmp(&(b.i, b.j)))
+    });
 }
 
 #[cfg(test)]
@@ -119,7 +147,12 @@ mod tests {
     use super::*;
 
     fn square() -> Vec<Vec2> {
-        vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)]
+        vec![
+            Vec2::new(0.0, 0.0),
+            Vec2::new(1.0, 0.0),
+            Vec2::new(1.0, 1.0),
+            Vec2::new(0.0, 1.0),
+        ]
     }
 
     #[test]
@@ -128,7 +161,10 @@ mod tests {
         assert_eq!(edges.len(), 5);
         let sides = [(0, 1), (1, 2), (2, 3), (0, 3)];
         for s in sides {
-            assert!(edges.iter().any(|e| (e.i, e.j) == s), "missing side {s:?}: {edges:?}");
+            assert!(
+                edges.iter().any(|e| (e.i, e.j) == s),
+                "missing side {s:?}: {edges:?}"
+            );
         }
         assert_eq!(delaunay_triangles(&square()).unwrap().len(), 2);
     }
@@ -136,7 +172,12 @@ mod tests {
     #[test]
     fn indices_map_back_to_targets_in_input_order() {
         // A far point listed first, so spade's internal order differs.
-        let pts = vec![Vec2::new(10.0, 10.0), Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(0.0, 1.0)];
+        let pts = vec![
+            Vec2::new(10.0, 10.0),
+            Vec2::new(0.0, 0.0),
+            Vec2::new(1.0, 0.0),
+            Vec2::new(0.0, 1.0),
+        ];
         for e in delaunay_edges(&pts).unwrap() {
             let d = (pts[e.i] - pts[e.j]).norm();
             assert!((d - e.desired_distance).abs() < 1e-12);
@@ -146,7 +187,9 @@ mod tests {
 
     #[test]
     fn knn_finds_the_nearest_ones() {
-        let pts: Vec<Vec2> = (0..6).map(|k| Vec2::new(k as f64 * k as f64, 0.0)).collect();
+        let pts: Vec<Vec2> = (0..6)
+            .map(|k| Vec2::new(k as f64 * k as f64, 0.0))
+            .collect();
         let pairs = knn_pairs(&pts, 2);
         let of_3: Vec<usize> = pairs.iter().filter(|p| p.0 == 3).map(|p| p.1).collect();
         // Point 3 at x = 9: nearest are 2 (x = 4, d = 5) and 4 (x = 16, d = 7).
@@ -158,7 +201,12 @@ mod tests {
 
     #[test]
     fn duplicate_points_map_to_their_first_index_in_triangles() {
-        let pts = vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(0.0, 1.0), Vec2::new(1.0, 0.0)];
+        let pts = vec![
+            Vec2::new(0.0, 0.0),
+            Vec2::new(1.0, 0.0),
+            Vec2::new(0.0, 1.0),
+            Vec2::new(1.0, 0.0),
+        ];
         assert_eq!(delaunay_triangles(&pts).unwrap(), vec![[0, 1, 2]]);
     }
 }

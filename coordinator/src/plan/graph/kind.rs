@@ -36,7 +36,12 @@ pub enum GraphKind {
 
 impl GraphKind {
     /// Every kind, in CLI order.
-    pub const ALL: [GraphKind; 4] = [Self::Delaunay, Self::DelaunayKnn, Self::Complete, Self::BoundedDegree];
+    pub const ALL: [GraphKind; 4] = [
+        Self::Delaunay,
+        Self::DelaunayKnn,
+        Self::Complete,
+        Self::BoundedDegree,
+    ];
 
     /// The kebab-case name used by serde, the CLI and [`fmt::Display`].
     pub fn name(self) -> &'static str {
@@ -70,7 +75,10 @@ impl FromStr for GraphKind {
         if key == "bounded" {
             return Ok(Self::BoundedDegree);
         }
-        Self::ALL.into_iter().find(|k| k.name() == key).ok_or_else(|| ParseGraphKindError(s.to_string()))
+        Self::ALL
+            .into_iter()
+            .find(|k| k.name() == key)
+            .ok_or_else(|| ParseGraphKindError(s.to_string()))
     }
 }
 
@@ -89,14 +97,21 @@ pub struct GraphParams {
 
 impl Default for GraphParams {
     fn default() -> Self {
-        Self { kind: GraphKind::default(), knn_k: 4, max_degree: 8 }
+        Self {
+            kind: GraphKind::default(),
+            knn_k: 4,
+            max_degree: 8,
+        }
     }
 }
 
 impl GraphParams {
     /// Default parameters with the given kind.
     pub fn with_kind(kind: GraphKind) -> Self {
-        Self { kind, ..Self::default() }
+        Self {
+            kind,
+            ..Self::default()
+        }
     }
 
     /// Rejects parameters no target set can satisfy.
@@ -126,7 +141,10 @@ mod tests {
             assert_eq!(json, format!("\"{}\"", kind.name()));
             assert_eq!(serde_json::from_str::<GraphKind>(&json).unwrap(), kind);
         }
-        assert_eq!("Bounded_Degree".parse::<GraphKind>(), Ok(GraphKind::BoundedDegree));
+        assert_eq!(
+            "Bounded_Degree".parse::<GraphKind>(),
+            Ok(GraphKind::BoundedDegree)
+        );
         assert_eq!("bounded".parse::<GraphKind>(), Ok(GraphKind::BoundedDegree));
     }
 
@@ -139,7 +157,14 @@ mod tests {
     #[test]
     fn params_default_and_partial_json() {
         let p: GraphParams = serde_json::from_str(r#"{"kind":"bounded-degree"}"#).unwrap();
-        assert_eq!(p, GraphParams { kind: GraphKind::BoundedDegree, knn_k: 4, max_degree: 8 });
+        assert_eq!(
+            p,
+            GraphParams {
+                kind: GraphKind::BoundedDegree,
+                knn_k: 4,
+                max_degree: 8
+            }
+        );
         let bad = GraphParams { max_degree: 3, ..p };
         assert!(matches!(bad.validate(), Err(GraphError::InvalidParams(_))));
     }

@@ -2,8 +2,8 @@
 
 use std::collections::HashSet;
 
+use super::Edge;
 use super::construct::{complete_edges, edges_from_pairs, knn_pairs, sort_by_length};
-use super::{Edge, GraphError};
 use crate::plan::Vec2;
 use crate::plan::rigidity::incremental::IncrementalRank;
 use crate::plan::rigidity::{self, RANK_RELATIVE_TOLERANCE, ordering};
@@ -16,15 +16,17 @@ const REPAIR_KNN: usize = 32;
 /// If `edges` is not infinitesimally rigid over `targets`, appends the
 /// shortest candidate edges that raise the rank until it is `2n - 3`
 /// (candidates: all pairs for small n, else the 32 nearest neighbours of
-/// each target, then all pairs). Returns how many edges were added.
+/// each target, then all pairs). Returns how many edges were added and the
+/// final rank by [`rigidity::rigidity_rank`] (the builder's verification).
 /// `edges` must be free of repeats; the targets must be valid (distinct,
 /// finite, not collinear), so the complete graph is rigid and a repair
 /// always exists up to the rank tolerance.
-pub(crate) fn make_rigid(targets: &[Vec2], edges: &mut Vec<Edge>) -> Result<usize, GraphError> {
+pub(crate) fn make_rigid(targets: &[Vec2], edges: &mut Vec<Edge>) -> (usize, usize) {
     let n = targets.len();
     let needed = rigidity::required_rank(n);
-    if n <= 1 || rigidity::rigidity_rank(targets, edges) == needed {
-        return Ok(0);
+    let rank = rigidity::rigidity_rank(targets, edges);
+    if n <= 1 || rank == needed {
+        return (0, rank);
     }
     let mut candidates = if n <= REPAIR_ALL_PAIRS_MAX_N {
         complete_edges(targets)
@@ -32,17 +34,24 @@ pub(crate) fn make_rigid(targets: &[Vec2], edges: &mut Vec<Edge>) -> Result<usiz
         edges_from_pairs(targets, knn_pairs(targets, REPAIR_KNN).into_iter())
     };
     let mut added = add_independent(targets, edges, &mut candidates, needed);
-    if rigidity::rigidity_rank(targets, edges) < needed && n > REPAIR_ALL_PAIRS_MAX_N {
+    let mut rank = rigidity::rigidity_rank(targets, edges);
+    if rank < needed && n > REPAIR_ALL_PAIRS_MAX_N {
         candidates = complete_edges(targets);
         added += add_independent(targets, edges, &mut candidates, needed);
+        rank = rigidity::rigidity_rank(targets, edges);
     }
-    Ok(added)
+    (added, rank)
 }
 
 /// Merges `edges` into a fresh factor, then the `candidates` (shortest
 /// first) that are not already edges, appending each independent one, until
 /// the rank is `needed`. Returns the number appended.
-fn add_independent(targets: &[Vec2], edges: &mut Vec<Edge>, candidates: &mut [Edge], needed: usize) -> usize {
+fn add_independent(
+    targets: &[Vec2],
+    edges: &mut Vec<Edge>,
+    candidates: &mut [Edge],
+    needed: usize,
+) -> usize {
     sort_by_length(candidates);
     let present: HashSet<(usize, usize)> = edges.iter().map(|e| (e.i, e.j)).collect();
     let all: Vec<Edge> = edges.iter().chain(candidates.iter()).copied().collect();
@@ -73,18 +82,36 @@ mod tests {
 
     #[test]
     fn a_path_becomes_rigid_with_the_fewest_edges() {
-        let targets = vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)];
-        let mut edges = vec![Edge::between(&targets, 0, 1), Edge::between(&targets, 1, 2), Edge::between(&targets, 2, 3)];
-        let added = make_rigid(&targets, &mut edges).unwrap();
+        let targets = vec![
+            Vec2::new(0.0, 0.0),
+            Vec2::new(1.0, 0.0),
+            Vec2::new(1.0, 1.0),
+            Vec2::new(0.0, 1.0),
+        ];
+        let mut edges = vec![
+            Edge::between(&targets, 0, 1),
+            Edge::between(&targets, 1, 2),
+            Edge::between(&targets, 2, 3),
+        ];
+        let (added, rank) = make_rigid(&targets, &mut edges);
         assert_eq!(added, 2, "2n - 3 = 5 edges from 3: {edges:?}");
+        assert_eq!(rank, 5);
         assert!(is_infinitesimally_rigid(&targets, &edges));
     }
 
     #[test]
     fn a_rigid_graph_is_left_alone() {
-        let targets = vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(0.4, 0.9)];
-        let mut edges = vec![Edge::between(&targets, 0, 1), Edge::between(&targets, 1, 2), Edge::between(&targets, 0, 2)];
-        assert_eq!(make_rigid(&targets, &mut edges).unwrap(), 0);
+        let targets = vec![
+            Vec2::new(0.0, 0.0),
+            Vec2::new(1.0, 0.0),
+            Vec2::new(0.4, 0.9),
+        ];
+        let mut edges = vec![
+            Edge::between(&targets, 0, 1),
+            Edge::between(&targets, 1, 2),
+            Edge::between(&targets, 0, 2),
+        ];
+        assert_eq!(make_rigid(&targets, &mut edges), (0, 3));
         assert_eq!(edges.len(), 3);
     }
 }

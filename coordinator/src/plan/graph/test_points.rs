@@ -21,7 +21,10 @@ pub(crate) fn spaced_points(n: usize, spacing: f64, seed: u64) -> Vec<Vec2> {
         let mut ok = true;
         'scan: for gx in cx.saturating_sub(1)..=(cx + 1).min(cells - 1) {
             for gy in cy.saturating_sub(1)..=(cy + 1).min(cells - 1) {
-                if grid[gx * cells + gy].iter().any(|&k| (points[k] - p).norm() < spacing) {
+                if grid[gx * cells + gy]
+                    .iter()
+                    .any(|&k| (points[k] - p).norm() < spacing)
+                {
                     ok = false;
                     break 'scan;
                 }

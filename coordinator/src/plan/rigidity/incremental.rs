@@ -129,7 +129,11 @@ mod tests {
 
     #[test]
     fn triangle_has_rank_three_and_a_repeated_edge_adds_nothing() {
-        let p = [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(0.3, 0.8)];
+        let p = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(1.0, 0.0),
+            Vec2::new(0.3, 0.8),
+        ];
         let mut f = IncrementalRank::new(identity_order(3), 1e-9);
         assert!(f.add_edge(0, 1, p[0], p[1]));
         assert!(f.add_edge(1, 2, p[1], p[2]));
@@ -140,7 +144,11 @@ mod tests {
 
     #[test]
     fn collinear_triangle_loses_one_rank() {
-        let p = [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(2.0, 0.0)];
+        let p = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(1.0, 0.0),
+            Vec2::new(2.0, 0.0),
+        ];
         let mut f = IncrementalRank::new(vec![2, 0, 1], 1e-9);
         f.add_edge(0, 1, p[0], p[1]);
         f.add_edge(1, 2, p[1], p[2]);

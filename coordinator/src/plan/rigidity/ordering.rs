@@ -14,7 +14,10 @@ use std::collections::VecDeque;
 /// order of the graph with `n` vertices and the given undirected `pairs`.
 /// Every vertex gets a position, isolated ones included (each connected
 /// component is ordered in turn).
-pub(crate) fn reverse_cuthill_mckee(n: usize, pairs: impl Iterator<Item = (usize, usize)>) -> Vec<usize> {
+pub(crate) fn reverse_cuthill_mckee(
+    n: usize,
+    pairs: impl Iterator<Item = (usize, usize)>,
+) -> Vec<usize> {
     let mut adjacency: Vec<Vec<usize>> = vec![Vec::new(); n];
     for (i, j) in pairs {
         if i != j && i < n && j < n {
@@ -40,7 +43,11 @@ pub(crate) fn reverse_cuthill_mckee(n: usize, pairs: impl Iterator<Item = (usize
         queue.push_back(start);
         while let Some(v) = queue.pop_front() {
             order.push(v);
-            let mut next: Vec<usize> = adjacency[v].iter().copied().filter(|&w| !visited[w]).collect();
+            let mut next: Vec<usize> = adjacency[v]
+                .iter()
+                .copied()
+                .filter(|&w| !visited[w])
+                .collect();
             next.sort_by_key(|&w| (degree(w), w));
             for w in next {
                 visited[w] = true;

@@ -7,20 +7,38 @@ use crate::plan::graph::test_points::spaced_points;
 use crate::plan::graph::{GraphKind, GraphParams, build};
 
 fn edges(points: &[Vec2], pairs: &[(usize, usize)]) -> Vec<Edge> {
-    pairs.iter().map(|&(a, b)| Edge::between(points, a, b)).collect()
+    pairs
+        .iter()
+        .map(|&(a, b)| Edge::between(points, a, b))
+        .collect()
 }
 
 fn square() -> Vec<Vec2> {
-    vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)]
+    vec![
+        Vec2::new(0.0, 0.0),
+        Vec2::new(1.0, 0.0),
+        Vec2::new(1.0, 1.0),
+        Vec2::new(0.0, 1.0),
+    ]
 }
 
 #[test]
 fn matrix_rows_hold_the_edge_vectors() {
-    let p = [Vec2::new(0.0, 0.0), Vec2::new(2.0, 1.0), Vec2::new(0.5, 3.0)];
+    let p = [
+        Vec2::new(0.0, 0.0),
+        Vec2::new(2.0, 1.0),
+        Vec2::new(0.5, 3.0),
+    ];
     let r = rigidity_matrix(&p, &edges(&p, &[(0, 1), (1, 2)]));
     assert_eq!(r.shape(), (2, 6));
-    assert_eq!(r.row(0).iter().copied().collect::<Vec<_>>(), vec![-2.0, -1.0, 2.0, 1.0, 0.0, 0.0]);
-    assert_eq!(r.row(1).iter().copied().collect::<Vec<_>>(), vec![0.0, 0.0, 1.5, -2.0, -1.5, 2.0]);
+    assert_eq!(
+        r.row(0).iter().copied().collect::<Vec<_>>(),
+        vec![-2.0, -1.0, 2.0, 1.0, 0.0, 0.0]
+    );
+    assert_eq!(
+        r.row(1).iter().copied().collect::<Vec<_>>(),
+        vec![0.0, 0.0, 1.5, -2.0, -1.5, 2.0]
+    );
 }
 
 #[test]
@@ -43,8 +61,15 @@ fn small_cases() {
     assert!(is_infinitesimally_rigid(&two, &edges(&two, &[(0, 1)])));
     let same = [Vec2::new(1.0, 1.0), Vec2::new(1.0, 1.0)];
     assert_eq!(rigidity_rank(&same, &edges(&same, &[(0, 1)])), 0);
-    let line = [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(2.0, 0.0)];
-    assert!(!is_infinitesimally_rigid(&line, &edges(&line, &[(0, 1), (1, 2), (0, 2)])));
+    let line = [
+        Vec2::new(0.0, 0.0),
+        Vec2::new(1.0, 0.0),
+        Vec2::new(2.0, 0.0),
+    ];
+    assert!(!is_infinitesimally_rigid(
+        &line,
+        &edges(&line, &[(0, 1), (1, 2), (0, 2)])
+    ));
     assert_eq!(required_rank(0), 0);
     assert_eq!(required_rank(1), 0);
     assert_eq!(required_rank(5), 7);
@@ -53,10 +78,25 @@ fn small_cases() {
 #[test]
 fn invalid_frameworks_are_reported() {
     let p = square();
-    let bad = [Edge { i: 0, j: 7, desired_distance: 1.0 }];
-    assert_eq!(try_rigidity_rank(&p, &bad), Err(RigidityError::EdgeOutOfRange { edge: 0, i: 0, j: 7, n: 4 }));
+    let bad = [Edge {
+        i: 0,
+        j: 7,
+        desired_distance: 1.0,
+    }];
+    assert_eq!(
+        try_rigidity_rank(&p, &bad),
+        Err(RigidityError::EdgeOutOfRange {
+            edge: 0,
+            i: 0,
+            j: 7,
+            n: 4
+        })
+    );
     let nan = [Vec2::new(0.0, f64::NAN), Vec2::new(1.0, 0.0)];
-    assert_eq!(try_is_infinitesimally_rigid(&nan, &[]), Err(RigidityError::NonFinite { index: 0 }));
+    assert_eq!(
+        try_is_infinitesimally_rigid(&nan, &[]),
+        Err(RigidityError::NonFinite { index: 0 })
+    );
 }
 
 #[test]
@@ -76,7 +116,10 @@ fn sigma_max_estimate_matches_the_svd() {
     let g = build(&p, &GraphParams::default()).unwrap();
     let exact = rigidity_matrix(&p, &g.edges).singular_values().max();
     let estimate = sigma_max_estimate(&p, &g.edges);
-    assert!(estimate <= exact * (1.0 + 1e-9) && estimate > 0.98 * exact, "{estimate} vs {exact}");
+    assert!(
+        estimate <= exact * (1.0 + 1e-9) && estimate > 0.98 * exact,
+        "{estimate} vs {exact}"
+    );
 }
 
 /// The sparse path agrees with the dense SVD on rigid, flexible and
@@ -84,7 +127,12 @@ fn sigma_max_estimate_matches_the_svd() {
 #[test]
 fn sparse_and_dense_ranks_agree() {
     let mut rng = ChaCha8Rng::seed_from_u64(17);
-    for (case, &n) in [5usize, 9, 15, 30, 60, 120].iter().cycle().take(36).enumerate() {
+    for (case, &n) in [5usize, 9, 15, 30, 60, 120]
+        .iter()
+        .cycle()
+        .take(36)
+        .enumerate()
+    {
         let p = spaced_points(n, 0.35, case as u64);
         let mut e = build(&p, &GraphParams::default()).unwrap().edges;
         e.shuffle(&mut rng);
@@ -99,7 +147,12 @@ fn sparse_and_dense_ranks_agree() {
             }
         }
         let dense = dense_rigidity_rank(&p, &e);
-        assert_eq!(sparse_rigidity_rank(&p, &e), dense, "case {case}, n {n}, {} edges", e.len());
+        assert_eq!(
+            sparse_rigidity_rank(&p, &e),
+            dense,
+            "case {case}, n {n}, {} edges",
+            e.len()
+        );
     }
 }
 
@@ -109,7 +162,9 @@ fn sparse_and_dense_agree_on_a_grid_with_collinear_rows() {
     // (a flexible grid), then one diagonal per column pair (still flexible
     // in some cells), then all diagonals of one orientation (rigid).
     let (w, h) = (6, 5);
-    let p: Vec<Vec2> = (0..w * h).map(|k| Vec2::new((k % w) as f64 * 0.4, (k / w) as f64 * 0.4)).collect();
+    let p: Vec<Vec2> = (0..w * h)
+        .map(|k| Vec2::new((k % w) as f64 * 0.4, (k / w) as f64 * 0.4))
+        .collect();
     let id = |x: usize, y: usize| y * w + x;
     let mut e = Vec::new();
     for y in 0..h {
