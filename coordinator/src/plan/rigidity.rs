@@ -49,7 +49,11 @@ use incremental::IncrementalRank;
 /// sub-structures.
 pub const RANK_RELATIVE_TOLERANCE: f64 = 1e-9;
 
-/// Largest `n` for which [`rigidity_rank`] uses the dense SVD.
+/// Largest `n` for which [`rigidity_rank`] uses the dense SVD: covers the
+/// paper's swarms (n <= 20) with the exact reference at well under a
+/// millisecond. Measured (release, 2 shared cores): n = 100 dense 6 ms vs
+/// sparse 0.3 ms; n = 500 dense 1.7-2.3 s vs sparse 8 ms; n = 2000 sparse
+/// 0.07-0.15 s.
 pub const DENSE_MAX_VERTICES: usize = 40;
 
 /// A framework that cannot be analysed as given.
