@@ -8,3 +8,4 @@ pub mod launch;
 pub mod ports;
 pub mod report;
 pub mod run;
+pub mod session;

@@ -3,18 +3,18 @@
 use super::convergence::{
     ConvergenceWatch, EDGE_TOLERANCE_M, max_edge_error, targets_within_tolerance,
 };
-use super::launch::{LaunchConfig, Swarm};
-use super::ports::{Ports, Snapshot};
+use super::launch::LaunchConfig;
+use super::ports::Snapshot;
+use super::session::{Ended, Session};
 use super::report::{Recorder, RunReport, percentile};
 use crate::plan::Vec2;
 use crate::plan::align::align_with_triangles;
-use crate::plan::formation::{Formation, FormationParams, plan_formation};
+use crate::plan::formation::{Formation, FormationParams};
 use crate::plan::graph::FormationGraph;
 use crate::plan::targets::Extraction;
-use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::time::{Duration, Instant};
-use swarm_msgs::{Names, SimCommand};
+use std::ops::ControlFlow;
 
 /// Everything a run needs beyond the extracted targets.
 #[derive(Debug, Clone)]
@@ -53,104 +53,62 @@ fn positions_of(snapshot: &Snapshot, robots: &[usize]) -> Vec<[f64; 2]> {
 /// converged or out of time, shuts every process down.
 pub fn run(extraction: &Extraction, cfg: &RunConfig) -> anyhow::Result<RunOutcome> {
     let wall = Instant::now();
-    let names = Names::new(&cfg.launch.swarm)?;
-    let n_robots = cfg.launch.robots;
-    // Ports first: the coordinator owns the assignment services (one
-    // publisher each), so a second coordinator on this swarm fails here.
-    let mut ports = Ports::open(&names, n_robots, cfg.launch.domain.as_deref())?;
-    // Ctrl-C or SIGTERM: stop the swarm cleanly instead of orphaning it.
-    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(sig, std::sync::Arc::clone(&stop))?;
-    }
-    let mut swarm = Swarm::spawn(&cfg.launch)?;
-    let startup = Duration::from_secs(15) + Duration::from_millis(40 * n_robots as u64);
-    let first = swarm.wait_ready(&ports, startup)?;
-    let robots: Vec<Vec2> = first.poses.iter().map(|p| Vec2::new(p.x, p.y)).collect();
-    let formation = plan_formation(&extraction.targets, &robots, &cfg.formation)
-        .context("cannot plan the formation")?;
-    let epoch = 1;
-    for a in formation.assignments(epoch, n_robots) {
-        ports.assign(&a);
-    }
-    wait_for_epoch(&ports, &mut swarm, epoch)?;
-    ports.control(SimCommand::Run);
+    let mut session = Session::start(cfg.launch.clone(), cfg.formation)?;
+    session.form(&extraction.targets)?;
+    let formation = session
+        .formation
+        .clone()
+        .expect("form() leaves a formation in force");
 
     let bar = progress_bar();
     let mut watch = ConvergenceWatch::new(EDGE_TOLERANCE_M, cfg.hold_s);
     let mut recorder = cfg.record.then(Recorder::new);
     let mut latencies = Vec::new();
     let mut paths: Vec<Vec<[f64; 2]>> = vec![Vec::new(); formation.robot_for_target.len()];
-    let mut last = first;
     let mut converged_at = None;
-    let outcome;
-    loop {
-        if let Some(status) = swarm.sim.try_exited() {
-            outcome = format!("the sim exited ({status})");
-            break;
+    let mut last = session.last.clone();
+    let ended = session.supervise(|snap, f| {
+        let positions = positions_of(snap, &f.robot_for_target);
+        let err = max_edge_error(&positions, &f.edges);
+        if let Some(rec) = recorder.as_mut() {
+            rec.record(&snap.poses);
         }
-        if stop.load(std::sync::atomic::Ordering::Relaxed) {
-            outcome = "stopped by a signal".to_string();
-            break;
-        }
-        let batch = ports.snapshots(Duration::from_millis(200));
-        let mut done = None;
-        for snap in batch {
-            if snap.poses.len() != n_robots || snap.status.paused == 1 {
-                continue;
-            }
-            if last.status.step + 1 < snap.status.step && last.status.paused == 0 {
-                tracing::warn!(
-                    "supervisor fell behind: steps {}..{} not evaluated",
-                    last.status.step + 1,
-                    snap.status.step
-                );
-            }
-            let positions = positions_of(&snap, &formation.robot_for_target);
-            let err = max_edge_error(&positions, &formation.edges);
-            if let Some(rec) = recorder.as_mut() {
-                rec.record(&snap.poses);
-            }
-            if snap.status.step % 3 == 0 {
-                for (path, p) in paths.iter_mut().zip(&positions) {
-                    path.push(*p);
-                }
-            }
-            latencies.push(snap.status.step_latency_us);
-            let time_s = snap.status.time_s;
-            let step = snap.status.step;
-            last = snap;
-            if let Some(t) = watch.update(time_s, err) {
-                converged_at = Some(t);
-                done = Some(format!("formed in {t:.1} s of simulated time"));
-                break;
-            }
-            if time_s >= cfg.max_sim_time_s {
-                done = Some(format!(
-                    "not formed within {:.0} s (worst edge {err:.3} m)",
-                    cfg.max_sim_time_s
-                ));
-                break;
-            }
-            if step % 10 == 0 {
-                let in_place =
-                    targets_within_tolerance(&positions, &formation.edges, EDGE_TOLERANCE_M);
-                bar.set_message(format!(
-                    "step {step}  t = {time_s:.1} s  worst edge {err:.3} m  {in_place}/{} robots in place",
-                    formation.robot_for_target.len()
-                ));
+        if snap.status.step % 3 == 0 {
+            for (path, p) in paths.iter_mut().zip(&positions) {
+                path.push(*p);
             }
         }
-        if let Some(d) = done {
-            outcome = d;
-            break;
+        latencies.push(snap.status.step_latency_us);
+        let (time_s, step) = (snap.status.time_s, snap.status.step);
+        last = snap.clone();
+        if let Some(t) = watch.update(time_s, err) {
+            converged_at = Some(t);
+            return ControlFlow::Break(format!("formed in {t:.1} s of simulated time"));
         }
-    }
+        if time_s >= cfg.max_sim_time_s {
+            return ControlFlow::Break(format!(
+                "not formed within {:.0} s (worst edge {err:.3} m)",
+                cfg.max_sim_time_s
+            ));
+        }
+        if step % 10 == 0 {
+            let in_place = targets_within_tolerance(&positions, &f.edges, EDGE_TOLERANCE_M);
+            bar.set_message(format!(
+                "step {step}  t = {time_s:.1} s  worst edge {err:.3} m  {in_place}/{} robots in place",
+                f.robot_for_target.len()
+            ));
+        }
+        ControlFlow::Continue(())
+    });
     bar.finish_and_clear();
-    ports.control(SimCommand::Shutdown);
-    let sim_pid = swarm.sim.pid();
-    let agent_pids = swarm.agent_pids();
-    swarm.shutdown(Duration::from_secs(3));
+    let outcome = match ended {
+        Ok(text) => text,
+        Err(Ended::Signal) => "stopped by a signal".to_string(),
+        Err(Ended::SimExited(status)) => format!("the sim exited ({status})"),
+    };
+    let sim_pid = session.swarm.sim.pid();
+    let agent_pids = session.swarm.agent_pids();
+    session.shutdown();
 
     let last_poses = last.poses.clone();
     let report = build_report(
@@ -171,23 +129,6 @@ pub fn run(extraction: &Extraction, cfg: &RunConfig) -> anyhow::Result<RunOutcom
         paths,
         last_poses,
     })
-}
-
-/// Waits until every responsive agent echoes `epoch` in its commands.
-fn wait_for_epoch(ports: &Ports, swarm: &mut Swarm, epoch: u64) -> anyhow::Result<()> {
-    let start = Instant::now();
-    while start.elapsed() < Duration::from_secs(10) {
-        if let Some(status) = swarm.sim.try_exited() {
-            anyhow::bail!("the sim exited while the assignments went out ({status})");
-        }
-        if let Some(s) = ports.next_snapshot(Duration::from_millis(50))
-            && s.status.min_epoch >= epoch
-            && s.status.epoch_lagging == 0
-        {
-            return Ok(());
-        }
-    }
-    anyhow::bail!("the agents did not take their assignments within 10 s")
 }
 
 fn progress_bar() -> ProgressBar {

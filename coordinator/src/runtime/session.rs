@@ -1,0 +1,174 @@
+//! A running swarm under one coordinator: started once, formed (and
+//! re-formed) any number of times, supervised step by step, shut down. The
+//! `run` command, the sketch page and fault recovery all drive it.
+
+use super::launch::{LaunchConfig, LaunchError, Swarm};
+use super::ports::{Ports, PortsError, Snapshot};
+use crate::plan::Vec2;
+use crate::plan::formation::{Formation, FormationError, FormationParams, plan_formation};
+use std::ops::ControlFlow;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+use swarm_msgs::{Names, SimCommand};
+
+/// Why a session could not start or form.
+#[derive(Debug, thiserror::Error)]
+pub enum SessionError {
+    #[error(transparent)]
+    Names(#[from] swarm_msgs::names::SwarmNameError),
+    #[error(transparent)]
+    Ports(#[from] PortsError),
+    #[error(transparent)]
+    Launch(#[from] LaunchError),
+    #[error("cannot plan the formation: {0}")]
+    Formation(#[from] FormationError),
+    #[error("the agents did not take assignment {epoch} within {waited_s:.0} s")]
+    AssignmentTimeout { epoch: u64, waited_s: f64 },
+    #[error("the sim exited ({0})")]
+    SimExited(String),
+    #[error("cannot install the signal handler: {0}")]
+    Signal(std::io::Error),
+}
+
+/// Why supervision ended without the caller's answer.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Ended {
+    /// The sim process exited.
+    SimExited(String),
+    /// SIGINT or SIGTERM reached the coordinator.
+    Signal,
+}
+
+pub struct Session {
+    pub ports: Ports,
+    pub swarm: Swarm,
+    pub launch: LaunchConfig,
+    pub params: FormationParams,
+    /// The newest assignment epoch sent.
+    pub epoch: u64,
+    pub formation: Option<Formation>,
+    /// The newest snapshot seen.
+    pub last: Snapshot,
+    stop: Arc<AtomicBool>,
+    pub started: Instant,
+}
+
+impl Session {
+    /// Opens the coordinator's ports, starts the sim and the agents, and
+    /// waits until every agent answers.
+    pub fn start(launch: LaunchConfig, params: FormationParams) -> Result<Self, SessionError> {
+        let started = Instant::now();
+        let names = Names::new(&launch.swarm)?;
+        // Ports first: the coordinator owns the assignment services (one
+        // publisher each), so a second coordinator on this swarm fails here.
+        let ports = Ports::open(&names, launch.robots, launch.domain.as_deref())?;
+        // Ctrl-C or SIGTERM: stop the swarm cleanly instead of orphaning it.
+        let stop = Arc::new(AtomicBool::new(false));
+        for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+            signal_hook::flag::register(sig, Arc::clone(&stop)).map_err(SessionError::Signal)?;
+        }
+        let mut swarm = Swarm::spawn(&launch)?;
+        let startup = Duration::from_secs(15) + Duration::from_millis(40 * launch.robots as u64);
+        let last = swarm.wait_ready(&ports, startup)?;
+        Ok(Self {
+            ports,
+            swarm,
+            launch,
+            params,
+            epoch: 0,
+            formation: None,
+            last,
+            stop,
+            started,
+        })
+    }
+
+    /// The robots' newest positions, in robot order.
+    pub fn positions(&self) -> Vec<Vec2> {
+        self.last.poses.iter().map(|p| Vec2::new(p.x, p.y)).collect()
+    }
+
+    /// Plans `targets` from where the robots are now, sends every agent its
+    /// new assignment, waits until they all act on it, and lets the sim run.
+    pub fn form(&mut self, targets: &[Vec2]) -> Result<&Formation, SessionError> {
+        let formation = plan_formation(targets, &self.positions(), &self.params)?;
+        self.epoch += 1;
+        for a in formation.assignments(self.epoch, self.launch.robots) {
+            self.ports.assign(&a);
+        }
+        self.wait_for_epoch(self.epoch)?;
+        self.ports.control(SimCommand::Run);
+        Ok(self.formation.insert(formation))
+    }
+
+    /// Waits until every responsive agent echoes `epoch` in its commands.
+    fn wait_for_epoch(&mut self, epoch: u64) -> Result<(), SessionError> {
+        let start = Instant::now();
+        let limit = Duration::from_secs(10);
+        while start.elapsed() < limit {
+            if let Some(status) = self.swarm.sim.try_exited() {
+                return Err(SessionError::SimExited(status.to_string()));
+            }
+            if let Some(s) = self.ports.next_snapshot(Duration::from_millis(50)) {
+                let acked = s.status.min_epoch >= epoch && s.status.epoch_lagging == 0;
+                self.last = s;
+                if acked {
+                    return Ok(());
+                }
+            }
+        }
+        Err(SessionError::AssignmentTimeout {
+            epoch,
+            waited_s: limit.as_secs_f64(),
+        })
+    }
+
+    /// Hands every new snapshot (oldest first, none skipped unless the
+    /// coordinator falls 256 steps behind) to `on_step` until it breaks.
+    pub fn supervise<T>(
+        &mut self,
+        mut on_step: impl FnMut(&Snapshot, &Formation) -> ControlFlow<T>,
+    ) -> Result<T, Ended> {
+        loop {
+            if let Some(status) = self.swarm.sim.try_exited() {
+                return Err(Ended::SimExited(status.to_string()));
+            }
+            if self.stop.load(Ordering::Relaxed) {
+                return Err(Ended::Signal);
+            }
+            for snap in self.ports.snapshots(Duration::from_millis(200)) {
+                if snap.poses.len() != self.launch.robots || snap.status.paused == 1 {
+                    continue;
+                }
+                if self.last.status.step + 1 < snap.status.step && self.last.status.paused == 0 {
+                    tracing::warn!(
+                        "supervisor fell behind: steps {}..{} not evaluated",
+                        self.last.status.step + 1,
+                        snap.status.step
+                    );
+                }
+                let flow = match &self.formation {
+                    Some(f) => on_step(&snap, f),
+                    None => ControlFlow::Continue(()),
+                };
+                self.last = snap;
+                if let ControlFlow::Break(t) = flow {
+                    return Ok(t);
+                }
+            }
+        }
+    }
+
+    /// Pauses the sim, then stops every process and reaps it.
+    pub fn shutdown(&mut self) {
+        self.ports.control(SimCommand::Shutdown);
+        self.swarm.shutdown(Duration::from_secs(3));
+    }
+}
+
+impl Drop for Session {
+    fn drop(&mut self) {
+        self.shutdown();
+    }
+}
