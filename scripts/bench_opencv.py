@@ -86,8 +86,9 @@ def main():
         cv_ms.append(t)
         t8, _ = time_opencv(img, args, ksize, float_blur=False)
         cv8_ms.append(t8)
-        print(f"round {r + 1}: ours {ours['median_ms']:.2f} ms (LoG {ours['log_median_ms']:.2f}, "
-              f"corners {ours['corners_median_ms']:.2f}), opencv f32 {t:.2f} ms, "
+        print(f"round {r + 1}: ours {ours['median_ms']:.2f} ms fused (separate calls "
+              f"{ours['separate_median_ms']:.2f}: LoG {ours['separate_log_median_ms']:.2f} + "
+              f"corners {ours['separate_corners_median_ms']:.2f}), opencv f32 {t:.2f} ms, "
               f"opencv u8-blur {t8:.2f} ms")
 
     x = statistics.median(ours_ms)

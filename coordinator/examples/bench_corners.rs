@@ -1,6 +1,8 @@
 //! Times the planner's LoG + Shi-Tomasi corner detection on one image and
 //! prints JSON (medians in milliseconds and the corner list), for
-//! `scripts/bench-vs-opencv.sh`.
+//! `scripts/bench-vs-opencv.sh`. `median_ms` times `log_corners` (the fused
+//! pass the planner uses); `separate_*` times `laplacian_of_gaussian` then
+//! `good_features_to_track` (same results).
 //!
 //! ```text
 //! cargo run --release -p coordinator --example bench_corners -- \
@@ -8,7 +10,7 @@
 //! ```
 
 use clap::Parser;
-use coordinator::plan::corners::{CornerParams, good_features_to_track};
+use coordinator::plan::corners::{CornerParams, good_features_to_track, log_corners};
 use coordinator::plan::edges::{DEFAULT_SIGMA, laplacian_of_gaussian};
 use coordinator::plan::sketch::{DecodeLimits, load};
 use std::path::PathBuf;
@@ -62,7 +64,7 @@ fn main() -> anyhow::Result<()> {
         min_distance_px: args.min_distance,
         block_size: args.block_size,
     };
-    let run = || -> anyhow::Result<_> {
+    let separate = || -> anyhow::Result<_> {
         let t0 = Instant::now();
         let log = laplacian_of_gaussian(&img, args.sigma)?;
         let t1 = Instant::now();
@@ -74,18 +76,32 @@ fn main() -> anyhow::Result<()> {
             (t2 - t1).as_secs_f64() * 1e3,
         ))
     };
+    let fused = || -> anyhow::Result<_> {
+        let t0 = Instant::now();
+        let (_, corners) = log_corners(&img, args.sigma, &params)?;
+        Ok((corners, t0.elapsed().as_secs_f64() * 1e3))
+    };
     for _ in 0..args.warmup {
-        run()?;
+        separate()?;
+        fused()?;
     }
-    let (mut log_ms, mut corner_ms, mut total_ms) = (Vec::new(), Vec::new(), Vec::new());
-    let mut corners = Vec::new();
+    let (mut log_ms, mut corner_ms, mut separate_ms) = (Vec::new(), Vec::new(), Vec::new());
+    let mut total_ms = Vec::new();
+    let (mut corners, mut separate_corners) = (Vec::new(), Vec::new());
     for _ in 0..args.runs {
-        let (c, a, b) = run()?;
+        let (c, a, b) = separate()?;
         log_ms.push(a);
         corner_ms.push(b);
-        total_ms.push(a + b);
+        separate_ms.push(a + b);
+        separate_corners = c;
+        let (c, t) = fused()?;
+        total_ms.push(t);
         corners = c;
     }
+    anyhow::ensure!(
+        corners == separate_corners,
+        "log_corners and the separate calls disagree: this is a bug"
+    );
     let list: Vec<[f32; 3]> = corners.iter().map(|c| [c.x, c.y, c.score]).collect();
     let out = serde_json::json!({
         "image": args.image.display().to_string(),
@@ -100,8 +116,9 @@ fn main() -> anyhow::Result<()> {
         "runs": args.runs,
         "min_ms": total_ms.iter().copied().fold(f64::INFINITY, f64::min),
         "median_ms": median(total_ms),
-        "log_median_ms": median(log_ms),
-        "corners_median_ms": median(corner_ms),
+        "separate_median_ms": median(separate_ms),
+        "separate_log_median_ms": median(log_ms),
+        "separate_corners_median_ms": median(corner_ms),
         "corners": list,
     });
     println!("{out}");

@@ -6,3 +6,4 @@ pub mod cli;
 pub mod figure;
 pub mod plan;
 pub mod runtime;
+pub mod trials;

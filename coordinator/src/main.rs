@@ -2,7 +2,7 @@
 //! sketch page. This file only wires the subcommands together.
 
 use clap::Parser;
-use coordinator::cli::{Cli, Command, inspect_cmd, plan_cmd, run_cmd};
+use coordinator::cli::{Cli, Command, inspect_cmd, plan_cmd, run_cmd, trials_cmd};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -18,6 +18,7 @@ fn main() -> ExitCode {
         Command::Run(args) => run_cmd::run_sketch(&args.sketch, &args.run, None),
         Command::Demo(args) => run_cmd::demo(args),
         Command::Inspect(args) => inspect_cmd::run(args).map(|()| true),
+        Command::Trials(args) => trials_cmd::run(args),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

@@ -191,7 +191,9 @@ proptest! {
     fn each_cost_is_optimal_for_its_own_metric((targets, robots) in instance(point())) {
         let e = assign(&targets, &robots, AssignmentCost::Euclidean).unwrap();
         let s = assign(&targets, &robots, AssignmentCost::Squared).unwrap();
-        let sq = |r: &[usize]| -> f64 { r.iter().zip(&targets).map(|(&j, q)| (robots[j] - q).norm_squared()).sum() };
+        let sq = |r: &[usize]| -> f64 {
+            r.iter().zip(&targets).map(|(&j, q)| (robots[j] - q).norm_squared()).sum()
+        };
         prop_assert!(e.total_distance <= s.total_distance + 1e-9);
         prop_assert!(s.cost <= sq(&e.robot_for_target) + 1e-9);
     }
@@ -218,8 +220,12 @@ proptest! {
             for k in j + 1..robots.len() {
                 if robots[j] != robots[k] { continue; }
                 match (target_of(j), target_of(k)) {
-                    (Some(tj), Some(tk)) => prop_assert!(tj < tk, "robots {j},{k} coincide but serve targets {tj},{tk}"),
-                    (None, Some(_)) => prop_assert!(false, "robot {j} parked while coincident robot {k} used"),
+                    (Some(tj), Some(tk)) => {
+                        prop_assert!(tj < tk, "robots {j},{k} coincide, serve targets {tj},{tk}")
+                    }
+                    (None, Some(_)) => {
+                        prop_assert!(false, "robot {j} parked, coincident robot {k} used")
+                    }
                     _ => {}
                 }
             }
@@ -330,6 +336,27 @@ fn square_300_matches_hungarian() {
     assert!(close(
         solve(&u, 300, 300).unwrap().cost,
         hungarian(&u, 300, 300)
+    ));
+}
+
+/// Wide matrices (>= 700 columns) take the solver's sparse fast path;
+/// square and rectangular, geometric and uniform costs.
+#[test]
+fn wide_matrices_match_hungarian() {
+    let mut rng = ChaCha8Rng::seed_from_u64(700);
+    for (n, big_n) in [(800, 800), (500, 900), (30, 1000)] {
+        let targets = random_points(&mut rng, n);
+        let robots = random_points(&mut rng, big_n);
+        let c = cost_matrix(&targets, &robots, AssignmentCost::Squared);
+        let s = solve(&c, n, big_n).unwrap();
+        assert_injective(&s.col_for_row, big_n);
+        let h = hungarian(&c, n, big_n);
+        assert!(close(s.cost, h), "{n}x{big_n}: {} vs {h}", s.cost);
+    }
+    let u: Vec<f64> = (0..720 * 720).map(|_| rng.random_range(0.0..1.0)).collect();
+    assert!(close(
+        solve(&u, 720, 720).unwrap().cost,
+        hungarian(&u, 720, 720)
     ));
 }
 

@@ -5,6 +5,7 @@ pub mod figures;
 pub mod inspect_cmd;
 pub mod plan_cmd;
 pub mod run_cmd;
+pub mod trials_cmd;
 
 use clap::{Parser, Subcommand};
 
@@ -26,4 +27,6 @@ pub enum Command {
     Demo(run_cmd::DemoArgs),
     /// List a running swarm's services and the processes attached to each.
     Inspect(inspect_cmd::InspectArgs),
+    /// Many seeded formations in one process, each classified: correct, mirrored, wrong shape, timeout.
+    Trials(trials_cmd::TrialsArgs),
 }

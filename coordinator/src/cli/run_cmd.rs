@@ -48,6 +48,9 @@ pub struct RunOptions {
     /// How long every edge must stay within 0.025 m, simulated seconds.
     #[arg(long, default_value_t = 1.0)]
     pub hold: f64,
+    /// Restart an agent (or the sim) that dies, instead of forming without it.
+    #[arg(long)]
+    pub respawn: bool,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -116,6 +119,7 @@ pub fn run_sketch(
         hold_s: opts.hold,
         record: opts.record.is_some(),
         graph_name: sketch.graph.to_string(),
+        respawn: opts.respawn,
     };
     let outcome = run(&extraction, &cfg)?;
     write_outputs(&outcome, opts)?;

@@ -1,5 +1,5 @@
 //! Optimal assignment of robots `P` to formation targets `Q` (step 3 of the
-//! paper's pipeline, REFERENCE.md "Pipeline" item 3).
+//! paper's pipeline, REFERENCE.md "The paper", item 3).
 //!
 //! The `n` targets are the rows, the `N >= n` robots the columns; the best
 //! `n` robots are chosen and the other `N - n` stay parked. Cost of target
@@ -8,9 +8,13 @@
 //! `phi(sigma)` of the reflection argument).
 //!
 //! [`assign`] is the geometric entry point; [`solve`] takes any dense
-//! row-major cost matrix. Both are exact (shortest augmenting paths with
-//! Jonker-Volgenant initialisation, see `assign/lapjv.rs`), `O(n^2 N)` in the
-//! worst case, and deterministic.
+//! row-major cost matrix. Both are exact up to floating-point rounding
+//! (shortest augmenting paths with Jonker-Volgenant initialisation, see
+//! `assign/lapjv.rs`; the final prices prove optimality with reduced costs
+//! non-negative to within about 1e-12 of the entries), `O(n^2 N)` in the
+//! worst case, and deterministic. On random Euclidean instances they take
+//! a fraction of SciPy's `linear_sum_assignment` time (n = 200-2000; see
+//! `scripts/bench-vs-scipy.sh`).
 //!
 //! Tie rule (exact ties only): the solver always processes rows in ascending
 //! order and, among equal values, takes the lowest column. Then robots with
@@ -24,6 +28,7 @@
 mod dijkstra;
 mod kernels;
 mod lapjv;
+mod sparse;
 #[cfg(test)]
 mod tests;
 mod ties;
@@ -34,7 +39,7 @@ use super::Vec2;
 ///
 /// The default is [`AssignmentCost::Squared`]. Reasons:
 /// - It is the cost of the reflection argument,
-///   `phi(sigma) = sum |p_sigma(i) - q_i|^2` (REFERENCE.md item 3), and of
+///   `phi(sigma) = sum |p_sigma(i) - q_i|^2` (REFERENCE.md, paper item 3), and of
 ///   the reference simulation that measured convergence rates, so the
 ///   planner runs what was analysed.
 /// - It is the CAPT cost (Turpin, Michael, Kumar 2014): under the minimum

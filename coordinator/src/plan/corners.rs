@@ -22,11 +22,16 @@
 //! map is computed in row-streaming bands over up to two threads, like
 //! [`crate::plan::edges`].
 
-use super::edges::{Grid, band_count};
+use super::edges::Grid;
+use maxima::local_maxima;
 use score::score_map;
 use thiserror::Error;
 
+mod fused;
+mod maxima;
 mod score;
+
+pub use fused::{DetectError, log_corners};
 
 /// A corner in pixel coordinates: `x` to the right, `y` down, integer pixel
 /// centres (as OpenCV returns them without sub-pixel refinement).
@@ -138,7 +143,7 @@ pub(crate) fn corners_from_scores(eig: &Grid, max: f32, params: &CornerParams) -
     // Key: score bits (positive floats order like their bits), then raster
     // index; descending on both = OpenCV's comparator.
     candidates.sort_unstable_by(|a, b| b.cmp(a));
-    select_spaced(&candidates, eig, params)
+    select_spaced(&candidates, eig.width(), eig.height(), params)
 }
 
 /// The Shi-Tomasi score `lambda_min` at every pixel (steps 1-2 of the module
@@ -147,69 +152,13 @@ pub fn min_eigenvalue_map(response: &Grid, block_size: usize) -> Result<Grid, Co
     score_map(response, block_size).map(|(eig, _)| eig)
 }
 
-/// Candidates (steps 3-4): pixels off the 1-px border whose score exceeds
-/// `threshold` and is >= each of its 8 neighbours. (A neighbour at or below
-/// the threshold counts as zero in OpenCV's dilation; it is then below the
-/// candidate anyway, so raw neighbour values give the same set.)
-/// Packed as `(score bits << 32) | raster index` for sorting.
-fn local_maxima(eig: &Grid, threshold: f32) -> Vec<u64> {
-    let (w, h) = (eig.width(), eig.height());
-    if w < 3 || h < 3 {
-        return Vec::new();
-    }
-    let threshold = threshold.max(0.0);
-    let rows = h - 2;
-    let per_band = rows.div_ceil(band_count(h));
-    std::thread::scope(|scope| {
-        let handles: Vec<_> = (1..h - 1)
-            .step_by(per_band)
-            .skip(1)
-            .map(|y0| {
-                scope.spawn(move || maxima_in_rows(eig, threshold, y0, (y0 + per_band).min(h - 1)))
-            })
-            .collect();
-        let mut found = maxima_in_rows(eig, threshold, 1, (1 + per_band).min(h - 1));
-        for handle in handles {
-            found.extend(handle.join().expect("corner band thread panicked"));
-        }
-        found
-    })
-}
-
-/// [`local_maxima`] of rows `y0 .. y1` (all inside the 1-px border).
-fn maxima_in_rows(eig: &Grid, threshold: f32, y0: usize, y1: usize) -> Vec<u64> {
-    let w = eig.width();
-    let mut found = Vec::new();
-    for y in y0..y1 {
-        let (up, mid, down) = (eig.row(y - 1), eig.row(y), eig.row(y + 1));
-        // Skip runs of 16 sub-threshold pixels cheaply (most of the image).
-        for start in (1..w - 1).step_by(16) {
-            let end = (start + 16).min(w - 1);
-            let any = mid[start..end]
-                .iter()
-                .fold(false, |a, &v| a | (v > threshold));
-            if !any {
-                continue;
-            }
-            for x in start..end {
-                let v = mid[x];
-                if v > threshold
-                    && v >= mid[x - 1]
-                    && v >= mid[x + 1]
-                    && up[x - 1..=x + 1].iter().all(|&n| v >= n)
-                    && down[x - 1..=x + 1].iter().all(|&n| v >= n)
-                {
-                    found.push(((v.to_bits() as u64) << 32) | (y * w + x) as u64);
-                }
-            }
-        }
-    }
-    found
-}
-
 /// Step 5: greedy minimum-distance selection over sorted candidates.
-fn select_spaced(sorted: &[u64], eig: &Grid, params: &CornerParams) -> Vec<Corner> {
-    let w = eig.width();
+pub(crate) fn select_spaced(
+    sorted: &[u64],
+    w: usize,
+    h: usize,
+    params: &CornerParams,
+) -> Vec<Corner> {
     let limit = if params.max_corners == 0 {
         usize::MAX
     } else {
@@ -231,7 +180,7 @@ fn select_spaced(sorted: &[u64], eig: &Grid, params: &CornerParams) -> Vec<Corne
     // for whole numbers and never misses a conflict for fractional ones.)
     let cell = params.min_distance_px.ceil() as usize;
     let gw = w.div_ceil(cell);
-    let gh = eig.height().div_ceil(cell);
+    let gh = h.div_ceil(cell);
     let mut grid: Vec<Vec<(f32, f32)>> = vec![Vec::new(); gw * gh];
     let min_d2 = params.min_distance_px * params.min_distance_px;
     let mut accepted = Vec::new();

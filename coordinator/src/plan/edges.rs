@@ -17,9 +17,11 @@
 //! the image is split into horizontal bands over up to two threads.
 
 use image::GrayImage;
+pub(crate) use rows::LogRows;
 use simd::Madd;
 use thiserror::Error;
 
+mod rows;
 pub(crate) mod simd;
 
 /// Default Gaussian scale for [`laplacian_of_gaussian`], in pixels.
@@ -214,13 +216,8 @@ pub(crate) fn band_count(height: usize) -> usize {
 /// uses squared gradients of this response, so the sign does not matter there.
 /// Values are in grey levels per pixel^2 (input 0..255).
 pub fn laplacian_of_gaussian(img: &GrayImage, sigma: f32) -> Result<Grid, EdgeError> {
-    if !(sigma.is_finite() && sigma > 0.0 && sigma <= MAX_SIGMA) {
-        return Err(EdgeError::InvalidSigma(sigma));
-    }
+    check_input(img, sigma)?;
     let (w, h) = (img.width() as usize, img.height() as usize);
-    if w == 0 || h == 0 {
-        return Err(EdgeError::EmptyImage);
-    }
     let kernel = gaussian_kernel(sigma);
     let src: &[u8] = img.as_raw();
     let mut out = Grid::zeros(w, h);
@@ -250,6 +247,17 @@ pub fn laplacian_of_gaussian(img: &GrayImage, sigma: f32) -> Result<Grid, EdgeEr
     Ok(out)
 }
 
+/// Refuses a bad sigma or an empty image (shared with the fused pipeline).
+pub(crate) fn check_input(img: &GrayImage, sigma: f32) -> Result<(), EdgeError> {
+    if !(sigma.is_finite() && sigma > 0.0 && sigma <= MAX_SIGMA) {
+        return Err(EdgeError::InvalidSigma(sigma));
+    }
+    if img.width() == 0 || img.height() == 0 {
+        return Err(EdgeError::EmptyImage);
+    }
+    Ok(())
+}
+
 /// Computes LoG rows `y0 .. y0 + out.len() / w` into `out`.
 fn log_band(src: &[u8], w: usize, h: usize, kernel: &[f32], y0: usize, out: &mut [f32]) {
     #[cfg(target_arch = "x86_64")]
@@ -268,8 +276,7 @@ fn log_band_avx2(src: &[u8], w: usize, h: usize, kernel: &[f32], y0: usize, out:
     log_band_impl::<simd::Fused>(src, w, h, kernel, y0, out);
 }
 
-/// Streams the band: horizontal blur rows (ring of `taps` rows), vertical
-/// blur rows (ring of 3), Laplacian. OpenCV's order: horizontal first.
+/// Streams the band's rows through [`LogRows`], which writes them to `out`.
 #[inline(always)]
 fn log_band_impl<M: Madd>(
     src: &[u8],
@@ -279,128 +286,10 @@ fn log_band_impl<M: Madd>(
     y0: usize,
     out: &mut [f32],
 ) {
-    let taps = kernel.len();
-    let r = taps / 2;
-    let mut padded = vec![0.0f32; w + 2 * r];
-    // Rows needed at once are distinct modulo the ring size, so a row's
-    // slot is its index modulo the ring size, tagged with the row it holds.
-    let mut hring = vec![0.0f32; taps * w];
-    let mut htags = vec![usize::MAX; taps];
-    let mut bring = vec![0.0f32; 3 * w];
-    let mut btags = [usize::MAX; 3];
-    let mut slots = vec![0usize; taps];
-    for (dy, out_row) in out.chunks_exact_mut(w).enumerate() {
-        let y = y0 + dy;
-        let rows = [
-            reflect101(y as isize - 1, h),
-            y,
-            reflect101(y as isize + 1, h),
-        ];
-        for &row in &rows {
-            if btags[row % 3] == row {
-                continue;
-            }
-            for (i, slot) in slots.iter_mut().enumerate() {
-                let hr = reflect101((row + i) as isize - r as isize, h);
-                *slot = hr % taps;
-                if htags[*slot] != hr {
-                    let dst = &mut hring[*slot * w..(*slot + 1) * w];
-                    blur_row_horizontal::<M>(&src[hr * w..(hr + 1) * w], kernel, &mut padded, dst);
-                    htags[*slot] = hr;
-                }
-            }
-            let dst = &mut bring[(row % 3) * w..(row % 3 + 1) * w];
-            blur_row_vertical::<M>(&hring, &slots, kernel, dst);
-            btags[row % 3] = row;
-        }
-        let up = &bring[(rows[0] % 3) * w..][..w];
-        let mid = &bring[(rows[1] % 3) * w..][..w];
-        let down = &bring[(rows[2] % 3) * w..][..w];
-        laplacian_row(up, mid, down, out_row);
-    }
-}
-
-/// Outputs computed per block of the register-blocked loops.
-const LANES: usize = 16;
-
-/// Horizontal Gaussian pass of one `u8` row: REFLECT_101 padding, then
-/// `s = 0; s = madd(p[x + i], k[i], s)` for `i = 0 .. taps` (OpenCV's
-/// order), accumulating `LANES` outputs in registers.
-#[inline(always)]
-fn blur_row_horizontal<M: Madd>(row: &[u8], kernel: &[f32], padded: &mut [f32], out: &mut [f32]) {
-    let w = row.len();
-    let r = kernel.len() / 2;
-    for (p, &v) in padded[r..r + w].iter_mut().zip(row) {
-        *p = v as f32;
-    }
-    for i in 1..=r {
-        padded[r - i] = padded[r + reflect101(-(i as isize), w)];
-        padded[r + w - 1 + i] = padded[r + reflect101((w - 1 + i) as isize, w)];
-    }
-    let blocks = w / LANES;
-    for (b, o) in out.chunks_exact_mut(LANES).enumerate() {
-        let mut acc = [0.0f32; LANES];
-        for (i, &k) in kernel.iter().enumerate() {
-            let p = &padded[b * LANES + i..b * LANES + i + LANES];
-            for (a, &v) in acc.iter_mut().zip(p) {
-                *a = M::madd(v, k, *a);
-            }
-        }
-        o.copy_from_slice(&acc);
-    }
-    for x in blocks * LANES..w {
-        let mut a = 0.0f32;
-        for (i, &k) in kernel.iter().enumerate() {
-            a = M::madd(padded[x + i], k, a);
-        }
-        out[x] = a;
-    }
-}
-
-/// Vertical Gaussian pass: `s = c * k[r]`, then
-/// `s = madd(above_i + below_i, k[r + i], s)` for `i = 1 ..= r` (OpenCV's
-/// symmetric column filter). `slots[i]` is the ring slot of row `y + i - r`.
-#[inline(always)]
-fn blur_row_vertical<M: Madd>(ring: &[f32], slots: &[usize], kernel: &[f32], out: &mut [f32]) {
-    let w = out.len();
-    let r = kernel.len() / 2;
-    let row = |i: usize| &ring[slots[i] * w..(slots[i] + 1) * w];
-    let k0 = kernel[r];
-    for (o, &c) in out.iter_mut().zip(row(r)) {
-        *o = c * k0;
-    }
-    for i in 1..=r {
-        let k = kernel[r + i];
-        for ((o, &a), &b) in out.iter_mut().zip(row(r - i)).zip(row(r + i)) {
-            *o = M::madd(a + b, k, *o);
-        }
-    }
-}
-
-/// 4-neighbour Laplacian of the middle row, REFLECT_101 at the row ends,
-/// summed as OpenCV's `filter2D` does: `up + left - 4 c + right + down`.
-#[inline(always)]
-fn laplacian_row(up: &[f32], mid: &[f32], down: &[f32], out: &mut [f32]) {
-    let w = mid.len();
-    let at = |x: isize| mid[reflect101(x, w)];
-    let lap = |u: f32, l: f32, c: f32, rt: f32, d: f32| (((u + l) + c * -4.0) + rt) + d;
-    for x in [0, w - 1] {
-        out[x] = lap(
-            up[x],
-            at(x as isize - 1),
-            mid[x],
-            at(x as isize + 1),
-            down[x],
-        );
-    }
-    if w > 2 {
-        let n = w - 2;
-        let (u, d) = (&up[1..n + 1], &down[1..n + 1]);
-        let (l, c, rt) = (&mid[..n], &mid[1..n + 1], &mid[2..n + 2]);
-        let o = &mut out[1..n + 1];
-        for i in 0..n {
-            o[i] = lap(u[i], l[i], c[i], rt[i], d[i]);
-        }
+    let y1 = y0 + out.len() / w;
+    let mut rows = LogRows::new(src, w, h, kernel, out, y0);
+    for y in y0..y1 {
+        rows.prepare::<M>(y);
     }
 }
 

@@ -82,6 +82,8 @@ pub enum FormationError {
 /// Everything the robots are told, in target order.
 #[derive(Debug, Clone, Serialize)]
 pub struct Formation {
+    /// The assignment epoch this formation went out as (0: not sent yet).
+    pub epoch: u64,
     pub law: LawChoice,
     /// The drawn targets Q, metres.
     pub targets: Vec<[f64; 2]>,
@@ -134,6 +136,7 @@ pub fn plan_formation(
     };
     let parking = parking_spots(&placed, robots, &parked, [w, h], params.margin)?;
     Ok(Formation {
+        epoch: 0,
         law: params.law,
         targets: targets.iter().map(|q| [q.x, q.y]).collect(),
         placed: placed.iter().map(|q| [q.x, q.y]).collect(),

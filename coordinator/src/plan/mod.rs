@@ -12,6 +12,7 @@ pub mod corners;
 pub mod edges;
 pub mod formation;
 pub mod graph;
+pub mod obstacles;
 pub mod placement;
 pub mod rigidity;
 pub mod sketch;

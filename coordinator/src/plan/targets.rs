@@ -3,8 +3,8 @@
 //! targets `Q` (REFERENCE.md section 1; the paper's pipeline).
 
 use super::Vec2;
-use super::corners::{Corner, CornerError, CornerParams, good_features_to_track};
-use super::edges::{DEFAULT_SIGMA, EdgeError, Grid, laplacian_of_gaussian};
+use super::corners::{Corner, CornerError, CornerParams, DetectError, log_corners};
+use super::edges::{DEFAULT_SIGMA, EdgeError, Grid};
 use super::workspace::{
     DEFAULT_D_MIN, PixelToWorkspace, SeparationError, Workspace, WorkspaceError, min_separation,
 };
@@ -97,9 +97,9 @@ pub enum ExtractError {
 /// Extracts the formation targets `Q` from a grey sketch (dark strokes on
 /// light paper, as [`crate::plan::sketch::decode`] returns).
 ///
-/// Steps: check parameters; refuse blank canvases; LoG with `sigma`;
-/// Shi-Tomasi corners (capped at `corners.max_corners`, so a dense scribble is
-/// fine); scale to metres ([`PixelToWorkspace::fit`]); greedy `d_min` filter
+/// Steps: check parameters; refuse blank canvases; LoG with `sigma` and
+/// Shi-Tomasi corners in one pass ([`log_corners`]; capped at
+/// `corners.max_corners`, so a dense scribble is fine); scale to metres ([`PixelToWorkspace::fit`]); greedy `d_min` filter
 /// in corner-strength order; at most `max_targets`.
 ///
 /// A single dot gives one target (a point's blob has one strongest corner
@@ -118,8 +118,10 @@ pub fn extract_targets(
     params.corners.validate()?;
     let transform = PixelToWorkspace::fit(gray.width(), gray.height(), &params.workspace)?;
     check_contrast(gray)?;
-    let log = laplacian_of_gaussian(gray, params.sigma)?;
-    let corners = good_features_to_track(&log, &params.corners)?;
+    let (log, corners) = log_corners(gray, params.sigma, &params.corners).map_err(|e| match e {
+        DetectError::Edges(e) => ExtractError::Edges(e),
+        DetectError::Corners(e) => ExtractError::Corners(e),
+    })?;
     if corners.is_empty() {
         return Err(ExtractError::NoCorners);
     }

@@ -41,51 +41,85 @@ pub enum LaunchError {
 pub struct Swarm {
     pub sim: ChildProcess,
     pub agents: Vec<ChildProcess>,
+    cfg: LaunchConfig,
 }
 
 impl Swarm {
-    /// Starts the sim and the agents.
-    pub fn spawn(cfg: &LaunchConfig) -> Result<Self, LaunchError> {
-        let sim_bin = program("sim")?;
-        let agent_bin = program("agent")?;
-        let arena = [cfg.arena[0].to_string(), cfg.arena[1].to_string()];
+    fn common_args(cfg: &LaunchConfig) -> Vec<String> {
         let mut common = vec!["--swarm".to_string(), cfg.swarm.clone()];
         if let Some(d) = &cfg.domain {
             common.extend(["--domain".to_string(), d.clone()]);
         }
-        let mut sim_args = common.clone();
-        sim_args.extend([
+        common.extend([
+            "--arena".into(),
+            cfg.arena[0].to_string(),
+            cfg.arena[1].to_string(),
+        ]);
+        common
+    }
+
+    /// Starts a sim process; `initial` overrides the configured initial
+    /// poses (a restarted sim continues from the last known poses).
+    pub fn spawn_sim(
+        cfg: &LaunchConfig,
+        initial: Option<&std::path::Path>,
+    ) -> Result<ChildProcess, LaunchError> {
+        let mut args = Self::common_args(cfg);
+        args.extend([
             "--robots".into(),
             cfg.robots.to_string(),
             "--seed".into(),
             cfg.seed.to_string(),
             "--mode".into(),
             cfg.mode.clone(),
-            "--arena".into(),
-            arena[0].clone(),
-            arena[1].clone(),
         ]);
-        if let Some(path) = &cfg.initial {
-            sim_args.extend(["--initial".into(), path.display().to_string()]);
+        if let Some(path) = initial.or(cfg.initial.as_deref()) {
+            args.extend(["--initial".into(), path.display().to_string()]);
         }
-        let sim = ChildProcess::spawn("sim".into(), &sim_bin, &sim_args)?;
-        let mut agents = Vec::with_capacity(cfg.robots);
-        for k in 0..cfg.robots {
-            let mut args = common.clone();
-            args.extend([
-                "--id".into(),
-                k.to_string(),
-                "--arena".into(),
-                arena[0].clone(),
-                arena[1].clone(),
-            ]);
-            agents.push(ChildProcess::spawn(
-                format!("agent {k}"),
-                &agent_bin,
-                &args,
-            )?);
-        }
-        Ok(Self { sim, agents })
+        Ok(ChildProcess::spawn("sim".into(), &program("sim")?, &args)?)
+    }
+
+    /// Starts the agent process of robot `k`.
+    pub fn spawn_agent(cfg: &LaunchConfig, k: usize) -> Result<ChildProcess, LaunchError> {
+        let mut args = Self::common_args(cfg);
+        args.extend(["--id".into(), k.to_string()]);
+        Ok(ChildProcess::spawn(
+            format!("agent {k}"),
+            &program("agent")?,
+            &args,
+        )?)
+    }
+
+    /// Starts the sim and the agents.
+    pub fn spawn(cfg: &LaunchConfig) -> Result<Self, LaunchError> {
+        // Fail before starting anything if a program is missing.
+        program("sim")?;
+        program("agent")?;
+        let sim = Self::spawn_sim(cfg, None)?;
+        let agents = (0..cfg.robots)
+            .map(|k| Self::spawn_agent(cfg, k))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self {
+            sim,
+            agents,
+            cfg: cfg.clone(),
+        })
+    }
+
+    /// Replaces robot `k`'s agent with a fresh process.
+    pub fn respawn_agent(&mut self, k: usize) -> Result<(), LaunchError> {
+        let new = Self::spawn_agent(&self.cfg, k)?;
+        let mut old = std::mem::replace(&mut self.agents[k], new);
+        old.stop(Duration::from_millis(100));
+        Ok(())
+    }
+
+    /// Replaces the sim with a fresh process starting from `initial`.
+    pub fn respawn_sim(&mut self, initial: &std::path::Path) -> Result<(), LaunchError> {
+        let new = Self::spawn_sim(&self.cfg, Some(initial))?;
+        let mut old = std::mem::replace(&mut self.sim, new);
+        old.stop(Duration::from_millis(100));
+        Ok(())
     }
 
     pub fn agent_pids(&self) -> Vec<u32> {

@@ -3,9 +3,11 @@
 
 pub mod children;
 pub mod convergence;
+pub mod faults;
 pub mod inspect;
 pub mod launch;
 pub mod ports;
+pub mod recovery;
 pub mod report;
 pub mod run;
 pub mod session;

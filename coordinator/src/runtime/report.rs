@@ -50,6 +50,8 @@ pub struct RunReport {
     pub step_latency_p99_us: u64,
     /// Why the run ended, in plain words.
     pub outcome: String,
+    /// Every process that died during the run.
+    pub faults: Vec<super::faults::FaultRecord>,
 }
 
 /// Why a result file could not be written.

@@ -5,16 +5,16 @@ use super::convergence::{
 };
 use super::launch::LaunchConfig;
 use super::ports::Snapshot;
-use super::session::{Ended, Session};
 use super::report::{Recorder, RunReport, percentile};
+use super::session::{Ended, Session};
 use crate::plan::Vec2;
 use crate::plan::align::align_with_triangles;
 use crate::plan::formation::{Formation, FormationParams};
 use crate::plan::graph::FormationGraph;
 use crate::plan::targets::Extraction;
 use indicatif::{ProgressBar, ProgressStyle};
-use std::time::{Duration, Instant};
 use std::ops::ControlFlow;
+use std::time::{Duration, Instant};
 
 /// Everything a run needs beyond the extracted targets.
 #[derive(Debug, Clone)]
@@ -26,6 +26,8 @@ pub struct RunConfig {
     pub hold_s: f64,
     pub record: bool,
     pub graph_name: String,
+    /// Restart dead agents and a dead sim.
+    pub respawn: bool,
 }
 
 /// What a run produced.
@@ -54,6 +56,7 @@ fn positions_of(snapshot: &Snapshot, robots: &[usize]) -> Vec<[f64; 2]> {
 pub fn run(extraction: &Extraction, cfg: &RunConfig) -> anyhow::Result<RunOutcome> {
     let wall = Instant::now();
     let mut session = Session::start(cfg.launch.clone(), cfg.formation)?;
+    session.respawn = cfg.respawn;
     session.form(&extraction.targets)?;
     let formation = session
         .formation
@@ -67,7 +70,14 @@ pub fn run(extraction: &Extraction, cfg: &RunConfig) -> anyhow::Result<RunOutcom
     let mut paths: Vec<Vec<[f64; 2]>> = vec![Vec::new(); formation.robot_for_target.len()];
     let mut converged_at = None;
     let mut last = session.last.clone();
+    let mut epoch = formation.epoch;
     let ended = session.supervise(|snap, f| {
+        if f.epoch != epoch {
+            // Re-formed after a fault: the criterion starts over.
+            epoch = f.epoch;
+            watch.reset();
+            paths = vec![Vec::new(); f.robot_for_target.len()];
+        }
         let positions = positions_of(snap, &f.robot_for_target);
         let err = max_edge_error(&positions, &f.edges);
         if let Some(rec) = recorder.as_mut() {
@@ -105,13 +115,20 @@ pub fn run(extraction: &Extraction, cfg: &RunConfig) -> anyhow::Result<RunOutcom
         Ok(text) => text,
         Err(Ended::Signal) => "stopped by a signal".to_string(),
         Err(Ended::SimExited(status)) => format!("the sim exited ({status})"),
+        Err(Ended::Replan(why)) => format!("the swarm could not re-form after a fault: {why}"),
     };
+    if let Some(t) = converged_at {
+        session.mark_reconverged(t);
+    }
+    // Report on the formation in force at the end (a fault re-forms it).
+    let formation = session.formation.clone().unwrap_or(formation);
+    let faults = session.faults.clone();
     let sim_pid = session.swarm.sim.pid();
     let agent_pids = session.swarm.agent_pids();
     session.shutdown();
 
     let last_poses = last.poses.clone();
-    let report = build_report(
+    let mut report = build_report(
         &formation,
         cfg,
         &last,
@@ -122,6 +139,7 @@ pub fn run(extraction: &Extraction, cfg: &RunConfig) -> anyhow::Result<RunOutcom
         agent_pids,
         &mut latencies,
     );
+    report.faults = faults;
     Ok(RunOutcome {
         report,
         formation,
@@ -210,5 +228,6 @@ fn build_report(
         step_latency_p50_us: percentile(latencies, 50.0),
         step_latency_p99_us: percentile(latencies, 99.0),
         outcome,
+        faults: Vec::new(),
     }
 }

@@ -2,10 +2,12 @@
 //! re-formed) any number of times, supervised step by step, shut down. The
 //! `run` command, the sketch page and fault recovery all drive it.
 
+use super::faults::{DeadNodeWatch, FaultRecord};
 use super::launch::{LaunchConfig, LaunchError, Swarm};
 use super::ports::{Ports, PortsError, Snapshot};
 use crate::plan::Vec2;
 use crate::plan::formation::{Formation, FormationError, FormationParams, plan_formation};
+use crate::plan::obstacles::avoid_obstacles;
 use std::ops::ControlFlow;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -29,6 +31,8 @@ pub enum SessionError {
     SimExited(String),
     #[error("cannot install the signal handler: {0}")]
     Signal(std::io::Error),
+    #[error("no robot is left alive to form the shape")]
+    NoRobotsAlive,
 }
 
 /// Why supervision ended without the caller's answer.
@@ -38,6 +42,8 @@ pub enum Ended {
     SimExited(String),
     /// SIGINT or SIGTERM reached the coordinator.
     Signal,
+    /// After a fault the survivors could not be given a new formation.
+    Replan(String),
 }
 
 pub struct Session {
@@ -52,6 +58,17 @@ pub struct Session {
     pub last: Snapshot,
     stop: Arc<AtomicBool>,
     pub started: Instant,
+    /// Whether each robot's agent is alive (as far as the coordinator knows).
+    pub alive: Vec<bool>,
+    /// Every agent or sim that died, in order.
+    pub faults: Vec<FaultRecord>,
+    /// Restart dead agents (and a dead sim) instead of forming without them.
+    pub respawn: bool,
+    /// The requested shape, strongest target first.
+    pub(super) targets: Vec<Vec2>,
+    pub(super) dead_watch: DeadNodeWatch,
+    /// When the sim process was seen gone (None: it runs).
+    pub(super) sim_down: Option<Instant>,
 }
 
 impl Session {
@@ -71,7 +88,15 @@ impl Session {
         let mut swarm = Swarm::spawn(&launch)?;
         let startup = Duration::from_secs(15) + Duration::from_millis(40 * launch.robots as u64);
         let last = swarm.wait_ready(&ports, startup)?;
+        let dead_watch = DeadNodeWatch::new(&names, Duration::from_millis(100));
+        let alive = vec![true; launch.robots];
         Ok(Self {
+            alive,
+            faults: Vec::new(),
+            respawn: false,
+            targets: Vec::new(),
+            dead_watch,
+            sim_down: None,
             ports,
             swarm,
             launch,
@@ -86,14 +111,57 @@ impl Session {
 
     /// The robots' newest positions, in robot order.
     pub fn positions(&self) -> Vec<Vec2> {
-        self.last.poses.iter().map(|p| Vec2::new(p.x, p.y)).collect()
+        self.last
+            .poses
+            .iter()
+            .map(|p| Vec2::new(p.x, p.y))
+            .collect()
     }
 
     /// Plans `targets` from where the robots are now, sends every agent its
     /// new assignment, waits until they all act on it, and lets the sim run.
     pub fn form(&mut self, targets: &[Vec2]) -> Result<&Formation, SessionError> {
-        let formation = plan_formation(targets, &self.positions(), &self.params)?;
+        self.targets = targets.to_vec();
+        self.reform()
+    }
+
+    /// Plans the requested shape for the robots alive now: the strongest
+    /// targets, as many as there are live robots, placed clear of the dead
+    /// robots (which stay where they stopped).
+    pub fn reform(&mut self) -> Result<&Formation, SessionError> {
+        let all = self.positions();
+        let ids: Vec<usize> = (0..all.len()).filter(|&k| self.alive[k]).collect();
+        if ids.is_empty() {
+            return Err(SessionError::NoRobotsAlive);
+        }
+        let robots: Vec<Vec2> = ids.iter().map(|&k| all[k]).collect();
+        let n = self.targets.len().min(ids.len());
+        let mut formation = plan_formation(&self.targets[..n], &robots, &self.params)?;
+        formation.robot_for_target = formation.robot_for_target.iter().map(|&i| ids[i]).collect();
+        formation.parking = formation
+            .parking
+            .iter()
+            .map(|&(i, p)| (ids[i], p))
+            .collect();
+        let obstacles: Vec<Vec2> = (0..all.len())
+            .filter(|&k| !self.alive[k])
+            .map(|k| all[k])
+            .collect();
+        if !obstacles.is_empty() {
+            let [w, h] = self.params.arena;
+            let m = self.params.margin;
+            let bounds = [-w / 2.0 + m, w / 2.0 - m, -h / 2.0 + m, h / 2.0 - m];
+            let members = formation.robot_for_target.clone();
+            let member_pos: Vec<Vec2> = members.iter().map(|&k| all[k]).collect();
+            if avoid_obstacles(&mut formation, &member_pos, &members, &obstacles, bounds)
+                .map_err(FormationError::from)?
+                .is_none()
+            {
+                tracing::warn!("the formation cannot be placed clear of the stopped robots");
+            }
+        }
         self.epoch += 1;
+        formation.epoch = self.epoch;
         for a in formation.assignments(self.epoch, self.launch.robots) {
             self.ports.assign(&a);
         }
@@ -131,13 +199,16 @@ impl Session {
         mut on_step: impl FnMut(&Snapshot, &Formation) -> ControlFlow<T>,
     ) -> Result<T, Ended> {
         loop {
-            if let Some(status) = self.swarm.sim.try_exited() {
-                return Err(Ended::SimExited(status.to_string()));
-            }
             if self.stop.load(Ordering::Relaxed) {
                 return Err(Ended::Signal);
             }
-            for snap in self.ports.snapshots(Duration::from_millis(200)) {
+            if let Err(e) = self.handle_faults() {
+                return Err(Ended::Replan(e.to_string()));
+            }
+            if self.sim_down.is_some() {
+                continue;
+            }
+            for snap in self.ports.snapshots(Duration::from_millis(100)) {
                 if snap.poses.len() != self.launch.robots || snap.status.paused == 1 {
                     continue;
                 }

@@ -33,6 +33,16 @@ pub(super) trait Kernels: Copy {
     /// Lowest index whose `dist` equals `min`; `min` must occur in `dist`.
     fn first_at(self, dist: &[f64], min: f64) -> usize;
 
+    /// Minimum of `row - v` (the row's smallest reduced cost).
+    fn row_min(self, row: &[f64], v: &[f64]) -> f64;
+
+    /// Minimum of `x` (`+inf` if empty).
+    fn min(self, x: &[f64]) -> f64;
+
+    /// Appends `(row[j] - v[j], j)` for every `j` with `row[j] - v[j] <= t`,
+    /// in increasing `j`.
+    fn below(self, row: &[f64], v: &[f64], t: f64, out: &mut Vec<(f64, u32)>);
+
     /// Column-minimum step: where `row < v`, `v = row` and `best = i`.
     fn lower(self, row: &[f64], v: &mut [f64], best: &mut [usize], i: usize);
 
@@ -98,6 +108,24 @@ impl Kernels for Portable {
         k.unwrap_or(0)
     }
 
+    fn row_min(self, row: &[f64], v: &[f64]) -> f64 {
+        let diffs = row.iter().zip(v).map(|(&r, &v)| r - v);
+        diffs.fold(f64::INFINITY, |m, d| if d < m { d } else { m })
+    }
+
+    fn min(self, x: &[f64]) -> f64 {
+        x.iter()
+            .fold(f64::INFINITY, |m, &x| if x < m { x } else { m })
+    }
+
+    fn below(self, row: &[f64], v: &[f64], t: f64, out: &mut Vec<(f64, u32)>) {
+        for (j, (&c, &vj)) in row.iter().zip(v).enumerate() {
+            if c - vj <= t {
+                out.push((c - vj, j as u32));
+            }
+        }
+    }
+
     fn lower(self, row: &[f64], v: &mut [f64], best: &mut [usize], i: usize) {
         for ((vj, bj), &c) in v.iter_mut().zip(best.iter_mut()).zip(row) {
             if c < *vj {
@@ -160,6 +188,24 @@ mod x86 {
         fn first_at(self, dist: &[f64], min: f64) -> usize {
             // SAFETY: an `Avx2` exists only if the CPU supports AVX2.
             unsafe { first_at(dist, min) }
+        }
+
+        #[inline]
+        fn row_min(self, row: &[f64], v: &[f64]) -> f64 {
+            // SAFETY: an `Avx2` exists only if the CPU supports AVX2.
+            unsafe { row_min(row, v) }
+        }
+
+        #[inline]
+        fn min(self, x: &[f64]) -> f64 {
+            // SAFETY: an `Avx2` exists only if the CPU supports AVX2.
+            unsafe { min(x) }
+        }
+
+        #[inline]
+        fn below(self, row: &[f64], v: &[f64], t: f64, out: &mut Vec<(f64, u32)>) {
+            // SAFETY: an `Avx2` exists only if the CPU supports AVX2.
+            unsafe { below(row, v, t, out) }
         }
 
         #[inline]
@@ -283,6 +329,82 @@ mod x86 {
         let tail = dist[k..].iter().position(|&x| x == min);
         debug_assert!(tail.is_some(), "minimum {min} not in dist");
         k + tail.unwrap_or(0)
+    }
+
+    #[target_feature(enable = "avx2")]
+    fn row_min(row: &[f64], v: &[f64]) -> f64 {
+        let n = row.len();
+        assert!(v.len() == n);
+        let mut acc0 = _mm256_set1_pd(f64::INFINITY);
+        let mut acc1 = acc0;
+        let mut k = 0;
+        while k + 8 <= n {
+            // SAFETY: k + 8 <= n and both slices have length n.
+            unsafe {
+                let (p, q) = (row.as_ptr().add(k), v.as_ptr().add(k));
+                let d0 = _mm256_sub_pd(_mm256_loadu_pd(p), _mm256_loadu_pd(q));
+                let d1 = _mm256_sub_pd(_mm256_loadu_pd(p.add(4)), _mm256_loadu_pd(q.add(4)));
+                acc0 = _mm256_min_pd(d0, acc0);
+                acc1 = _mm256_min_pd(d1, acc1);
+            }
+            k += 8;
+        }
+        let mut min = hmin(_mm256_min_pd(acc0, acc1));
+        for k in k..n {
+            let d = row[k] - v[k];
+            min = if d < min { d } else { min };
+        }
+        min
+    }
+
+    #[target_feature(enable = "avx2")]
+    fn min(x: &[f64]) -> f64 {
+        let n = x.len();
+        let mut acc0 = _mm256_set1_pd(f64::INFINITY);
+        let mut acc1 = acc0;
+        let mut k = 0;
+        while k + 8 <= n {
+            // SAFETY: k + 8 <= n.
+            unsafe {
+                acc0 = _mm256_min_pd(_mm256_loadu_pd(x.as_ptr().add(k)), acc0);
+                acc1 = _mm256_min_pd(_mm256_loadu_pd(x.as_ptr().add(k + 4)), acc1);
+            }
+            k += 8;
+        }
+        let mut min = hmin(_mm256_min_pd(acc0, acc1));
+        for &x in &x[k..] {
+            min = if x < min { x } else { min };
+        }
+        min
+    }
+
+    #[target_feature(enable = "avx2")]
+    fn below(row: &[f64], v: &[f64], t: f64, out: &mut Vec<(f64, u32)>) {
+        let n = row.len();
+        assert!(v.len() == n);
+        let tv = _mm256_set1_pd(t);
+        let mut k = 0;
+        while k + 4 <= n {
+            // SAFETY: k + 4 <= n and both slices have length n.
+            let d = unsafe {
+                _mm256_sub_pd(
+                    _mm256_loadu_pd(row.as_ptr().add(k)),
+                    _mm256_loadu_pd(v.as_ptr().add(k)),
+                )
+            };
+            let mut mask = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LE_OQ>(d, tv));
+            while mask != 0 {
+                let j = k + mask.trailing_zeros() as usize;
+                out.push((row[j] - v[j], j as u32));
+                mask &= mask - 1;
+            }
+            k += 4;
+        }
+        for j in k..n {
+            if row[j] - v[j] <= t {
+                out.push((row[j] - v[j], j as u32));
+            }
+        }
     }
 
     #[target_feature(enable = "avx2")]

@@ -24,7 +24,9 @@
 //!    column (by reduced cost), displacing its owner, and lowers that
 //!    column's price to its second-best value.
 //! 3. for each row still free (ascending), Dijkstra on reduced costs to the
-//!    nearest unassigned column (`dijkstra.rs`), price update, augmentation.
+//!    nearest unassigned column (`dijkstra.rs`), price update, augmentation;
+//!    for wide matrices first on a sparse candidate graph with dense
+//!    optimality checks (`sparse.rs`), the dense search finishing the rest.
 //!
 //! Phases 1-2 only produce a good start (on random Euclidean instances they
 //! leave 15-40% of the rows free); phase 3 alone makes the answer optimal.
@@ -35,6 +37,7 @@ use super::dijkstra::Dijkstra;
 #[cfg(target_arch = "x86_64")]
 use super::kernels::Avx2;
 use super::kernels::{Kernels, Portable};
+use super::sparse::Sparse;
 
 /// Marker for "no row / no column".
 pub(super) const NONE: usize = usize::MAX;
@@ -44,17 +47,26 @@ pub(super) const NONE: usize = usize::MAX;
 /// On x86-64 CPUs with AVX2 the row kernels use AVX2 (see `kernels.rs`);
 /// the answer is the same either way.
 pub(super) fn solve(c: &[f64], rows: usize, cols: usize) -> Vec<usize> {
+    let sparse = (cols >= SPARSE_MIN_COLS).then_some(Sparse::K);
     #[cfg(target_arch = "x86_64")]
     if let Some(k) = Avx2::detect() {
-        return solve_with(k, c, rows, cols).0;
+        return solve_with(k, sparse, c, rows, cols).0;
     }
-    solve_with(Portable, c, rows, cols).0
+    solve_with(Portable, sparse, c, rows, cols).0
 }
 
-/// Solves with the given kernels; returns the column of every row and the
-/// final column prices (the optimality certificate checked by the tests).
+/// From this width on, phase 3 first runs on a sparse candidate graph
+/// (`sparse.rs`); below it the dense search alone is faster (measured
+/// crossover on random Euclidean instances: 600-800 columns).
+const SPARSE_MIN_COLS: usize = 700;
+
+/// Solves with the given kernels, with the sparse phase 3 (`Some(k)`: `k`
+/// candidate columns per row) or without (`None`); returns the column of
+/// every row and the final column prices (the optimality certificate that
+/// the tests check).
 pub(super) fn solve_with<K: Kernels>(
     k: K,
+    sparse: Option<usize>,
     c: &[f64],
     rows: usize,
     cols: usize,
@@ -72,6 +84,9 @@ pub(super) fn solve_with<K: Kernels>(
             break;
         }
         free = s.augmenting_row_reduction(k, &free);
+    }
+    if let Some(per_row) = sparse.filter(|_| !free.is_empty()) {
+        free = Sparse::new(k, &s, per_row).run(k, &mut s, &free);
     }
     let mut dijkstra = Dijkstra::new(cols);
     for &row in &free {

@@ -7,6 +7,7 @@ use super::kernels::Avx2;
 use super::kernels::Kernels;
 use super::kernels::Portable;
 use super::lapjv::solve_with;
+use super::sparse::Sparse;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -77,8 +78,19 @@ fn check_all_paths<K: Kernels>(k: K, seed: u64) {
     for (rows, cols) in shapes {
         for kind in 0..3 {
             let c = random_matrix(&mut rng, rows, cols, kind);
-            let (x, v) = solve_with(k, &c, rows, cols);
-            certify(&c, rows, cols, &x, &v);
+            let (xd, vd) = solve_with(k, None, &c, rows, cols);
+            let dense = certify(&c, rows, cols, &xd, &vd);
+            // Tiny candidate lists force many repair rounds, rows the
+            // sparse graph cannot route and (rows < cols) freed-column
+            // cascades; Sparse::K is the production size.
+            for per_row in [1, 2, 4, Sparse::K] {
+                let (xs, vs) = solve_with(k, Some(per_row), &c, rows, cols);
+                let sparse = certify(&c, rows, cols, &xs, &vs);
+                assert!(
+                    (dense - sparse).abs() <= 1e-9 * (1.0 + dense.abs()),
+                    "{rows}x{cols} kind {kind} K {per_row}: dense {dense} sparse {sparse}"
+                );
+            }
         }
     }
 }
@@ -101,9 +113,11 @@ fn avx2_paths_are_optimal_and_match_portable() {
         let c = random_matrix(&mut rng, 157, 157, kind);
         for (rows, cols) in [(130, 157), (157, 157)] {
             let c = &c[..rows * cols];
-            let a = solve_with(k, c, rows, cols);
-            let b = solve_with(Portable, c, rows, cols);
-            assert_eq!(a, b, "kind {kind} {rows}x{cols}");
+            for sparse in [None, Some(3), Some(Sparse::K)] {
+                let a = solve_with(k, sparse, c, rows, cols);
+                let b = solve_with(Portable, sparse, c, rows, cols);
+                assert_eq!(a, b, "kind {kind} {rows}x{cols} sparse {sparse:?}");
+            }
         }
     }
 }
@@ -118,6 +132,8 @@ fn kernels_agree() {
         let min = Portable.init(&row, &v, &mut d);
         let expect = d.iter().copied().fold(f64::INFINITY, f64::min);
         assert_eq!(min, expect);
+        assert_eq!(Portable.row_min(&row, &v), expect);
+        assert_eq!(Portable.min(&d), expect);
         if n > 0 {
             let at = Portable.first_at(&d, min);
             assert_eq!(d[at], min);
@@ -135,6 +151,8 @@ fn kernels_agree() {
         if let Some(k) = Avx2::detect() {
             let mut d2 = vec![0.0; n];
             assert_eq!(k.init(&row, &v, &mut d2), min);
+            assert_eq!(k.row_min(&row, &v), expect);
+            assert_eq!(k.min(&d2), expect);
             let mut pred2 = vec![usize::MAX; n];
             assert_eq!(k.relax(&v, &row, &mut d2, &mut pred2, 0.5, 7), relaxed);
             assert_eq!((d2.clone(), pred2), (d.clone(), pred.clone()));
@@ -177,6 +195,13 @@ fn row_selection_kernels_agree() {
             } else {
                 assert_eq!((t.2, t.3), (f64::INFINITY, usize::MAX));
             }
+            let mut under = Vec::new();
+            Portable.below(&row, &v, 0.25, &mut under);
+            let expect: Vec<(f64, u32)> = (0..n)
+                .filter(|&j| row[j] - v[j] <= 0.25)
+                .map(|j| (row[j] - v[j], j as u32))
+                .collect();
+            assert_eq!(under, expect);
             let mut low = vec![0.5; n];
             let mut best = vec![usize::MAX; n];
             Portable.lower(&row, &mut low, &mut best, 3);
@@ -189,6 +214,9 @@ fn row_selection_kernels_agree() {
                 let a = k.two_smallest(&row, &v);
                 assert_eq!((a.1, a.3), (t.1, t.3), "n {n} ties {ties}");
                 assert!(a.0 == t.0 && (a.2 == t.2 || (a.2.is_infinite() && t.2.is_infinite())));
+                let mut under2 = Vec::new();
+                k.below(&row, &v, 0.25, &mut under2);
+                assert_eq!(under2, under);
                 let mut low2 = vec![0.5; n];
                 let mut best2 = vec![usize::MAX; n];
                 k.lower(&row, &mut low2, &mut best2, 3);

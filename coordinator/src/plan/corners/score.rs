@@ -8,7 +8,7 @@
 
 use super::{CornerError, MAX_BLOCK_SIZE};
 use crate::plan::edges::simd::{self, Madd};
-use crate::plan::edges::{Grid, band_count, reflect101};
+use crate::plan::edges::{Grid, LogRows, band_count, reflect101};
 
 /// The score map of `response` and its largest value.
 pub(super) fn score_map(response: &Grid, block: usize) -> Result<(Grid, f32), CornerError> {
@@ -73,53 +73,136 @@ fn eig_band_avx2(src: &Grid, block: usize, y0: usize, out: &mut [f32]) -> (bool,
 
 #[inline(always)]
 fn eig_band_impl<M: Madd>(src: &Grid, block: usize, y0: usize, out: &mut [f32]) -> (bool, f32) {
-    let (w, h) = (src.width(), src.height());
-    let lo = block / 2;
-    let hi = block - 1 - lo;
-    // OpenCV: scale = 1 / (2^(ksize - 1) * blockSize), folded into the
-    // smoothing half of each Sobel kernel as f32([1 2 1] * scale).
-    let s = (1.0 / (4.0 * block as f64)) as f32;
-    // `block` rows of tensor products per channel, slot = row % block
-    // (rows needed at once are distinct modulo `block`).
-    let mut ring: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; block * w]);
-    let mut tags = vec![usize::MAX; block];
-    let mut vert: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; w]);
-    let mut horiz: [Vec<f32>; 3] = std::array::from_fn(|_| vec![0.0; w]);
-    let mut bad = 0u32;
+    let mut src = src;
+    let mut scores = ScoreRows::new(src.width(), src.height(), block);
     let mut lanes = [f32::NEG_INFINITY; 16];
-    for (dy, out_row) in out.chunks_exact_mut(w).enumerate() {
-        let y = y0 + dy;
+    for (dy, out_row) in out.chunks_exact_mut(src.width()).enumerate() {
+        scores.eig_row::<M, _>(&mut src, y0 + dy, out_row);
+        lane_max(out_row, &mut lanes);
+    }
+    (scores.all_finite(), fold_max(&lanes))
+}
+
+/// Where [`ScoreRows`] reads the response rows from: a whole [`Grid`], or a
+/// [`LogRows`] stream computing them on demand.
+pub(crate) trait RowSource {
+    /// Makes row `r` available to [`RowSource::row`].
+    fn prepare<M: Madd>(&mut self, r: usize);
+    /// Row `r` (prepared).
+    fn row(&self, r: usize) -> &[f32];
+}
+
+impl RowSource for &Grid {
+    #[inline(always)]
+    fn prepare<M: Madd>(&mut self, _r: usize) {}
+    #[inline(always)]
+    fn row(&self, r: usize) -> &[f32] {
+        Grid::row(self, r)
+    }
+}
+
+impl RowSource for LogRows<'_> {
+    #[inline(always)]
+    fn prepare<M: Madd>(&mut self, r: usize) {
+        LogRows::prepare::<M>(self, r);
+    }
+    #[inline(always)]
+    fn row(&self, r: usize) -> &[f32] {
+        LogRows::row(self, r)
+    }
+}
+
+/// Shi-Tomasi score rows on demand: keeps the tensor products of the last
+/// `block` response rows in a ring (slot = row % block; rows needed at once
+/// are distinct modulo `block`).
+pub(crate) struct ScoreRows {
+    w: usize,
+    h: usize,
+    block: usize,
+    /// OpenCV: scale = 1 / (2^(ksize - 1) * blockSize), folded into the
+    /// smoothing half of each Sobel kernel as f32([1 2 1] * scale).
+    scale: f32,
+    ring: [Vec<f64>; 3],
+    tags: Vec<usize>,
+    vert: [Vec<f64>; 3],
+    horiz: [Vec<f32>; 3],
+    bad: u32,
+}
+
+impl ScoreRows {
+    /// Scores of a `w x h` response with a `block x block` box.
+    pub(crate) fn new(w: usize, h: usize, block: usize) -> ScoreRows {
+        ScoreRows {
+            w,
+            h,
+            block,
+            scale: (1.0 / (4.0 * block as f64)) as f32,
+            ring: std::array::from_fn(|_| vec![0.0; block * w]),
+            tags: vec![usize::MAX; block],
+            vert: std::array::from_fn(|_| vec![0.0; w]),
+            horiz: std::array::from_fn(|_| vec![0.0; w]),
+            bad: 0,
+        }
+    }
+
+    /// Whether every response row read so far was finite.
+    pub(crate) fn all_finite(&self) -> bool {
+        self.bad == 0
+    }
+
+    /// Score row `y` into `out` (`w` values).
+    #[inline(always)]
+    pub(crate) fn eig_row<M: Madd, S: RowSource>(
+        &mut self,
+        src: &mut S,
+        y: usize,
+        out: &mut [f32],
+    ) {
+        let (w, h, block) = (self.w, self.h, self.block);
+        let lo = block / 2;
+        let hi = block - 1 - lo;
         let mut slots = [0usize; MAX_BLOCK_SIZE];
         for (i, o) in (-(lo as isize)..=hi as isize).enumerate() {
             let r = reflect101(y as isize + o, h);
             let slot = r % block;
-            if tags[slot] != r {
-                bad |= nonfinite_bits(src.row(r));
-                tensor_row::<M>(src, r, s, &mut ring, slot * w);
-                tags[slot] = r;
+            if self.tags[slot] != r {
+                let (up, down) = (reflect101(r as isize - 1, h), reflect101(r as isize + 1, h));
+                src.prepare::<M>(up);
+                src.prepare::<M>(r);
+                src.prepare::<M>(down);
+                self.bad |= nonfinite_bits(src.row(r));
+                tensor_row::<M>(
+                    [src.row(up), src.row(r), src.row(down)],
+                    self.scale,
+                    &mut self.ring,
+                    slot * w,
+                );
+                self.tags[slot] = r;
             }
             slots[i] = slot;
         }
-        for (v, p) in vert.iter_mut().zip(&ring) {
+        for (v, p) in self.vert.iter_mut().zip(&self.ring) {
             vertical_sum(p, &slots[..block], v);
         }
         if block == 3 {
-            box3_min_eig(&vert, out_row);
+            box3_min_eig(&self.vert, out);
         } else {
-            for (hz, v) in horiz.iter_mut().zip(&vert) {
+            for (hz, v) in self.horiz.iter_mut().zip(&self.vert) {
                 box_row(v, lo, hi, hz);
             }
-            let [sxx, sxy, syy] = &horiz;
-            for (((e, &xx), &xy), &yy) in out_row.iter_mut().zip(sxx).zip(sxy).zip(syy) {
+            let [sxx, sxy, syy] = &self.horiz;
+            for (((e, &xx), &xy), &yy) in out.iter_mut().zip(sxx).zip(sxy).zip(syy) {
                 *e = min_eig(xx, xy, yy);
             }
         }
-        lane_max(out_row, &mut lanes);
     }
-    let max = lanes
+}
+
+/// Largest of `lanes`.
+pub(crate) fn fold_max(lanes: &[f32]) -> f32 {
+    lanes
         .iter()
-        .fold(f32::NEG_INFINITY, |m, &v| if v > m { v } else { m });
-    (bad == 0, max)
+        .fold(f32::NEG_INFINITY, |m, &v| if v > m { v } else { m })
 }
 
 /// Non-zero if any value is NaN or infinite (branch-free, vectorises).
@@ -154,15 +237,14 @@ fn sobel<M: Madd>(
     (dx, down - up)
 }
 
-/// Sobel gradients of row `r` and their products `Dx^2, DxDy, Dy^2` (each
-/// rounded to `f32` as OpenCV stores them, then widened to `f64` for the box
-/// sums) into `ring[c][off .. off + w]`; REFLECT_101 borders.
+/// Sobel gradients of the middle row of `[up, mid, down]` and their
+/// products `Dx^2, DxDy, Dy^2` (each rounded to `f32` as OpenCV stores them,
+/// then widened to `f64` for the box sums) into `ring[c][off .. off + w]`;
+/// REFLECT_101 borders.
 #[inline(always)]
-fn tensor_row<M: Madd>(src: &Grid, r: usize, s: f32, ring: &mut [Vec<f64>; 3], off: usize) {
-    let (w, h) = (src.width(), src.height());
-    let up = src.row(reflect101(r as isize - 1, h));
-    let mid = src.row(r);
-    let down = src.row(reflect101(r as isize + 1, h));
+fn tensor_row<M: Madd>(rows: [&[f32]; 3], s: f32, ring: &mut [Vec<f64>; 3], off: usize) {
+    let [up, mid, down] = rows;
+    let w = mid.len();
     let [xx, xy, yy] = ring;
     let (xx, xy, yy) = (
         &mut xx[off..off + w],
@@ -276,7 +358,7 @@ fn box_row(v: &[f64], lo: usize, hi: usize, out: &mut [f32]) {
 
 /// Lane-wise running maximum of `row` into `lanes` (vectorises).
 #[inline(always)]
-fn lane_max(row: &[f32], lanes: &mut [f32; 16]) {
+pub(crate) fn lane_max(row: &[f32], lanes: &mut [f32; 16]) {
     let chunks = row.chunks_exact(16);
     let tail = chunks.remainder();
     for c in chunks {

@@ -255,3 +255,54 @@ fn banded_local_maxima_equal_a_brute_force_scan() {
     assert!(want.len() > 100);
     assert_eq!(got, want);
 }
+
+#[test]
+fn fused_pipeline_equals_log_then_corners() {
+    use crate::plan::edges::laplacian_of_gaussian;
+    use image::{GrayImage, Luma};
+    let mut state = 11u32;
+    let mut noise = |w: u32, h: u32| {
+        GrayImage::from_fn(w, h, |x, y| {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            // Blocky strokes plus noise: many corners, many near-ties.
+            let ink = (x / 9 + y / 13) % 3 == 0;
+            Luma([if ink { 20 } else { 235 } ^ ((state >> 28) as u8)])
+        })
+    };
+    let cases = [
+        (300, 260, 2.0, 3, 10.0), // two bands
+        (64, 200, 1.3, 5, 4.0),
+        (40, 30, 2.0, 4, 0.0),
+        (3, 3, 1.0, 3, 1.0),
+        (2, 9, 2.0, 3, 10.0),
+        (1, 1, 2.0, 1, 10.0),
+    ];
+    for (w, h, sigma, block, min_d) in cases {
+        let img = noise(w, h);
+        let params = CornerParams {
+            block_size: block,
+            min_distance_px: min_d,
+            ..CornerParams::default()
+        };
+        let log = laplacian_of_gaussian(&img, sigma).unwrap();
+        let want = good_features_to_track(&log, &params).unwrap();
+        let (got_log, got) = log_corners(&img, sigma, &params).unwrap();
+        assert_eq!(got_log, log, "{w}x{h}: LoG differs");
+        assert_eq!(got, want, "{w}x{h} block {block}: corners differ");
+        if w * h > 1000 {
+            assert!(want.len() > 5, "{w}x{h}: only {} corners", want.len());
+        }
+    }
+    assert!(matches!(
+        log_corners(&noise(5, 5), f32::NAN, &CornerParams::default()),
+        Err(DetectError::Edges(_))
+    ));
+    let bad = CornerParams {
+        quality_level: 0.0,
+        ..CornerParams::default()
+    };
+    assert!(matches!(
+        log_corners(&noise(5, 5), 2.0, &bad),
+        Err(DetectError::Corners(_))
+    ));
+}

@@ -1,0 +1,273 @@
+//! `coordinator trials`: seeded random starts over the sketches, every run
+//! classified; one table and one line per (law, graph), the runtime's
+//! default first.
+
+use crate::plan::formation::{FormationParams, LawChoice};
+use crate::plan::graph::GraphKind;
+use crate::plan::targets::TargetParams;
+use crate::plan::workspace::Workspace;
+use crate::runtime::report::write_atomically;
+use crate::trials::batch::{BatchConfig, Combination, run_batch};
+use crate::trials::simulate::SimConfig;
+use crate::trials::sketches::{load_cases, sketch_files};
+use crate::trials::table::{Paired, Summary, line, paired, paired_line, summarize, table};
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Which laws to try.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum LawArg {
+    Paper,
+    Guarded,
+    /// Both: the default (guarded) first, then the paper's.
+    All,
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct TrialsArgs {
+    /// A sketch file or a directory of sketches (default: the bundled
+    /// examples/sketches/*.png except grid_dense).
+    #[arg(long)]
+    pub sketches: Option<PathBuf>,
+    /// Trials per combination; trial t forms sketch t mod (number of
+    /// sketches) from the initial poses of seed S + t.
+    #[arg(long, default_value_t = 1000)]
+    pub trials: usize,
+    /// Robots N (at most N targets; the spares park).
+    #[arg(long, default_value_t = 20)]
+    pub robots: usize,
+    /// Seed S of the first trial (`coordinator run --seed S` starts the same way).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Law: paper, guarded or all.
+    #[arg(long, value_enum, default_value_t = LawArg::All)]
+    pub law: LawArg,
+    /// Graph: delaunay, delaunay-knn, complete, bounded-degree, or all
+    /// (default: the runtime's default graph).
+    #[arg(long)]
+    pub graph: Option<String>,
+    /// Minimum distance between targets, metres.
+    #[arg(long, default_value_t = 0.35)]
+    pub d_min: f64,
+    /// Arena width and height, metres.
+    #[arg(long, num_args = 2, value_names = ["WIDTH", "HEIGHT"], default_values_t = [3.2, 2.0])]
+    pub arena: Vec<f64>,
+    /// Simulated seconds a trial may take.
+    #[arg(long, default_value_t = 60.0)]
+    pub max_sim_time: f64,
+    /// How long every edge must stay within 0.025 m, simulated seconds.
+    #[arg(long, default_value_t = 1.0)]
+    pub hold: f64,
+    /// Worker threads (default: every core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Write the summaries and every trial's record as JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Put each trial's placed targets, final positions and assignment in
+    /// the JSON too (large for big batches).
+    #[arg(long)]
+    pub with_positions: bool,
+}
+
+/// The `--json` output.
+#[derive(Debug, Serialize)]
+struct TrialsJson<'a> {
+    robots: usize,
+    trials: usize,
+    seed: u64,
+    d_min: f64,
+    arena: [f64; 2],
+    max_sim_time_s: f64,
+    hold_s: f64,
+    sketches: Vec<String>,
+    wall_time_s: f64,
+    summaries: &'a [Summary],
+    paired: &'a [Paired],
+    records: Vec<&'a crate::trials::batch::TrialRecord>,
+}
+
+/// The combinations asked for, the runtime's default first.
+pub fn combinations(law: LawArg, graph: Option<&str>) -> anyhow::Result<Vec<Combination>> {
+    let default = Combination::runtime_default();
+    let graphs: Vec<GraphKind> = match graph {
+        None => vec![default.graph],
+        Some(g) if g.eq_ignore_ascii_case("all") => {
+            let mut all = vec![default.graph];
+            all.extend(GraphKind::ALL.into_iter().filter(|&k| k != default.graph));
+            all
+        }
+        Some(g) => vec![g.parse::<GraphKind>()?],
+    };
+    let laws: Vec<LawChoice> = match law {
+        LawArg::Paper => vec![LawChoice::Paper],
+        LawArg::Guarded => vec![LawChoice::Guarded],
+        LawArg::All => {
+            let other = match default.law {
+                LawChoice::Guarded => LawChoice::Paper,
+                LawChoice::Paper => LawChoice::Guarded,
+            };
+            vec![default.law, other]
+        }
+    };
+    let mut out: Vec<Combination> = laws
+        .iter()
+        .flat_map(|&law| graphs.iter().map(move |&graph| Combination { law, graph }))
+        .collect();
+    if let Some(k) = out.iter().position(|c| *c == default) {
+        let d = out.remove(k);
+        out.insert(0, d);
+    }
+    Ok(out)
+}
+
+fn validate(args: &TrialsArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(args.trials >= 1, "--trials must be at least 1");
+    anyhow::ensure!(
+        (1..=swarm_msgs::limits::MAX_ROBOTS).contains(&args.robots),
+        "--robots must be between 1 and {}",
+        swarm_msgs::limits::MAX_ROBOTS
+    );
+    anyhow::ensure!(
+        args.d_min.is_finite() && args.d_min > 0.0,
+        "--d-min must be a positive distance in metres (the paper uses 0.35)"
+    );
+    anyhow::ensure!(
+        args.arena.iter().all(|v| v.is_finite() && *v > 0.0),
+        "--arena needs a positive width and height in metres, e.g. --arena 3.2 2.0"
+    );
+    anyhow::ensure!(
+        args.max_sim_time.is_finite() && args.max_sim_time > 0.0,
+        "--max-sim-time must be a positive number of seconds"
+    );
+    anyhow::ensure!(
+        args.hold.is_finite() && args.hold >= 0.0,
+        "--hold must be a number of seconds, 0 or more"
+    );
+    anyhow::ensure!(args.threads != Some(0), "--threads must be at least 1");
+    Ok(())
+}
+
+/// Runs the trials, prints the table and the lines; true when the
+/// runtime's default combination (if it ran) had no mirrored trial.
+pub fn run(args: &TrialsArgs) -> anyhow::Result<bool> {
+    validate(args)?;
+    let combos = combinations(args.law, args.graph.as_deref())?;
+    let arena = [args.arena[0], args.arena[1]];
+    let target_params = TargetParams {
+        d_min: args.d_min,
+        max_targets: args.robots,
+        workspace: Workspace::new(arena[0], arena[1], Workspace::default().margin)?,
+        ..TargetParams::default()
+    };
+    let files = sketch_files(args.sketches.as_deref())?;
+    let cases = load_cases(&files, &target_params)?;
+    let threads = args.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    let cfg = BatchConfig {
+        trials: args.trials,
+        robots: args.robots,
+        seed: args.seed,
+        base: FormationParams {
+            arena,
+            ..FormationParams::default()
+        },
+        sim: SimConfig {
+            max_sim_time_s: args.max_sim_time,
+            hold_s: args.hold,
+            ..SimConfig::default()
+        },
+        threads,
+        keep_positions: args.with_positions,
+    };
+    let names: Vec<String> = cases
+        .iter()
+        .map(|c| format!("{} ({} targets)", c.name, c.targets.len()))
+        .collect();
+    eprintln!(
+        "{} trials x {} combinations, {} robots, sketches: {}; {threads} threads",
+        args.trials,
+        combos.len(),
+        args.robots,
+        names.join(", ")
+    );
+    let bar = ProgressBar::new(args.trials as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} trials, {elapsed} elapsed, eta {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let wall = Instant::now();
+    let records = run_batch(&cases, &combos, &cfg, &|done| bar.set_position(done as u64));
+    bar.finish_and_clear();
+    let wall_s = wall.elapsed().as_secs_f64();
+    let summaries: Vec<Summary> = combos
+        .iter()
+        .zip(&records)
+        .map(|(&c, r)| summarize(c, r))
+        .collect();
+    let pairs: Vec<Paired> = pair_with_paper(&combos, &records);
+    print!("{}", table(&summaries));
+    for p in &pairs {
+        println!("{}", paired_line(p));
+    }
+    for s in &summaries {
+        println!("{}", line(s));
+    }
+    eprintln!(
+        "{} trials x {} combinations in {wall_s:.1} s wall time",
+        args.trials,
+        combos.len()
+    );
+    if let Some(path) = &args.json {
+        let json = TrialsJson {
+            robots: args.robots,
+            trials: args.trials,
+            seed: args.seed,
+            d_min: args.d_min,
+            arena,
+            max_sim_time_s: args.max_sim_time,
+            hold_s: args.hold,
+            sketches: cases.iter().map(|c| c.name.clone()).collect(),
+            wall_time_s: wall_s,
+            summaries: &summaries,
+            paired: &pairs,
+            records: records.iter().flatten().collect(),
+        };
+        let bytes = serde_json::to_vec_pretty(&json).context("serializing the trials")?;
+        write_atomically(path, &bytes)?;
+    }
+    let default = Combination::runtime_default();
+    Ok(combos
+        .iter()
+        .zip(&summaries)
+        .all(|(c, s)| *c != default || s.mirrored == 0))
+}
+
+/// Every guarded combination against the paper's law on the same graph.
+fn pair_with_paper(
+    combos: &[Combination],
+    records: &[Vec<crate::trials::batch::TrialRecord>],
+) -> Vec<Paired> {
+    let mut out = Vec::new();
+    for (c, r) in combos.iter().zip(records) {
+        if c.law == LawChoice::Paper {
+            continue;
+        }
+        let against = combos
+            .iter()
+            .position(|o| o.law == LawChoice::Paper && o.graph == c.graph);
+        if let Some(k) = against
+            && let Some(p) = paired(r, &records[k])
+        {
+            out.push(p);
+        }
+    }
+    out
+}

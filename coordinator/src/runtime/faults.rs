@@ -1,0 +1,78 @@
+//! Noticing dead agents with iceoryx2's dead-node detection: every node
+//! holds a lock the OS drops when its process dies, so `Node::list` reports
+//! a killed agent as Dead at once. The coordinator reclaims the dead node's
+//! resources and records the fault.
+
+use iceoryx2::node::NodeView;
+use iceoryx2::prelude::*;
+use serde::Serialize;
+use std::time::{Duration, Instant};
+use swarm_msgs::Names;
+use swarm_msgs::ipc::Svc;
+
+/// One agent that died during a run.
+#[derive(Debug, Clone, Serialize)]
+pub struct FaultRecord {
+    /// "agent" or "sim".
+    pub process: String,
+    /// The robot whose agent died (None for the sim).
+    pub robot: Option<usize>,
+    /// Wall-clock seconds since the run started when the coordinator saw
+    /// the process gone (it reaps its children).
+    pub exited_wall_s: Option<f64>,
+    /// Wall-clock seconds since the start when iceoryx2 reported the node dead.
+    pub detected_wall_s: f64,
+    /// Simulated time at detection.
+    pub detected_sim_s: f64,
+    /// Whether the dead node's resources were reclaimed.
+    pub cleaned: bool,
+    /// Simulated time when the re-formed swarm converged (None: never).
+    pub reconverged_sim_s: Option<f64>,
+    pub reconverged_wall_s: Option<f64>,
+    /// Whether the agent was started again (`--respawn`).
+    pub respawned: bool,
+}
+
+/// Polls the node list for dead agents of one swarm.
+pub struct DeadNodeWatch {
+    agent_prefix: String,
+    period: Duration,
+    last: Instant,
+}
+
+impl DeadNodeWatch {
+    /// Looks at most every `period` (100 ms keeps detection under 0.5 s).
+    pub fn new(names: &Names, period: Duration) -> Self {
+        Self {
+            agent_prefix: format!("{}-agent-", names.swarm()),
+            period,
+            last: Instant::now() - period,
+        }
+    }
+
+    /// The robots whose agent node is dead, reclaiming each dead node.
+    /// Returns (robot, cleaned) pairs; empty between periods.
+    pub fn poll(&mut self, node: &Node<Svc>) -> Vec<(usize, bool)> {
+        if self.last.elapsed() < self.period {
+            return Vec::new();
+        }
+        self.last = Instant::now();
+        let mut dead = Vec::new();
+        let _ = Node::<Svc>::list(node.config(), |state| {
+            if let NodeState::Dead(view) = state {
+                let robot = view.details().as_ref().and_then(|d| {
+                    d.name()
+                        .as_str()
+                        .strip_prefix(&self.agent_prefix)
+                        .and_then(|k| k.parse::<usize>().ok())
+                });
+                if let Some(robot) = robot {
+                    let cleaned = view.try_remove_stale_resources().is_ok();
+                    dead.push((robot, cleaned));
+                }
+            }
+            CallbackProgression::Continue
+        });
+        dead
+    }
+}

@@ -1,0 +1,97 @@
+//! What a trial ended in: the drawn shape, its mirror image, some other
+//! shape, or still on the way when time ran out.
+
+use crate::plan::Vec2;
+use crate::plan::align::{Alignment, align_with_triangles};
+use crate::plan::graph::{Edge, FormationGraph};
+use serde::Serialize;
+
+/// A realized shape whose best proper fit to the drawing leaves some robot
+/// farther than this from its place is not the drawn shape, metres. Twice
+/// the per-edge tolerance: a formation whose every edge is within 0.025 m
+/// of its length sits well inside it (measured: under 0.02 m on the bundled
+/// sketches), while a vertex folded across its neighbours moves by about a
+/// target spacing (0.35 m).
+pub const SHAPE_RESIDUAL_M: f64 = 0.05;
+
+/// The four outcomes of a trial.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// Every edge within tolerance for the hold time, and the shape is the
+    /// drawing rotated and shifted.
+    Correct,
+    /// Every edge within tolerance, but the shape is the drawing's mirror image.
+    Mirrored,
+    /// The robots stopped in a shape that is not the drawing: edges all
+    /// within tolerance but some vertex folded over, or stuck in a local
+    /// minimum of the law (no robot moving) with edges out of tolerance.
+    WrongShape,
+    /// Still moving, not converged, when time ran out.
+    Timeout,
+}
+
+impl Outcome {
+    pub const ALL: [Outcome; 4] = [
+        Self::Correct,
+        Self::Mirrored,
+        Self::WrongShape,
+        Self::Timeout,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Correct => "correct",
+            Self::Mirrored => "mirrored",
+            Self::WrongShape => "wrong_shape",
+            Self::Timeout => "timeout",
+        }
+    }
+}
+
+/// The verdict and what it rests on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Classification {
+    pub outcome: Outcome,
+    /// The rigid alignment of the realized shape with the drawing (None
+    /// when it could not be computed, e.g. non-finite positions).
+    pub alignment: Option<Alignment>,
+}
+
+/// Classifies a realized shape: `targets` as drawn, `realized[i]` the
+/// position of the robot holding target `i`, `edges` the formation graph,
+/// `converged` whether the edge criterion held for the hold time, `stuck`
+/// whether the robots stopped without meeting it.
+///
+/// Converged: mirrored if [`align_with_triangles`] (over the graph's
+/// triangles, as the run report does) says reflected; else correct if the
+/// proper fit's largest residual is within [`SHAPE_RESIDUAL_M`]; else
+/// wrong shape. Not converged: wrong shape if stuck, else timeout.
+pub fn classify(
+    targets: &[Vec2],
+    realized: &[Vec2],
+    edges: &[(usize, usize, f64)],
+    converged: bool,
+    stuck: bool,
+) -> Classification {
+    let graph = FormationGraph {
+        n: targets.len(),
+        edges: edges
+            .iter()
+            .map(|&(i, j, d)| Edge {
+                i,
+                j,
+                desired_distance: d,
+            })
+            .collect(),
+    };
+    let alignment = align_with_triangles(targets, realized, &graph.triangles()).ok();
+    let outcome = match (converged, alignment) {
+        (true, Some(a)) if a.reflected => Outcome::Mirrored,
+        (true, Some(a)) if a.max_residual <= SHAPE_RESIDUAL_M => Outcome::Correct,
+        (true, _) => Outcome::WrongShape,
+        (false, _) if stuck => Outcome::WrongShape,
+        (false, _) => Outcome::Timeout,
+    };
+    Classification { outcome, alignment }
+}
