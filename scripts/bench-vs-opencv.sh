@@ -5,7 +5,9 @@
 #   scripts/bench-vs-opencv.sh [IMAGE]     (default examples/sketches/letter_a.png)
 #
 # Environment: RUNS (50), ROUNDS (3), SIGMA (2.0), QUALITY (0.01),
-# MIN_DISTANCE (10), BLOCK_SIZE (3), MAX_CORNERS (4000).
+# MIN_DISTANCE (10), BLOCK_SIZE (3), MAX_CORNERS (4000). Single runs of ours
+# and OpenCV's are interleaved, RUNS x ROUNDS of each, medians compared
+# (see scripts/bench_opencv.py), so a busy machine slows both alike.
 # Creates target/bench-venv with opencv-python-headless from PyPI on first
 # use. Pinned to cores 0,1 with taskset when available. Last line:
 #   bench-vs-opencv: ours X ms, opencv Y ms, ratio X/Y, corners matched M/K

@@ -3,9 +3,11 @@
 with OpenCV's GaussianBlur + Laplacian(ksize=1) + goodFeaturesToTrack on the
 same image and parameters. Run by scripts/bench-vs-opencv.sh.
 
-Both sides are timed in alternating rounds (ours, then OpenCV, ROUNDS times)
-so a busy machine hurts both alike; each round reports a median over RUNS
-runs after a warm-up, and the result is the median of the round medians.
+Single runs are interleaved (ours, OpenCV with a float blur, OpenCV with an
+8-bit blur, in rotating order) so that a busy machine hurts all alike: our
+side is a resident `bench_corners --interleave` process that times one run
+per line it reads. Each side reports the median of RUNS x ROUNDS runs after
+a warm-up.
 The last line is:
   bench-vs-opencv: ours X ms, opencv Y ms, ratio X/Y, corners matched M/K
 where M counts OpenCV's corners that have one of ours within 1 px.
@@ -32,26 +34,16 @@ def opencv_pipeline(img, ksize, sigma, max_corners, quality, min_distance, block
     return corners
 
 
-def time_opencv(img, args, ksize, float_blur):
-    run = lambda: opencv_pipeline(img, ksize, args.sigma, args.max_corners, args.quality,
-                                  args.min_distance, args.block_size, float_blur)
-    for _ in range(args.warmup):
-        run()
-    times = []
-    corners = None
-    for _ in range(args.runs):
-        t0 = time.perf_counter()
-        corners = run()
-        times.append((time.perf_counter() - t0) * 1e3)
-    return statistics.median(times), corners
+def time_once(fn):
+    t0 = time.perf_counter()
+    out = fn()
+    return (time.perf_counter() - t0) * 1e3, out
 
 
-def run_ours(args):
-    cmd = [args.ours_bin, args.image, "--sigma", str(args.sigma), "--quality", str(args.quality),
-           "--min-distance", str(args.min_distance), "--block-size", str(args.block_size),
-           "--max-corners", str(args.max_corners), "--runs", str(args.runs), "--warmup", str(args.warmup)]
-    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
-    return json.loads(out)
+def ours_command(args):
+    return [args.ours_bin, args.image, "--sigma", str(args.sigma), "--quality", str(args.quality),
+            "--min-distance", str(args.min_distance), "--block-size", str(args.block_size),
+            "--max-corners", str(args.max_corners), "--warmup", str(args.warmup), "--interleave"]
 
 
 def main():
@@ -77,23 +69,46 @@ def main():
           f"maxCorners {args.max_corners}, {args.runs} runs x {args.rounds} rounds, "
           f"OpenCV {cv2.__version__}, {cv2.getNumThreads()} OpenCV threads")
 
-    ours_ms, cv_ms, cv8_ms = [], [], []
-    ours = cv_corners = None
-    for r in range(args.rounds):
-        ours = run_ours(args)
-        ours_ms.append(ours["median_ms"])
-        t, cv_corners = time_opencv(img, args, ksize, float_blur=True)
-        cv_ms.append(t)
-        t8, _ = time_opencv(img, args, ksize, float_blur=False)
-        cv8_ms.append(t8)
-        print(f"round {r + 1}: ours {ours['median_ms']:.2f} ms fused (separate calls "
-              f"{ours['separate_median_ms']:.2f}: LoG {ours['separate_log_median_ms']:.2f} + "
-              f"corners {ours['separate_corners_median_ms']:.2f}), opencv f32 {t:.2f} ms, "
-              f"opencv u8-blur {t8:.2f} ms")
+    cv32 = lambda: opencv_pipeline(img, ksize, args.sigma, args.max_corners, args.quality,
+                                   args.min_distance, args.block_size, True)
+    cv8 = lambda: opencv_pipeline(img, ksize, args.sigma, args.max_corners, args.quality,
+                                  args.min_distance, args.block_size, False)
+    for _ in range(args.warmup):
+        cv32()
+        cv8()
+    proc = subprocess.Popen(ours_command(args), stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                            text=True, bufsize=1)
 
-    x = statistics.median(ours_ms)
-    y = statistics.median(cv_ms)
-    y8 = statistics.median(cv8_ms)
+    def ours_once():
+        proc.stdin.write("run\n")
+        proc.stdin.flush()
+        return float(proc.stdout.readline()), None
+
+    sides = {"ours": ours_once, "cv32": lambda: time_once(cv32), "cv8": lambda: time_once(cv8)}
+    times = {k: [] for k in sides}
+    cv_corners = None
+    order = list(sides)
+    for i in range(args.runs * args.rounds):
+        for k in order[i % 3:] + order[:i % 3]:
+            t, out = sides[k]()
+            times[k].append(t)
+            if k == "cv32":
+                cv_corners = out
+        if (i + 1) % args.runs == 0:
+            done = slice(i + 1 - args.runs, i + 1)
+            print(f"runs {i + 2 - args.runs}-{i + 1}: medians ours "
+                  f"{statistics.median(times['ours'][done]):.2f} ms, "
+                  f"opencv f32 {statistics.median(times['cv32'][done]):.2f} ms, "
+                  f"opencv u8-blur {statistics.median(times['cv8'][done]):.2f} ms")
+    out, _ = proc.communicate()
+    if proc.returncode != 0:
+        sys.exit(f"bench-vs-opencv: {args.ours_bin} failed (exit {proc.returncode})")
+    ours = json.loads(out.strip().splitlines()[-1])
+    x = statistics.median(times["ours"])
+    y = statistics.median(times["cv32"])
+    y8 = statistics.median(times["cv8"])
+    print(f"minima: ours {min(times['ours']):.2f} ms, opencv f32 {min(times['cv32']):.2f} ms, "
+          f"opencv u8-blur {min(times['cv8']):.2f} ms")
     theirs = np.zeros((0, 2)) if cv_corners is None else cv_corners.reshape(-1, 2)
     mine = np.array([[c[0], c[1]] for c in ours["corners"]]).reshape(-1, 2)
     matched = 0
@@ -105,8 +120,8 @@ def main():
             exact += int(d.min() == 0.0)
     same_order = sum(1 for a, b in zip(mine, theirs) if a[0] == b[0] and a[1] == b[1])
     print(f"ours {len(mine)} corners, OpenCV {len(theirs)}; {exact} at identical pixels; "
-          f"{same_order} identical in rank order; OpenCV with an 8-bit blur: {y8:.2f} ms "
-          f"(ratio {x / y8:.3f})")
+          f"{same_order} identical in rank order; against OpenCV with an 8-bit blur "
+          f"(a coarser computation): {y8:.2f} ms, ratio {x / y8:.3f}")
     print(f"bench-vs-opencv: ours {x:.2f} ms, opencv {y:.2f} ms, ratio {x / y:.3f}, "
           f"corners matched {matched}/{len(theirs)}")
 

@@ -297,13 +297,21 @@ impl Controller {
                             desired_distance: n.desired_distance,
                             offset: n.offset,
                         });
+                // A robot that hears none of its listed neighbours holds
+                // still rather than drive on its own (a lost link).
+                let heard = assignment.neighbours().is_empty()
+                    || (0..assignment.neighbours().len())
+                        .any(|i| neighbour_poses.get(i).is_some_and(Option::is_some));
                 match assignment.law() {
-                    Some(Law::Guarded) => law::guarded_velocity(
+                    Some(Law::Guarded) if heard => law::anchored_velocity(
                         p,
+                        assignment.target,
                         terms,
                         assignment.gain,
                         assignment.displacement_gain,
+                        assignment.displacement_gain,
                     ),
+                    Some(Law::Guarded) => [0.0; 2],
                     _ => law::paper_velocity(p, terms, assignment.gain),
                 }
             }

@@ -91,6 +91,38 @@ pub fn guarded_velocity(
     u
 }
 
+/// The runtime's default law: [`guarded_velocity`] plus a pull towards the
+/// robot's own placed target `t_i` (its assignment's `target`):
+///
+/// `dp_i/dt = guarded_velocity(k, k_d) + k_t (t_i - p_i)`.
+///
+/// With `k = 0` it is the gradient flow of the strictly convex quadratic
+/// `W(P) = k_d/2 sum_{edges} |(p_i - p_j) - (t_i - t_j)|^2 + k_t/2 sum_i |p_i - t_i|^2`,
+/// whose only critical point is `P = T`, the placed shape: from any start
+/// it converges there (exponentially, rate at least `k_t`), so it can
+/// neither stop in a wrong shape nor realise the mirror image (the placed
+/// shape is a proper rotation of the drawing, see
+/// `coordinator::plan::placement`). A positive `k` adds the paper's
+/// distance potential, whose minima include the mirror images and folded
+/// shapes again; docs/shape-guarantee.md measures how much is safe.
+///
+/// Neighbours with `position: None` are skipped (module docs); the target
+/// term does not depend on them.
+pub fn anchored_velocity(
+    p_i: [f64; 2],
+    target: [f64; 2],
+    neighbours: impl IntoIterator<Item = NeighbourTerm>,
+    k: f64,
+    k_d: f64,
+    k_t: f64,
+) -> [f64; 2] {
+    let u = guarded_velocity(p_i, neighbours, k, k_d);
+    [
+        u[0] + k_t * (target[0] - p_i[0]),
+        u[1] + k_t * (target[1] - p_i[1]),
+    ]
+}
+
 /// Scales `u` down to length `max_speed` when it is longer, keeping its
 /// direction (the Robotarium's formation example caps the paper's law, gain
 /// 10, at 0.15 m/s; REFERENCE.md, Robotarium). A non-finite `u`, or a

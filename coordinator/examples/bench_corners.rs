@@ -13,6 +13,7 @@ use clap::Parser;
 use coordinator::plan::corners::{CornerParams, good_features_to_track, log_corners};
 use coordinator::plan::edges::{DEFAULT_SIGMA, laplacian_of_gaussian};
 use coordinator::plan::sketch::{DecodeLimits, load};
+use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -42,6 +43,11 @@ struct Args {
     /// Untimed warm-up runs.
     #[arg(long, default_value_t = 5)]
     warmup: usize,
+    /// Interleaved mode for a fair comparison on a busy machine: after the
+    /// warm-up, time one fused run per line read from stdin and print its
+    /// milliseconds; at end of input print the JSON summary of those runs.
+    #[arg(long)]
+    interleave: bool,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -84,6 +90,28 @@ fn main() -> anyhow::Result<()> {
     for _ in 0..args.warmup {
         separate()?;
         fused()?;
+    }
+    if args.interleave {
+        let mut times = Vec::new();
+        let mut corners = Vec::new();
+        let mut out = std::io::stdout().lock();
+        for line in std::io::stdin().lines() {
+            line?;
+            let (c, t) = fused()?;
+            writeln!(out, "{t}")?;
+            out.flush()?;
+            times.push(t);
+            corners = c;
+        }
+        anyhow::ensure!(!times.is_empty(), "no runs requested on stdin");
+        let list: Vec<[f32; 3]> = corners.iter().map(|c| [c.x, c.y, c.score]).collect();
+        let summary = serde_json::json!({
+            "runs": times.len(),
+            "median_ms": median(times),
+            "corners": list,
+        });
+        writeln!(out, "{summary}")?;
+        return Ok(());
     }
     let (mut log_ms, mut corner_ms, mut separate_ms) = (Vec::new(), Vec::new(), Vec::new());
     let mut total_ms = Vec::new();

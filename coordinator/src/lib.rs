@@ -7,3 +7,4 @@ pub mod figure;
 pub mod plan;
 pub mod runtime;
 pub mod trials;
+pub mod web;

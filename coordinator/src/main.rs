@@ -2,7 +2,9 @@
 //! sketch page. This file only wires the subcommands together.
 
 use clap::Parser;
-use coordinator::cli::{Cli, Command, inspect_cmd, plan_cmd, run_cmd, trials_cmd};
+use coordinator::cli::{
+    Cli, Command, inspect_cmd, plan_cmd, run_cmd, serve_cmd, study_cmd, trials_cmd,
+};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -19,6 +21,8 @@ fn main() -> ExitCode {
         Command::Demo(args) => run_cmd::demo(args),
         Command::Inspect(args) => inspect_cmd::run(args).map(|()| true),
         Command::Trials(args) => trials_cmd::run(args),
+        Command::Serve(args) => serve_cmd::run(args).map(|()| true),
+        Command::Study(args) => study_cmd::run(args).map(|()| true),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

@@ -144,3 +144,54 @@ pub fn processes_matching(needle: &str) -> Vec<u32> {
     }
     out
 }
+
+/// Pid of the live process whose program name is `program` and whose
+/// arguments contain `--swarm SWARM` (and `--id ID` when given).
+pub fn swarm_process(program: &str, swarm: &str, id: Option<usize>) -> Option<u32> {
+    for entry in std::fs::read_dir("/proc").ok()?.flatten() {
+        let Ok(pid) = entry.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let Ok(raw) = std::fs::read(entry.path().join("cmdline")) else {
+            continue;
+        };
+        let args: Vec<String> = raw
+            .split(|b| *b == 0)
+            .map(|a| String::from_utf8_lossy(a).into_owned())
+            .collect();
+        let is_program = args
+            .first()
+            .is_some_and(|a| a.rsplit('/').next() == Some(program));
+        let has = |flag: &str, value: &str| args.windows(2).any(|w| w[0] == flag && w[1] == value);
+        let state = std::fs::read_to_string(entry.path().join("stat")).unwrap_or_default();
+        let zombie = state.split(") ").nth(1).is_some_and(|s| s.starts_with('Z'));
+        if is_program
+            && !zombie
+            && has("--swarm", swarm)
+            && id.is_none_or(|k| has("--id", &k.to_string()))
+        {
+            return Some(pid);
+        }
+    }
+    None
+}
+
+/// Sends `signal` to `pid`.
+pub fn signal(pid: u32, signal: i32) {
+    // SAFETY: kill(2) with a pid read from /proc; at worst it is gone.
+    unsafe {
+        libc::kill(pid as libc::pid_t, signal);
+    }
+}
+
+/// Waits until `cond` holds, up to `limit`; false on time-out.
+pub fn wait_until(limit: Duration, mut cond: impl FnMut() -> bool) -> bool {
+    let start = Instant::now();
+    while start.elapsed() < limit {
+        if cond() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    false
+}

@@ -5,6 +5,8 @@ pub mod figures;
 pub mod inspect_cmd;
 pub mod plan_cmd;
 pub mod run_cmd;
+pub mod serve_cmd;
+pub mod study_cmd;
 pub mod trials_cmd;
 
 use clap::{Parser, Subcommand};
@@ -29,4 +31,8 @@ pub enum Command {
     Inspect(inspect_cmd::InspectArgs),
     /// Many seeded formations in one process, each classified: correct, mirrored, wrong shape, timeout.
     Trials(trials_cmd::TrialsArgs),
+    /// The sketch page: draw in a browser, press Done, watch the swarm form (realtime).
+    Serve(serve_cmd::ServeArgs),
+    /// Analyse a study run with `serve --study DIR`: SUS scores, formations.
+    Study(study_cmd::StudyArgs),
 }

@@ -6,9 +6,10 @@ use crate::plan::formation::{FormationParams, LawChoice};
 use crate::plan::graph::GraphKind;
 use crate::plan::targets::TargetParams;
 use crate::plan::workspace::Workspace;
+use crate::runtime::report::Recorder;
 use crate::runtime::report::write_atomically;
 use crate::trials::batch::{BatchConfig, Combination, run_batch};
-use crate::trials::simulate::SimConfig;
+use crate::trials::simulate::{SimConfig, initial_poses, simulate_observed};
 use crate::trials::sketches::{load_cases, sketch_files};
 use crate::trials::table::{Paired, Summary, line, paired, paired_line, summarize, table};
 use anyhow::Context;
@@ -62,6 +63,18 @@ pub struct TrialsArgs {
     /// How long every edge must stay within 0.025 m, simulated seconds.
     #[arg(long, default_value_t = 1.0)]
     pub hold: f64,
+    /// Override the distance gain k of the paper's law (default 10).
+    #[arg(long)]
+    pub gain: Option<f64>,
+    /// Override the distance gain k of the guarded law.
+    #[arg(long)]
+    pub guarded_gain: Option<f64>,
+    /// Override the displacement/target gain k_d of the guarded law, 1/s.
+    #[arg(long)]
+    pub displacement_gain: Option<f64>,
+    /// Override the speed cap, m/s.
+    #[arg(long)]
+    pub max_speed: Option<f64>,
     /// Worker threads (default: every core).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -72,6 +85,13 @@ pub struct TrialsArgs {
     /// the JSON too (large for big batches).
     #[arg(long)]
     pub with_positions: bool,
+    /// Write the trajectory (CSV `step,time_s,robot,x,y,theta,v,w`) of trial
+    /// `--record-trial` of the first combination here.
+    #[arg(long)]
+    pub record: Option<PathBuf>,
+    /// Which trial `--record` writes.
+    #[arg(long, default_value_t = 0)]
+    pub record_trial: usize,
 }
 
 /// The `--json` output.
@@ -152,6 +172,33 @@ fn validate(args: &TrialsArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The runtime's defaults with the arena and any gain overrides.
+fn base_params(args: &TrialsArgs, arena: [f64; 2]) -> anyhow::Result<FormationParams> {
+    let mut p = FormationParams {
+        arena,
+        ..FormationParams::default()
+    };
+    for (flag, value, slot) in [
+        ("--gain", args.gain, &mut p.gain),
+        ("--guarded-gain", args.guarded_gain, &mut p.guarded_gain),
+        (
+            "--displacement-gain",
+            args.displacement_gain,
+            &mut p.displacement_gain,
+        ),
+        ("--max-speed", args.max_speed, &mut p.max_speed),
+    ] {
+        if let Some(v) = value {
+            anyhow::ensure!(
+                v.is_finite() && v >= 0.0,
+                "{flag} must be a finite number, 0 or more (not {v})"
+            );
+            *slot = v;
+        }
+    }
+    Ok(p)
+}
+
 /// Runs the trials, prints the table and the lines; true when the
 /// runtime's default combination (if it ran) had no mirrored trial.
 pub fn run(args: &TrialsArgs) -> anyhow::Result<bool> {
@@ -175,10 +222,7 @@ pub fn run(args: &TrialsArgs) -> anyhow::Result<bool> {
         trials: args.trials,
         robots: args.robots,
         seed: args.seed,
-        base: FormationParams {
-            arena,
-            ..FormationParams::default()
-        },
+        base: base_params(args, arena)?,
         sim: SimConfig {
             max_sim_time_s: args.max_sim_time,
             hold_s: args.hold,
@@ -243,6 +287,9 @@ pub fn run(args: &TrialsArgs) -> anyhow::Result<bool> {
         let bytes = serde_json::to_vec_pretty(&json).context("serializing the trials")?;
         write_atomically(path, &bytes)?;
     }
+    if let Some(path) = &args.record {
+        record_trial(args, &cases, combos[0], &cfg, path)?;
+    }
     let default = Combination::runtime_default();
     Ok(combos
         .iter()
@@ -270,4 +317,37 @@ fn pair_with_paper(
         }
     }
     out
+}
+
+/// Re-runs one trial with a recorder and writes its trajectory.
+fn record_trial(
+    args: &TrialsArgs,
+    cases: &[crate::trials::batch::SketchCase],
+    combo: Combination,
+    cfg: &BatchConfig,
+    path: &std::path::Path,
+) -> anyhow::Result<()> {
+    let t = args.record_trial;
+    let case = &cases[t % cases.len()];
+    let seed = cfg.seed.wrapping_add(t as u64);
+    let poses = initial_poses(cfg.robots, cfg.base.arena, seed)?;
+    let mut rec = Recorder::new();
+    let run = simulate_observed(
+        &case.targets,
+        &poses,
+        &combo.params(&cfg.base),
+        &cfg.sim,
+        &mut |p| rec.record(p),
+    )?;
+    rec.write(path)?;
+    eprintln!(
+        "trial {t} ({}, seed {seed}, law={} graph={}): {} steps, converged at {:?} s, recorded to {}",
+        case.name,
+        combo.law.name(),
+        combo.graph.name(),
+        run.steps,
+        run.converged_at,
+        path.display()
+    );
+    Ok(())
 }

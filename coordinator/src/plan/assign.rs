@@ -25,6 +25,8 @@
 //! in a symmetric layout) get a deterministic answer, the same for the same
 //! input, but no promise of lexicographic minimality.
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
 mod dijkstra;
 mod kernels;
 mod lapjv;

@@ -2,10 +2,15 @@
 //! told: the rigid graph, who holds which target, where the shape is placed,
 //! where the spare robots park, and the law and gains.
 
+mod parking;
+
+pub use parking::{CLEARANCE as PARKING_CLEARANCE, trip_cost};
+
 use super::Vec2;
 use super::assign::{AssignError, AssignmentCost, assign};
 use super::graph::{FormationGraph, GraphError, GraphKind, GraphParams, build};
 use super::placement::{PlacementParams, place};
+use parking::parking_spots;
 use serde::Serialize;
 use swarm_msgs::limits::MAX_NEIGHBOURS;
 use swarm_msgs::{Assignment, Law, Neighbour, Role};
@@ -36,9 +41,13 @@ impl LawChoice {
 pub struct FormationParams {
     pub law: LawChoice,
     pub graph: GraphParams,
-    /// Gain k of the distance law (the Robotarium example uses 10).
+    /// Gain k of the distance law under the paper's method (the Robotarium
+    /// example uses 10).
     pub gain: f64,
-    /// Gain of the displacement term (guarded law).
+    /// Gain k of the distance term under the guarded law
+    /// (agent::law::anchored_velocity).
+    pub guarded_gain: f64,
+    /// Gain k_d of the displacement and target terms (guarded law), 1/s.
     pub displacement_gain: f64,
     /// Speed cap of the single-integrator velocity, m/s.
     pub max_speed: f64,
@@ -56,6 +65,7 @@ impl Default for FormationParams {
                 ..GraphParams::default()
             },
             gain: 10.0,
+            guarded_gain: 10.0,
             displacement_gain: 1.0,
             max_speed: 0.15,
             arena: [3.2, 2.0],
@@ -149,59 +159,13 @@ pub fn plan_formation(
         parking,
         rotation_deg: theta.to_degrees(),
         arena: params.arena,
-        gain: params.gain,
+        gain: match params.law {
+            LawChoice::Paper => params.gain,
+            LawChoice::Guarded => params.guarded_gain,
+        },
         displacement_gain: params.displacement_gain,
         max_speed: params.max_speed,
     })
-}
-
-/// Spots on a 0.3 m grid inside the arena, at least 0.45 m from every
-/// placed target, assigned optimally to the spare robots. A spare robot
-/// already clear of the formation keeps its place.
-fn parking_spots(
-    placed: &[Vec2],
-    robots: &[Vec2],
-    parked: &[usize],
-    arena: [f64; 2],
-    margin: f64,
-) -> Result<Vec<(usize, [f64; 2])>, AssignError> {
-    const CLEARANCE: f64 = 0.45;
-    let clear = |p: &Vec2| placed.iter().all(|q| (q - p).norm() >= CLEARANCE);
-    let mut out = Vec::new();
-    let mut movers = Vec::new();
-    for &r in parked {
-        if clear(&robots[r]) {
-            out.push((r, [robots[r].x, robots[r].y]));
-        } else {
-            movers.push(r);
-        }
-    }
-    if movers.is_empty() {
-        return Ok(out);
-    }
-    let step = 0.3;
-    let (x0, y0) = (-arena[0] / 2.0 + margin, -arena[1] / 2.0 + margin);
-    let (nx, ny) = (
-        ((arena[0] - 2.0 * margin) / step).floor() as usize + 1,
-        ((arena[1] - 2.0 * margin) / step).floor() as usize + 1,
-    );
-    let taken: Vec<Vec2> = out.iter().map(|(_, p)| Vec2::new(p[0], p[1])).collect();
-    let spots: Vec<Vec2> = (0..nx * ny)
-        .map(|k| Vec2::new(x0 + (k % nx) as f64 * step, y0 + (k / nx) as f64 * step))
-        .filter(|s| clear(s) && taken.iter().all(|t| (t - s).norm() >= 0.25))
-        .collect();
-    let from: Vec<Vec2> = movers.iter().map(|&r| robots[r]).collect();
-    if spots.len() < from.len() {
-        // No room to park them all: they stay where they are.
-        out.extend(movers.iter().map(|&r| (r, [robots[r].x, robots[r].y])));
-        return Ok(out);
-    }
-    let a = assign(&from, &spots, AssignmentCost::Squared)?;
-    for (k, &r) in movers.iter().enumerate() {
-        let s = spots[a.robot_for_target[k]];
-        out.push((r, [s.x, s.y]));
-    }
-    Ok(out)
 }
 
 impl Formation {

@@ -5,9 +5,14 @@
 //! placed shape kept inside the arena. Because only proper rotations are
 //! searched, the placed shape is never a mirror image of the drawing.
 
+mod spares;
+
+pub use spares::{SparePrice, assign_with_spares, traps};
+
 use super::Vec2;
 use super::align::align;
-use super::assign::{AssignError, AssignmentCost, assign};
+use super::assign::AssignError;
+use super::graph::delaunay_triangles;
 use nalgebra::Rotation2;
 
 /// Where the shape goes and who goes where.
@@ -19,7 +24,7 @@ pub struct Placement {
     pub placed: Vec<Vec2>,
     pub robot_for_target: Vec<usize>,
     pub parked: Vec<usize>,
-    /// Sum of squared travel, m^2.
+    /// Sum of squared travel plus the spare price paid (see [`spares`]), m^2.
     pub cost: f64,
 }
 
@@ -35,6 +40,8 @@ pub struct PlacementParams {
     pub iterations: usize,
     /// Inner box the placed targets must stay in: [x_min, x_max, y_min, y_max].
     pub bounds: [f64; 4],
+    /// What leaving out a robot inside the shape costs (see [`spares`]).
+    pub spares: SparePrice,
 }
 
 impl PlacementParams {
@@ -50,6 +57,7 @@ impl PlacementParams {
                 -height / 2.0 + margin,
                 height / 2.0 - margin,
             ],
+            spares: SparePrice::default(),
         }
     }
 }
@@ -92,6 +100,11 @@ pub fn place(
     let centroid = targets.iter().sum::<Vec2>() / targets.len().max(1) as f64;
     let robot_centroid = robots.iter().sum::<Vec2>() / robots.len().max(1) as f64;
     let samples = params.rotation_samples.max(1);
+    // Side lengths do not change under a rotation and a shift, so the traps
+    // of the drawing are the traps of every placement.
+    let triangles = delaunay_triangles(targets).unwrap_or_default();
+    let traps = traps(targets, &triangles, &params.spares);
+    let assign = |placed: &[Vec2]| assign_with_spares(placed, robots, &traps, &params.spares);
     let mut best: Option<Placement> = None;
     for s in 0..samples {
         let theta0 = if samples == 1 {
@@ -112,9 +125,9 @@ pub fn place(
         let mut result = None;
         for _ in 0..params.iterations.max(1) {
             let placed = transform(targets, theta, tau);
-            let a = assign(&placed, robots, AssignmentCost::Squared)?;
-            let converged = last.as_ref() == Some(&a.robot_for_target);
-            last = Some(a.robot_for_target.clone());
+            let a = assign(&placed)?;
+            let converged = last.as_ref() == Some(&a.0);
+            last = Some(a.0.clone());
             result = Some((theta, tau, placed, a));
             if converged {
                 break;
@@ -137,16 +150,16 @@ pub fn place(
                 None => break,
             }
         }
-        if let Some((theta, tau, placed, a)) = result
-            && best.as_ref().is_none_or(|b| a.cost < b.cost)
+        if let Some((theta, tau, placed, (robot_for_target, parked, cost))) = result
+            && best.as_ref().is_none_or(|b| cost < b.cost)
         {
             best = Some(Placement {
                 theta_rad: theta,
                 tau,
                 placed,
-                robot_for_target: a.robot_for_target,
-                parked: a.parked,
-                cost: a.cost,
+                robot_for_target,
+                parked,
+                cost,
             });
         }
     }
@@ -155,14 +168,14 @@ pub fn place(
         // The shape does not fit at any tried rotation: keep it as drawn
         // (the extraction already scaled it into the arena).
         None => {
-            let a = assign(targets, robots, AssignmentCost::Squared)?;
+            let (robot_for_target, parked, cost) = assign(targets)?;
             Ok(Placement {
                 theta_rad: 0.0,
                 tau: Vec2::zeros(),
                 placed: targets.to_vec(),
-                robot_for_target: a.robot_for_target,
-                parked: a.parked,
-                cost: a.cost,
+                robot_for_target,
+                parked,
+                cost,
             })
         }
     }

@@ -162,19 +162,34 @@ impl Session {
         }
         self.epoch += 1;
         formation.epoch = self.epoch;
-        for a in formation.assignments(self.epoch, self.launch.robots) {
-            self.ports.assign(&a);
+        let assignments = formation.assignments(self.epoch, self.launch.robots);
+        for a in &assignments {
+            self.ports.assign(a);
         }
-        self.wait_for_epoch(self.epoch)?;
+        self.wait_for_epoch(self.epoch, &assignments)?;
         self.ports.control(SimCommand::Run);
         Ok(self.formation.insert(formation))
     }
 
     /// Waits until every responsive agent echoes `epoch` in its commands.
-    fn wait_for_epoch(&mut self, epoch: u64) -> Result<(), SessionError> {
+    /// Re-sends the assignments every half second meanwhile: iceoryx2 hands
+    /// its history to a new subscriber (a restarted agent) only when the
+    /// publisher sends again.
+    fn wait_for_epoch(
+        &mut self,
+        epoch: u64,
+        assignments: &[swarm_msgs::Assignment],
+    ) -> Result<(), SessionError> {
         let start = Instant::now();
         let limit = Duration::from_secs(10);
+        let mut resent = Instant::now();
         while start.elapsed() < limit {
+            if resent.elapsed() > Duration::from_millis(500) {
+                for a in assignments {
+                    self.ports.assign(a);
+                }
+                resent = Instant::now();
+            }
             if let Some(status) = self.swarm.sim.try_exited() {
                 return Err(SessionError::SimExited(status.to_string()));
             }

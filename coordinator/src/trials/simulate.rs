@@ -112,19 +112,22 @@ pub fn simulate(
     params: &FormationParams,
     cfg: &SimConfig,
 ) -> Result<TrialRun, SimError> {
-    let positive = |v: f64| v.is_finite() && v > 0.0;
-    if !(positive(cfg.max_sim_time_s) && cfg.hold_s.is_finite() && cfg.hold_s >= 0.0) {
-        return Err(SimError::Config {
-            max_sim_time_s: cfg.max_sim_time_s,
-            hold_s: cfg.hold_s,
-        });
-    }
+    simulate_observed(targets, poses, params, cfg, &mut |_| {})
+}
+
+/// [`simulate`], handing every published step's poses to `observe`.
+pub fn simulate_observed(
+    targets: &[Vec2],
+    poses: &[[f64; 3]],
+    params: &FormationParams,
+    cfg: &SimConfig,
+    observe: &mut dyn FnMut(&[Pose]),
+) -> Result<TrialRun, SimError> {
     let [w, h] = params.arena;
-    let arena = Arena::centered(w, h)?;
-    let mut world = World::new(arena, RobotParams::default(), poses)?;
+    let mut world = World::new(Arena::centered(w, h)?, RobotParams::default(), poses)?;
     let robots: Vec<Vec2> = poses.iter().map(|p| Vec2::new(p[0], p[1])).collect();
     let formation = plan_formation(targets, &robots, params)?;
-    run_formation(&mut world, formation, cfg)
+    run_formation_observed(&mut world, formation, cfg, observe)
 }
 
 /// Steps `world` under `formation` (epoch 1) like the sim's lockstep loop.
@@ -133,6 +136,24 @@ pub fn run_formation(
     formation: Formation,
     cfg: &SimConfig,
 ) -> Result<TrialRun, SimError> {
+    run_formation_observed(world, formation, cfg, &mut |_| {})
+}
+
+/// [`run_formation`], handing every published step's poses to `observe`
+/// (e.g. a [`crate::runtime::report::Recorder`]).
+pub fn run_formation_observed(
+    world: &mut World,
+    formation: Formation,
+    cfg: &SimConfig,
+    observe: &mut dyn FnMut(&[Pose]),
+) -> Result<TrialRun, SimError> {
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    if !(positive(cfg.max_sim_time_s) && cfg.hold_s.is_finite() && cfg.hold_s >= 0.0) {
+        return Err(SimError::Config {
+            max_sim_time_s: cfg.max_sim_time_s,
+            hold_s: cfg.hold_s,
+        });
+    }
     let n = world.len();
     let assignments = formation.assignments(1, n);
     let [w, h] = formation.arena;
@@ -150,6 +171,7 @@ pub fn run_formation(
         for (k, pose) in poses.iter_mut().enumerate() {
             *pose = world.pose(k).expect("k < robots");
         }
+        observe(&poses);
         for (slot, &r) in positions.iter_mut().zip(&formation.robot_for_target) {
             *slot = [poses[r].x, poses[r].y];
         }

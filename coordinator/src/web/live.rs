@@ -113,7 +113,10 @@ impl Frame {
             t: r4(t),
             state,
             text,
-            poses: poses.iter().map(|p| [r4(p.x), r4(p.y), r4(p.theta)]).collect(),
+            poses: poses
+                .iter()
+                .map(|p| [r4(p.x), r4(p.y), r4(p.theta)])
+                .collect(),
             worst_edge_m: r4(worst_edge_m),
         }
     }
@@ -132,7 +135,10 @@ mod tests {
     fn status_lines_are_plain_words() {
         assert_eq!(moving_text(12, 5, 7), "12 robots moving, 5 of 7 in place");
         assert_eq!(moving_text(1, 0, 3), "1 robot moving, 0 of 3 in place");
-        assert_eq!(formed_text(14.24, -8.29), "Formed in 14.2 s, turned 8.3 degrees");
+        assert_eq!(
+            formed_text(14.24, -8.29),
+            "Formed in 14.2 s, turned 8.3 degrees"
+        );
         assert_eq!(
             idle_text(12),
             "12 robots ready: draw a shape, then press Done"

@@ -156,7 +156,13 @@ mod tests {
     fn bad_answers_are_refused_in_plain_words() {
         assert_eq!(sus_score(&[3; 9]), Err(SusError::WrongCount(9)));
         let e = sus_score(&[3, 3, 0, 3, 3, 3, 3, 3, 3, 3]).unwrap_err();
-        assert_eq!(e, SusError::OutOfRange { item: 3, value: 0.0 });
+        assert_eq!(
+            e,
+            SusError::OutOfRange {
+                item: 3,
+                value: 0.0
+            }
+        );
         assert!(e.to_string().contains("1-5 scale"), "{e}");
         assert!(sus_score(&[6; 10]).is_err());
         let mut nan = [3.0; 10];

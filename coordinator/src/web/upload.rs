@@ -90,7 +90,8 @@ pub fn graph_error(e: &GraphError) -> ApiError {
 pub fn plan_upload(bytes: &[u8], planner: &Planner) -> Result<Plan, ApiError> {
     let gray = decode(bytes, &planner.limits).map_err(|e| decode_error(&e))?;
     let extraction = extract_targets(&gray, &planner.targets).map_err(|e| extract_error(&e))?;
-    let graph = build(&extraction.targets, &planner.formation.graph).map_err(|e| graph_error(&e))?;
+    let graph =
+        build(&extraction.targets, &planner.formation.graph).map_err(|e| graph_error(&e))?;
     Ok(Plan {
         targets: extraction.targets,
         edges: graph
@@ -165,7 +166,11 @@ mod tests {
         bad.truncate(30);
         let e = plan_upload(&bad, &planner()).unwrap_err();
         assert_eq!(e.status, StatusCode::BAD_REQUEST);
-        assert!(e.error.starts_with("The sketch image is damaged"), "{}", e.error);
+        assert!(
+            e.error.starts_with("The sketch image is damaged"),
+            "{}",
+            e.error
+        );
     }
 
     #[test]

@@ -3,7 +3,7 @@
 //!
 //! Layout choice for speed: instead of LAPJV's permuted column list (an
 //! indirect gather in the inner loop), every scan runs over all columns in
-//! contiguous arrays that the compiler vectorises. Scanned columns are
+//! contiguous arrays, with the SIMD loops of `kernels.rs`. Scanned columns are
 //! masked arithmetically: their working price is `-inf`, so a candidate
 //! distance through them is `+inf` and never wins, and their tentative
 //! distance is `+inf`, so the minimum search skips them. Their true final
@@ -22,15 +22,20 @@ pub(super) struct Dijkstra {
     pred: Vec<usize>,
     /// Scanned columns with their final distance.
     scanned: Vec<(usize, f64)>,
+    /// Unassigned columns, ascending.
+    free_cols: Vec<usize>,
 }
 
 impl Dijkstra {
-    pub(super) fn new(cols: usize) -> Self {
+    /// Scratch space for the solver's current state (its free columns).
+    pub(super) fn new(s: &Solver<'_>) -> Self {
+        let cols = s.cols;
         Dijkstra {
             dist: vec![0.0; cols],
             price: vec![0.0; cols],
             pred: vec![NONE; cols],
             scanned: Vec::new(),
+            free_cols: (0..cols).filter(|&j| s.y[j] == NONE).collect(),
         }
     }
 
@@ -49,6 +54,14 @@ impl Dijkstra {
             if i == NONE {
                 break j;
             }
+            // Ties: an unassigned column at the same distance ends the
+            // search at once (the lowest such), as in LAPJV. Without this,
+            // equal costs make every search scan the assigned columns first:
+            // O(n^3) work on an all-equal matrix instead of O(n^2). Costs a
+            // pass over the free columns, few after phases 1-2.
+            if let Some(&f) = self.free_cols.iter().find(|&&f| self.dist[f] == min) {
+                break f;
+            }
             self.scanned.push((j, min));
             self.dist[j] = f64::INFINITY;
             self.price[j] = f64::NEG_INFINITY;
@@ -60,6 +73,9 @@ impl Dijkstra {
         };
         for &(j, d) in &self.scanned {
             s.v[j] += d - min;
+        }
+        if let Ok(at) = self.free_cols.binary_search(&end) {
+            self.free_cols.remove(at);
         }
         let mut j = end;
         loop {

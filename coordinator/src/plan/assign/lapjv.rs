@@ -20,7 +20,7 @@
 //! Phases:
 //! 1. (square only) column reduction: each column goes to its cheapest row;
 //!    reduction transfer moves slack from rows assigned once to their column.
-//! 2. augmenting row reduction, two passes: each free row takes its cheapest
+//! 2. augmenting row reduction, one pass: each free row takes its cheapest
 //!    column (by reduced cost), displacing its owner, and lowers that
 //!    column's price to its second-best value.
 //! 3. for each row still free (ascending), Dijkstra on reduced costs to the
@@ -28,14 +28,15 @@
 //!    for wide matrices first on a sparse candidate graph with dense
 //!    optimality checks (`sparse.rs`), the dense search finishing the rest.
 //!
-//! Phases 1-2 only produce a good start (on random Euclidean instances they
-//! leave 15-40% of the rows free); phase 3 alone makes the answer optimal.
+//! Phases 1-2 only produce a good start (on random square Euclidean
+//! instances about a fifth of the rows stay free); phase 3 alone makes the
+//! answer optimal.
 //! Inputs are validated by the caller: all entries finite and small enough
 //! that sums along paths do not overflow, `1 <= rows <= cols`.
 
-use super::dijkstra::Dijkstra;
 #[cfg(target_arch = "x86_64")]
-use super::kernels::Avx2;
+use super::avx2::Avx2;
+use super::dijkstra::Dijkstra;
 use super::kernels::{Kernels, Portable};
 use super::sparse::Sparse;
 
@@ -79,16 +80,16 @@ pub(super) fn solve_with<K: Kernels>(
     } else {
         (0..rows).collect()
     };
-    for _ in 0..2 {
-        if free.is_empty() {
-            break;
-        }
+    // One pass: Jonker-Volgenant run two, but here a second pass saved
+    // nothing on square random instances and cost up to 30% on nearly
+    // square rectangular ones (measured, n = 200-2000).
+    if !free.is_empty() {
         free = s.augmenting_row_reduction(k, &free);
     }
     if let Some(per_row) = sparse.filter(|_| !free.is_empty()) {
         free = Sparse::new(k, &s, per_row).run(k, &mut s, &free);
     }
-    let mut dijkstra = Dijkstra::new(cols);
+    let mut dijkstra = Dijkstra::new(&s);
     for &row in &free {
         dijkstra.augment(k, &mut s, row);
     }
@@ -175,9 +176,8 @@ impl<'a> Solver<'a> {
     fn augmenting_row_reduction<K: Kernels>(&mut self, k: K, free: &[usize]) -> Vec<usize> {
         // Jonker-Volgenant re-try a displaced row at once; with Euclidean
         // costs that ping-pongs (4n row visits per pass at n = 200-2000)
-        // and cost more than it saved, so displaced rows wait for the next
-        // pass or phase 3 instead (measured: 2.4x faster at n = 200, no
-        // loss at n = 2000).
+        // and cost more than it saved, so displaced rows wait for phase 3
+        // instead (measured: 2.4x faster at n = 200, no loss at n = 2000).
         let mut next = Vec::new();
         for &i in free {
             let (u1, j1, u2, j2) = k.two_smallest(self.row(i), &self.v);
@@ -188,7 +188,8 @@ impl<'a> Solver<'a> {
                 // and its second choice: the most it can pay.
                 self.v[j1] -= u2 - u1;
             } else if i0 != NONE && j2 != NONE {
-                // Tie: take the second column instead of displacing anyone.
+                // Tie: take the equally cheap second column instead (its
+                // owner, if any, is displaced; no price changes).
                 j = j2;
                 i0 = self.y[j2];
             }

@@ -65,6 +65,10 @@ struct Search {
     pred: Vec<usize>,
     /// Scanned columns with their final distance.
     scanned: Vec<(usize, f64)>,
+    /// Whether each column is unassigned (as of the start of the search).
+    free: Vec<bool>,
+    /// Nearest unassigned column reached (distance, lowest column on ties).
+    best_free: (f64, usize),
 }
 
 impl Search {
@@ -80,6 +84,10 @@ impl Search {
                 self.pred[k] = i;
                 let b = &mut self.block[k / BLOCK];
                 *b = if c < *b { c } else { *b };
+                let best = self.best_free;
+                if self.free[k] && (c < best.0 || (c == best.0 && k < best.1)) {
+                    self.best_free = (c, k);
+                }
             }
         }
     }
@@ -109,6 +117,8 @@ impl Sparse {
                 price: vec![0.0; s.cols],
                 pred: vec![NONE; s.cols],
                 scanned: Vec::new(),
+                free: vec![false; s.cols],
+                best_free: (f64::INFINITY, NONE),
             },
             dirty: vec![false; s.rows],
             dirty_rows: Vec::new(),
@@ -126,6 +136,9 @@ impl Sparse {
         let mut free = free.to_vec();
         let mut unrouted = Vec::new();
         for _ in 0..MAX_ROUNDS {
+            for (f, &owner) in self.search.free.iter_mut().zip(&s.y) {
+                *f = owner == NONE;
+            }
             for &row in &free {
                 if !self.augment(kern, s, row) {
                     unrouted.push(row);
@@ -168,6 +181,7 @@ impl Sparse {
         self.search.price.copy_from_slice(&s.v);
         self.search.dist.fill(f64::INFINITY);
         self.search.block.fill(f64::INFINITY);
+        self.search.best_free = (f64::INFINITY, NONE);
         self.mark(start);
         self.relax_row(0.0, start);
         let found = loop {
@@ -176,6 +190,12 @@ impl Sparse {
             let min = kern.min(&search.block);
             if min == f64::INFINITY {
                 break None;
+            }
+            // An unassigned column at the minimum ends the search, even if
+            // assigned columns tie with it (as in LAPJV: with many equal
+            // costs this saves scanning all of those first).
+            if search.best_free.0 == min {
+                break Some((search.best_free.1, min));
             }
             let b = kern.first_at(&search.block, min);
             let span = b * BLOCK..((b + 1) * BLOCK).min(cols);
@@ -198,6 +218,7 @@ impl Sparse {
         for &(j, d) in &self.search.scanned {
             s.v[j] += d - min;
         }
+        self.search.free[end] = false;
         let mut j = end;
         loop {
             let i = self.search.pred[j];

@@ -3,7 +3,7 @@
 //! valid optimality certificate, and they must agree on the cost.
 
 #[cfg(target_arch = "x86_64")]
-use super::kernels::Avx2;
+use super::avx2::Avx2;
 use super::kernels::Kernels;
 use super::kernels::Portable;
 use super::lapjv::solve_with;

@@ -10,8 +10,6 @@
 //! Every step leaves the multiset of chosen entries, hence the cost, exactly
 //! unchanged.
 
-use std::cmp::Ordering;
-
 const NONE: usize = usize::MAX;
 
 /// Applies the tie rule to `col_for_row` in place (see the module doc).
@@ -65,38 +63,106 @@ pub(super) fn canonicalise(c: &[f64], rows: usize, cols: usize, col_for_row: &mu
     }
 }
 
+/// Bits of `x` with -0.0 folded onto +0.0, so equal values hash equally.
+#[inline(always)]
+fn key(x: f64) -> u64 {
+    (x + 0.0).to_bits()
+}
+
+/// Order-dependent hash step.
+#[inline(always)]
+fn step(h: u64, x: f64) -> u64 {
+    (h.rotate_left(7) ^ key(x)).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+}
+
+/// Entries hashed first; only items agreeing on them are hashed in full.
+const PREFIX: usize = 4;
+
 /// Classes (size >= 2, ascending indices) of identical columns.
 fn column_classes(c: &[f64], rows: usize, cols: usize) -> Vec<Vec<usize>> {
-    let column = |j: usize| (0..rows).map(move |i| c[i * cols + j]);
-    classes(cols, |a, b| cmp_seq(column(a), column(b)))
+    let prefix: Vec<u64> = (0..cols)
+        .map(|j| (0..rows.min(PREFIX)).fold(0, |h, i| step(h, c[i * cols + j])))
+        .collect();
+    // Full hashes and comparisons of a group run row-major: each cost row
+    // is read once, not one strided column at a time.
+    let full = |group: &[usize]| -> Vec<u64> {
+        let mut h = vec![0u64; group.len()];
+        for row in c.chunks_exact(cols).take(rows) {
+            for (h, &k) in h.iter_mut().zip(group) {
+                *h = step(*h, row[k]);
+            }
+        }
+        h
+    };
+    let split = |group: &[usize]| -> Vec<bool> {
+        let mut same = vec![true; group.len()];
+        for row in c.chunks_exact(cols).take(rows) {
+            let f = row[group[0]];
+            for (ok, &k) in same.iter_mut().zip(group) {
+                *ok &= row[k] == f;
+            }
+        }
+        same
+    };
+    classes(&prefix, full, split)
 }
 
 /// Classes (size >= 2, ascending indices) of identical rows.
 fn row_classes(c: &[f64], rows: usize, cols: usize) -> Vec<Vec<usize>> {
-    let row = |i: usize| c[i * cols..(i + 1) * cols].iter().copied();
-    classes(rows, |a, b| cmp_seq(row(a), row(b)))
+    let row = |i: usize| &c[i * cols..(i + 1) * cols];
+    let prefix: Vec<u64> = (0..rows)
+        .map(|i| row(i).iter().take(PREFIX).fold(0, |h, &x| step(h, x)))
+        .collect();
+    let full = |group: &[usize]| -> Vec<u64> {
+        group
+            .iter()
+            .map(|&k| row(k).iter().fold(0, |h, &x| step(h, x)))
+            .collect()
+    };
+    let split =
+        |group: &[usize]| -> Vec<bool> { group.iter().map(|&k| row(k) == row(group[0])).collect() };
+    classes(&prefix, full, split)
 }
 
-/// Lexicographic order of two equally long finite sequences; `-0.0` and
-/// `0.0` compare equal. On distinct data the first entry usually decides,
-/// so sorting costs about `n log n` comparisons, not `n^2` work.
-fn cmp_seq(a: impl Iterator<Item = f64>, b: impl Iterator<Item = f64>) -> Ordering {
-    for (x, y) in a.zip(b) {
-        match x.partial_cmp(&y) {
-            Some(Ordering::Equal) | None => {}
-            Some(order) => return order,
+/// Classes (size >= 2, ascending) of equal items: indices grouped by
+/// `prefix` hash; groups of two or more regrouped by `full(group)` hashes;
+/// each of those split into truly equal classes, `split(group)` telling
+/// which members equal the first (one pass for a group of identical items).
+/// On distinct data this costs `O(PREFIX * len)`, on identical data one
+/// full pass.
+fn classes(
+    prefix: &[u64],
+    full: impl Fn(&[usize]) -> Vec<u64>,
+    split: impl Fn(&[usize]) -> Vec<bool>,
+) -> Vec<Vec<usize>> {
+    let mut idx: Vec<usize> = (0..prefix.len()).collect();
+    idx.sort_unstable_by_key(|&k| (prefix[k], k));
+    let mut out = Vec::new();
+    for group in idx.chunk_by(|&a, &b| prefix[a] == prefix[b]) {
+        if group.len() < 2 {
+            continue;
+        }
+        let hash = full(group);
+        let mut order: Vec<usize> = (0..group.len()).collect();
+        order.sort_unstable_by_key(|&t| (hash[t], group[t]));
+        for sub in order.chunk_by(|&a, &b| hash[a] == hash[b]) {
+            let mut rest: Vec<usize> = sub.iter().map(|&t| group[t]).collect();
+            while rest.len() >= 2 {
+                let same = split(&rest);
+                let (mut class, mut other) = (Vec::new(), Vec::new());
+                for (&k, ok) in rest.iter().zip(same) {
+                    if ok {
+                        class.push(k);
+                    } else {
+                        other.push(k);
+                    }
+                }
+                if class.len() >= 2 {
+                    out.push(class);
+                }
+                rest = other;
+            }
         }
     }
-    Ordering::Equal
-}
-
-/// Sorts `0..n` by `cmp` (stable, so equal items stay in index order) and
-/// returns the runs of equal items of length two or more.
-fn classes(n: usize, cmp: impl Fn(usize, usize) -> Ordering) -> Vec<Vec<usize>> {
-    let mut idx: Vec<usize> = (0..n).collect();
-    idx.sort_by(|&a, &b| cmp(a, b));
-    idx.chunk_by(|&a, &b| cmp(a, b) == Ordering::Equal)
-        .filter(|run| run.len() >= 2)
-        .map(<[usize]>::to_vec)
-        .collect()
+    out
 }

@@ -1,0 +1,68 @@
+//! `coordinator study report DIR`: the analysis of a study run with
+//! `coordinator serve --study DIR`.
+
+use crate::figure::sus_figure::{SusFigure, draw_sus_figure};
+use crate::runtime::report::write_atomically;
+use crate::web::study_report::read_study;
+use crate::web::sus::SUS_REFERENCE;
+use clap::{Args, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Debug, Clone, Args)]
+pub struct StudyArgs {
+    #[command(subcommand)]
+    pub command: StudyCommand,
+}
+
+#[derive(Debug, Clone, Subcommand)]
+pub enum StudyCommand {
+    /// Per-item means and SDs, every participant's SUS score and its
+    /// summary, formations and whether they converged; writes the figure.
+    Report(ReportArgs),
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct ReportArgs {
+    /// The directory given to `coordinator serve --study`.
+    pub dir: PathBuf,
+    /// Where to write the sorted-score figure (.png or .svg); default
+    /// DIR/sus_scores.png.
+    #[arg(long)]
+    pub figure: Option<PathBuf>,
+    /// Also write the report as JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+}
+
+pub fn run(args: &StudyArgs) -> anyhow::Result<()> {
+    let StudyCommand::Report(args) = &args.command;
+    let report = read_study(&args.dir)?;
+    print!("{}", report.to_text());
+    if let Some(path) = &args.json {
+        let json = serde_json::to_vec_pretty(&report).expect("the report serializes");
+        write_atomically(path, &json)?;
+    }
+    let scores = report.scores();
+    if scores.is_empty() {
+        eprintln!("no figure: nobody answered the questionnaire yet");
+        return Ok(());
+    }
+    let path = args
+        .figure
+        .clone()
+        .unwrap_or_else(|| args.dir.join("sus_scores.png"));
+    let summary = report.sus.expect("scores exist, so a summary does");
+    draw_sus_figure(
+        &SusFigure {
+            scores: &scores,
+            reference: SUS_REFERENCE,
+            title: format!(
+                "SUS scores of {} participants: mean {:.2}, SD {:.2}, median {:.2}",
+                summary.participants, summary.mean, summary.sd, summary.median
+            ),
+        },
+        &path,
+    )?;
+    println!("Figure: {}", path.display());
+    Ok(())
+}

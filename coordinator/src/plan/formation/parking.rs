@@ -1,0 +1,142 @@
+//! Where the robots not needed for the shape go.
+//!
+//! A spare robot already clear of the placed shape keeps its place. The
+//! others get spots on a 0.3 m grid clear of the shape, assigned optimally;
+//! the cost of a spot is the squared trip plus a price for a trip that cuts
+//! through the formation. Why the price: a spare robot that drives between
+//! two formation robots closing in on their targets is squeezed by the
+//! collision-avoidance certificates, creeps, and holds the formation open
+//! (measured: most of the formations that did not form in time, see
+//! docs/shape-guarantee.md).
+
+use crate::plan::Vec2;
+use crate::plan::assign::{AssignError, solve};
+
+/// A spot (and a spare robot that stays) is clear of the shape when every
+/// placed target is at least this far, metres.
+pub const CLEARANCE: f64 = 0.45;
+
+/// A trip should not come closer than this to a placed target than it
+/// starts, metres.
+pub const PATH_CLEARANCE: f64 = 0.35;
+
+/// Squared metres charged per squared metre a trip cuts into
+/// [`PATH_CLEARANCE`]: cutting 0.2 m in costs as much as a 2 m trip.
+pub const PATH_PRICE: f64 = 100.0;
+
+/// Grid pitch of the parking spots, metres.
+const STEP: f64 = 0.3;
+
+/// Distance from `q` to the segment `a b`.
+fn segment_distance(q: Vec2, a: Vec2, b: Vec2) -> f64 {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    let t = if len2 > 0.0 {
+        ((q - a).dot(&ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a + ab * t - q).norm()
+}
+
+/// The cost of sending a robot at `p` to `spot`: `|spot - p|^2` plus, for
+/// every placed target `q` the straight trip passes closer to than
+/// `want = min(|p - q|, PATH_CLEARANCE)`, `PATH_PRICE (want - d)^2`.
+pub fn trip_cost(p: Vec2, spot: Vec2, placed: &[Vec2]) -> f64 {
+    let cut: f64 = placed
+        .iter()
+        .map(|&q| {
+            let want = (p - q).norm().min(PATH_CLEARANCE);
+            let d = segment_distance(q, p, spot);
+            if d < want { (want - d).powi(2) } else { 0.0 }
+        })
+        .sum();
+    (spot - p).norm_squared() + PATH_PRICE * cut
+}
+
+/// Parking spots of the robots `parked` (robots at `robots`), for the
+/// targets `placed` in an arena `arena` with `margin` at the walls.
+pub fn parking_spots(
+    placed: &[Vec2],
+    robots: &[Vec2],
+    parked: &[usize],
+    arena: [f64; 2],
+    margin: f64,
+) -> Result<Vec<(usize, [f64; 2])>, AssignError> {
+    let clear = |p: &Vec2| placed.iter().all(|q| (q - p).norm() >= CLEARANCE);
+    let mut out = Vec::new();
+    let mut movers = Vec::new();
+    for &r in parked {
+        if clear(&robots[r]) {
+            out.push((r, [robots[r].x, robots[r].y]));
+        } else {
+            movers.push(r);
+        }
+    }
+    if movers.is_empty() {
+        return Ok(out);
+    }
+    let (x0, y0) = (-arena[0] / 2.0 + margin, -arena[1] / 2.0 + margin);
+    let (nx, ny) = (
+        ((arena[0] - 2.0 * margin) / STEP).floor() as usize + 1,
+        ((arena[1] - 2.0 * margin) / STEP).floor() as usize + 1,
+    );
+    let taken: Vec<Vec2> = out.iter().map(|(_, p)| Vec2::new(p[0], p[1])).collect();
+    let spots: Vec<Vec2> = (0..nx * ny)
+        .map(|k| Vec2::new(x0 + (k % nx) as f64 * STEP, y0 + (k / nx) as f64 * STEP))
+        .filter(|s| clear(s) && taken.iter().all(|t| (t - s).norm() >= 0.25))
+        .collect();
+    if spots.len() < movers.len() {
+        // No room to park them all: they stay where they are.
+        out.extend(movers.iter().map(|&r| (r, [robots[r].x, robots[r].y])));
+        return Ok(out);
+    }
+    let mut matrix = Vec::with_capacity(movers.len() * spots.len());
+    for &r in &movers {
+        matrix.extend(spots.iter().map(|&s| trip_cost(robots[r], s, placed)));
+    }
+    let solution = solve(&matrix, movers.len(), spots.len())?;
+    for (k, &r) in movers.iter().enumerate() {
+        let s = spots[solution.col_for_row[k]];
+        out.push((r, [s.x, s.y]));
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_trip_through_the_shape_costs_more_than_one_around_it() {
+        let placed = [Vec2::new(0.0, 0.0), Vec2::new(0.4, 0.0)];
+        let p = Vec2::new(0.2, 0.3);
+        // Straight down between the two targets, or straight up, as long.
+        let through = trip_cost(p, Vec2::new(0.2, -0.5), &placed);
+        let away = trip_cost(p, Vec2::new(0.2, 1.1), &placed);
+        assert!((away - 0.64).abs() < 1e-12, "{away}");
+        assert!(through > away + 1.0, "{through} vs {away}");
+    }
+
+    #[test]
+    fn spare_robots_in_the_way_park_clear_of_the_shape() {
+        let placed = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(0.4, 0.0),
+            Vec2::new(0.2, 0.35),
+        ];
+        let robots = [Vec2::new(0.2, 0.1), Vec2::new(1.2, 0.8)];
+        let spots = parking_spots(&placed, &robots, &[0, 1], [3.2, 2.0], 0.2).unwrap();
+        assert_eq!(spots.len(), 2);
+        for (r, s) in spots {
+            let s = Vec2::new(s[0], s[1]);
+            assert!(
+                placed.iter().all(|q| (q - s).norm() >= CLEARANCE),
+                "{r}: {s:?}"
+            );
+            if r == 1 {
+                assert_eq!(s, robots[1], "a robot already clear stays");
+            }
+        }
+    }
+}

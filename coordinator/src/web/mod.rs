@@ -1,0 +1,168 @@
+//! The sketch page (`coordinator serve`): one page, served by the binary,
+//! where a person draws, presses Done and watches the swarm take the shape
+//! (the paper's interface: a blank canvas with the workspace's proportions
+//! and the buttons New Line, Clear, Done).
+//!
+//! - [`swarm`]: the thread that owns the sim and agent processes, forms each
+//!   drawing from where the robots stand and publishes a frame per step;
+//! - [`routes`], [`study_routes`], [`assets`]: the HTTP side (axum);
+//! - [`upload`]: drawing bytes to targets and graph, refusals in plain words;
+//! - [`tracker`], [`live`]: convergence, status line, per-formation report;
+//! - [`study`], [`sus`], [`study_report`]: study mode and its analysis.
+
+pub mod api_error;
+pub mod assets;
+pub mod live;
+pub mod routes;
+pub mod study;
+pub mod study_report;
+pub mod study_routes;
+pub mod sus;
+pub mod swarm;
+pub mod tracker;
+pub mod upload;
+
+use routes::App;
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+use study::{Study, StudyError};
+use swarm::SwarmConfig;
+use upload::Planner;
+
+/// The largest request body accepted (a drawing is well under 1 MiB).
+pub const MAX_BODY_BYTES: usize = 8 * 1024 * 1024;
+
+/// Pixels per metre of the drawing the page uploads (its inner, drawable
+/// rectangle: 2.8 x 1.6 m gives 1120 x 640 pixels, about the resolution
+/// of the bundled sketches).
+pub const UPLOAD_PX_PER_M: f64 = 400.0;
+
+/// Everything `coordinator serve` needs.
+#[derive(Debug, Clone)]
+pub struct ServeConfig {
+    pub swarm: SwarmConfig,
+    pub planner: Planner,
+    pub bind: SocketAddr,
+    pub study: Option<PathBuf>,
+}
+
+/// Why the page could not be served.
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    #[error(
+        "cannot listen on {addr}: {source}. Is another `coordinator serve` using it? Pick another port with --bind 127.0.0.1:PORT"
+    )]
+    Bind {
+        addr: SocketAddr,
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Study(#[from] StudyError),
+    #[error("the robots could not start: {0}")]
+    Swarm(#[from] crate::runtime::session::SessionError),
+    #[error("cannot start the web server: {0}")]
+    Runtime(std::io::Error),
+    #[error("cannot install the signal handler: {0}")]
+    Signal(std::io::Error),
+}
+
+/// What the page reads from `GET /api/config`.
+fn page_config(cfg: &ServeConfig) -> serde_json::Value {
+    serde_json::json!({
+        "robots": cfg.swarm.launch.robots,
+        "arena": cfg.planner.formation.arena,
+        "margin": cfg.planner.targets.workspace.margin,
+        "d_min": cfg.planner.targets.d_min,
+        "study": cfg.study.is_some(),
+        "upload_px_per_m": UPLOAD_PX_PER_M,
+        "max_upload_bytes": MAX_BODY_BYTES,
+        "robot_diameter_m": crate::figure::run_figure::ROBOT_DIAMETER_M,
+        "sus_items": sus::SUS_ITEMS,
+    })
+}
+
+/// Host headers a loopback server answers to.
+fn loopback_hosts(addr: SocketAddr) -> Vec<String> {
+    let port = addr.port();
+    let mut hosts = vec![
+        format!("{addr}"),
+        format!("localhost:{port}"),
+        format!("127.0.0.1:{port}"),
+        format!("[::1]:{port}"),
+    ];
+    hosts.dedup();
+    hosts
+}
+
+/// Starts the swarm, serves the page until SIGINT/SIGTERM, then stops
+/// every process. `on_ready` gets the bound address once the robots
+/// answer and the page can be opened.
+pub fn serve(cfg: ServeConfig, on_ready: impl FnOnce(SocketAddr)) -> Result<(), ServeError> {
+    let study = cfg.study.as_deref().map(Study::open).transpose()?;
+    let listener = std::net::TcpListener::bind(cfg.bind).map_err(|source| ServeError::Bind {
+        addr: cfg.bind,
+        source,
+    })?;
+    let addr = listener.local_addr().map_err(ServeError::Runtime)?;
+    listener
+        .set_nonblocking(true)
+        .map_err(ServeError::Runtime)?;
+    let loopback = addr.ip().is_loopback();
+    if !loopback {
+        eprintln!(
+            "\n!!! WARNING: the sketch page listens on {addr}, reachable from other computers.\n\
+             !!! Anyone who can reach it can move the robots{}.\n\
+             !!! Unless you mean that, stop and use --bind 127.0.0.1:{}\n",
+            if study.is_some() {
+                " and add study answers"
+            } else {
+                ""
+            },
+            addr.port()
+        );
+    }
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&stop)).map_err(ServeError::Signal)?;
+    }
+    let handle = swarm::start(cfg.swarm.clone(), Arc::clone(&stop))?;
+    let app = Arc::new(App {
+        planner: cfg.planner,
+        commands: handle.commands.clone(),
+        live: handle.live.clone(),
+        study,
+        config: page_config(&cfg),
+        hosts: loopback.then(|| loopback_hosts(addr)),
+    });
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .map_err(ServeError::Runtime)?;
+    let result = runtime.block_on(async {
+        let listener = tokio::net::TcpListener::from_std(listener).map_err(ServeError::Runtime)?;
+        on_ready(addr);
+        let server = axum::serve(listener, routes::router(app))
+            .with_graceful_shutdown(stopped(Arc::clone(&stop)));
+        tokio::select! {
+            r = server => r.map_err(ServeError::Runtime),
+            // Open pages' streams end when the swarm thread stops; give it
+            // time, then stop anyway.
+            () = async { stopped(Arc::clone(&stop)).await; tokio::time::sleep(Duration::from_secs(8)).await } => Ok(()),
+        }
+    });
+    stop.store(true, Ordering::Relaxed);
+    let _ = handle.thread.join();
+    runtime.shutdown_timeout(Duration::from_secs(1));
+    result
+}
+
+/// Resolves once `stop` is set (a signal, or the server ending).
+async fn stopped(stop: Arc<AtomicBool>) {
+    while !stop.load(Ordering::Relaxed) {
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}

@@ -1,0 +1,281 @@
+//! Study mode's storage (`serve --study DIR`): one directory per
+//! participant, named by the server (`P01`, `P02`, ...), holding every
+//! submission and the questionnaire answers:
+//!
+//! ```text
+//! DIR/P01/drawing-01.png        the drawing as uploaded
+//! DIR/P01/drawing-01-plan.json  its targets and the formation sent
+//! DIR/P01/drawing-01-run.json   what became of it (converged, time, rotation)
+//! DIR/P01/sus.json              the ten answers and the SUS score
+//! ```
+//!
+//! No personal data: no names, addresses or wall-clock times are stored.
+//! The page only ever holds an opaque random token; the server maps it to
+//! the participant, so nothing a client sends becomes part of a path.
+
+use super::sus::sus_score;
+use crate::runtime::report::{WriteError, write_atomically};
+use rand::Rng;
+use serde::Serialize;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+/// Why the study directory cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    #[error(
+        "cannot use the study directory {path}: {source}. Give a directory you can write to (it is created if missing)"
+    )]
+    Dir {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Write(#[from] WriteError),
+    #[error(transparent)]
+    Answers(#[from] super::sus::SusError),
+    #[error(
+        "this participant already answered the questionnaire: press Next participant to start again"
+    )]
+    AlreadyAnswered,
+}
+
+/// One participant's place in the study.
+#[derive(Debug)]
+pub struct Participant {
+    /// `P01`, `P02`, ...
+    pub id: String,
+    pub dir: PathBuf,
+    /// Drawings stored so far.
+    pub drawings: u32,
+    pub answered: bool,
+    started: Instant,
+}
+
+/// The files of one drawing.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DrawingFiles {
+    pub number: u32,
+    pub sketch: PathBuf,
+    pub plan: PathBuf,
+    pub run: PathBuf,
+}
+
+impl Participant {
+    /// Where the next drawing goes.
+    pub fn next_files(&self) -> DrawingFiles {
+        let n = self.drawings + 1;
+        DrawingFiles {
+            number: n,
+            sketch: self.dir.join(format!("drawing-{n:02}.png")),
+            plan: self.dir.join(format!("drawing-{n:02}-plan.json")),
+            run: self.dir.join(format!("drawing-{n:02}-run.json")),
+        }
+    }
+
+    /// Stores an accepted drawing and its plan; returns its files.
+    pub fn save_drawing(
+        &mut self,
+        sketch: &[u8],
+        plan: &impl Serialize,
+    ) -> Result<DrawingFiles, StudyError> {
+        let files = self.next_files();
+        write_atomically(&files.sketch, sketch)?;
+        let json = serde_json::json!({
+            "participant": self.id,
+            "drawing": files.number,
+            "seconds_since_start": self.started.elapsed().as_secs_f64(),
+            "plan": plan,
+        });
+        write_atomically(
+            &files.plan,
+            &serde_json::to_vec_pretty(&json).expect("plans serialize"),
+        )?;
+        self.drawings = files.number;
+        Ok(files)
+    }
+
+    /// Scores and stores the ten answers (1..=5 each); returns the score.
+    pub fn save_answers(&mut self, answers: &[u8]) -> Result<f64, StudyError> {
+        if self.answered {
+            return Err(StudyError::AlreadyAnswered);
+        }
+        let score = sus_score(answers)?;
+        let json = serde_json::json!({
+            "participant": self.id,
+            "answers": answers,
+            "sus": score,
+            "drawings": self.drawings,
+        });
+        write_atomically(
+            &self.dir.join("sus.json"),
+            &serde_json::to_vec_pretty(&json).expect("answers serialize"),
+        )?;
+        self.answered = true;
+        Ok(score)
+    }
+}
+
+/// The study directory and the participants of this server's life.
+pub struct Study {
+    pub root: PathBuf,
+    by_token: Mutex<HashMap<String, Arc<tokio::sync::Mutex<Participant>>>>,
+}
+
+/// A participant directory name: `P` and digits (what [`Study`] creates).
+pub fn participant_number(name: &str) -> Option<u32> {
+    let digits = name.strip_prefix('P')?;
+    if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    digits.parse().ok()
+}
+
+/// Tokens are 32 lowercase hex digits.
+fn is_token(s: &str) -> bool {
+    s.len() == 32 && s.bytes().all(|b| matches!(b, b'0'..=b'9' | b'a'..=b'f'))
+}
+
+impl Study {
+    /// Opens (creating if needed) the study directory.
+    pub fn open(root: &Path) -> Result<Self, StudyError> {
+        let dir_err = |source| StudyError::Dir {
+            path: root.display().to_string(),
+            source,
+        };
+        std::fs::create_dir_all(root).map_err(dir_err)?;
+        let root = root.canonicalize().map_err(dir_err)?;
+        // Fail now, not at the first participant, if it is read-only.
+        let probe = root.join(".write-test");
+        std::fs::write(&probe, b"").map_err(dir_err)?;
+        let _ = std::fs::remove_file(&probe);
+        Ok(Self {
+            root,
+            by_token: Mutex::new(HashMap::new()),
+        })
+    }
+
+    /// Creates the next participant's directory (one past the highest
+    /// `P<n>` already there) and returns `(token, participant id)`.
+    pub fn start_participant(&self) -> Result<(String, String), StudyError> {
+        let dir_err = |source| StudyError::Dir {
+            path: self.root.display().to_string(),
+            source,
+        };
+        let mut next = std::fs::read_dir(&self.root)
+            .map_err(dir_err)?
+            .flatten()
+            .filter_map(|e| participant_number(&e.file_name().to_string_lossy()))
+            .max()
+            .unwrap_or(0)
+            + 1;
+        let (id, dir) = loop {
+            let id = format!("P{next:02}");
+            let dir = self.root.join(&id);
+            match std::fs::create_dir(&dir) {
+                Ok(()) => break (id, dir),
+                // Another server (or a hand-made folder) took it: next one.
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => next += 1,
+                Err(e) => return Err(dir_err(e)),
+            }
+        };
+        let token = format!("{:032x}", rand::rng().random::<u128>());
+        let participant = Participant {
+            id: id.clone(),
+            dir,
+            drawings: 0,
+            answered: false,
+            started: Instant::now(),
+        };
+        self.by_token
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .insert(
+                token.clone(),
+                Arc::new(tokio::sync::Mutex::new(participant)),
+            );
+        Ok((token, id))
+    }
+
+    /// The participant a page's token names, if this server issued it.
+    pub fn participant(&self, token: &str) -> Option<Arc<tokio::sync::Mutex<Participant>>> {
+        if !is_token(token) {
+            return None;
+        }
+        self.by_token
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .get(token)
+            .cloned()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp(name: &str) -> PathBuf {
+        let d =
+            std::env::temp_dir().join(format!("sketchswarm-study-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    #[test]
+    fn participants_are_numbered_by_the_server_and_found_by_token_only() {
+        let root = temp("numbering");
+        std::fs::create_dir_all(root.join("P07")).unwrap();
+        std::fs::create_dir_all(root.join("notes")).unwrap();
+        let study = Study::open(&root).unwrap();
+        let (t1, id1) = study.start_participant().unwrap();
+        let (t2, id2) = study.start_participant().unwrap();
+        assert_eq!((id1.as_str(), id2.as_str()), ("P08", "P09"));
+        assert_ne!(t1, t2);
+        assert!(study.participant(&t1).is_some());
+        for bad in ["../P08", "P08", "", &t1.to_uppercase(), &"0".repeat(32)] {
+            assert!(study.participant(bad).is_none(), "{bad}");
+        }
+        let _ = std::fs::remove_dir_all(&root);
+    }
+
+    #[test]
+    fn drawings_and_answers_land_in_the_participants_directory() {
+        let root = temp("files");
+        let study = Study::open(&root).unwrap();
+        let (token, _) = study.start_participant().unwrap();
+        let p = study.participant(&token).unwrap();
+        let mut p = p.blocking_lock();
+        let files = p
+            .save_drawing(b"png bytes", &serde_json::json!({"targets": []}))
+            .unwrap();
+        assert_eq!(files.number, 1);
+        assert!(files.sketch.ends_with("P01/drawing-01.png"));
+        assert_eq!(std::fs::read(&files.sketch).unwrap(), b"png bytes");
+        assert!(p.next_files().run.ends_with("P01/drawing-02-run.json"));
+        assert!(p.save_answers(&[3; 9]).is_err());
+        assert_eq!(
+            p.save_answers(&[5, 1, 5, 1, 5, 1, 5, 1, 5, 1]).unwrap(),
+            100.0
+        );
+        assert!(matches!(
+            p.save_answers(&[3; 10]),
+            Err(StudyError::AlreadyAnswered)
+        ));
+        let saved: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(p.dir.join("sus.json")).unwrap()).unwrap();
+        assert_eq!(saved["sus"], 100.0);
+        assert_eq!(saved["drawings"], 1);
+        let _ = std::fs::remove_dir_all(&root);
+    }
+
+    #[test]
+    fn directory_names() {
+        assert_eq!(participant_number("P01"), Some(1));
+        assert_eq!(participant_number("P120"), Some(120));
+        for bad in ["P", "p01", "P0x", "P-1", "Q01", "P01/.."] {
+            assert_eq!(participant_number(bad), None, "{bad}");
+        }
+    }
+}

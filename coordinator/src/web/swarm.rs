@@ -1,0 +1,373 @@
+//! The swarm thread: owns the [`Session`] (the sim and the agent
+//! processes), forms each drawing the page sends from where the robots
+//! stand, follows the formation in force step by step, and publishes one
+//! frame per simulation step for the page's live view.
+//!
+//! The HTTP side talks to it through a channel of [`SwarmCommand`]s and
+//! reads the newest [`Live`] state from a `tokio::sync::watch` channel (a
+//! slow page skips frames instead of queueing them).
+
+use super::api_error::ApiError;
+use super::live::{Frame, LiveState, idle_text};
+use super::tracker::{FormationReport, Tracker};
+use crate::plan::Vec2;
+use crate::plan::formation::{Formation, FormationError, FormationParams};
+use crate::runtime::launch::LaunchConfig;
+use crate::runtime::report::write_atomically;
+use crate::runtime::session::{Ended, Session, SessionError};
+use std::ops::ControlFlow;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+use std::time::Duration;
+use swarm_msgs::SimCommand;
+use tokio::sync::{oneshot, watch};
+
+/// How the swarm thread runs.
+#[derive(Debug, Clone)]
+pub struct SwarmConfig {
+    pub launch: LaunchConfig,
+    pub formation: FormationParams,
+    /// How long every edge must hold within 0.025 m, simulated seconds.
+    pub hold_s: f64,
+    /// Give a formation up as stuck after this long, simulated seconds.
+    pub max_form_time_s: f64,
+}
+
+/// A formation that was sent to the robots.
+#[derive(Debug, Clone)]
+pub struct Formed {
+    pub epoch: u64,
+    pub formation: Formation,
+}
+
+/// What the HTTP side asks of the swarm.
+pub enum SwarmCommand {
+    /// Form `targets` from where the robots stand; when this formation
+    /// ends (formed, out of time, replaced, server stopped) write its
+    /// report to `report` if given.
+    Form {
+        targets: Vec<Vec2>,
+        report: Option<PathBuf>,
+        reply: oneshot::Sender<Result<Formed, ApiError>>,
+    },
+}
+
+/// The newest state of the swarm, as the page gets it.
+#[derive(Debug, Clone)]
+pub struct Live {
+    /// The newest frame, as JSON.
+    pub frame: String,
+    pub state: LiveState,
+    pub epoch: u64,
+    /// `{"epoch": E, "formation": {...} | null}`, as JSON.
+    pub formation: Arc<String>,
+}
+
+/// The HTTP side's end of the swarm thread.
+pub struct SwarmHandle {
+    pub commands: mpsc::Sender<SwarmCommand>,
+    pub live: watch::Receiver<Arc<Live>>,
+    pub thread: std::thread::JoinHandle<()>,
+}
+
+fn formation_json(epoch: u64, f: Option<&Formation>) -> Arc<String> {
+    Arc::new(serde_json::json!({ "epoch": epoch, "formation": f }).to_string())
+}
+
+/// Starts the swarm (sim and agents) on its own thread and returns once
+/// every agent answers, or with the reason it could not start. `stop`
+/// (set by SIGINT/SIGTERM or by the server) ends the thread, which then
+/// shuts every process down and closes the live channel.
+pub fn start(cfg: SwarmConfig, stop: Arc<AtomicBool>) -> Result<SwarmHandle, SessionError> {
+    let (cmd_tx, cmd_rx) = mpsc::channel();
+    let (ready_tx, ready_rx) = mpsc::channel();
+    let thread = std::thread::Builder::new()
+        .name("swarm".into())
+        .spawn(move || {
+            // The session (iceoryx2 ports, child processes) lives and dies
+            // on this thread.
+            let session = match Session::start(cfg.launch.clone(), cfg.formation) {
+                Ok(s) => s,
+                Err(e) => {
+                    let _ = ready_tx.send(Err(e));
+                    return;
+                }
+            };
+            let robots = cfg.launch.robots;
+            let first = Live {
+                frame: Frame::new(
+                    0,
+                    &session.last.poses,
+                    LiveState::Idle,
+                    idle_text(robots),
+                    0.0,
+                )
+                .to_json(),
+                state: LiveState::Idle,
+                epoch: 0,
+                formation: formation_json(0, None),
+            };
+            let (live_tx, live_rx) = watch::channel(Arc::new(first));
+            let _ = ready_tx.send(Ok(live_rx));
+            SwarmLoop {
+                session,
+                commands: cmd_rx,
+                live: live_tx,
+                stop,
+                cfg,
+                tracker: None,
+                report_path: None,
+            }
+            .run();
+        })
+        .expect("the OS can start a thread");
+    match ready_rx.recv() {
+        Ok(Ok(live)) => Ok(SwarmHandle {
+            commands: cmd_tx,
+            live,
+            thread,
+        }),
+        Ok(Err(e)) => {
+            let _ = thread.join();
+            Err(e)
+        }
+        Err(_) => {
+            let _ = thread.join();
+            Err(SessionError::SimExited(
+                "the swarm thread ended during start-up".into(),
+            ))
+        }
+    }
+}
+
+enum Interrupt {
+    Command(SwarmCommand),
+    Stop,
+}
+
+struct SwarmLoop {
+    session: Session,
+    commands: mpsc::Receiver<SwarmCommand>,
+    live: watch::Sender<Arc<Live>>,
+    stop: Arc<AtomicBool>,
+    cfg: SwarmConfig,
+    tracker: Option<Tracker>,
+    report_path: Option<PathBuf>,
+}
+
+impl SwarmLoop {
+    fn run(mut self) {
+        // Let the clock run from the start: the page sees the robots
+        // (idle, standing still) at the sim's full step rate.
+        self.session.ports.control(SimCommand::Run);
+        let mut pending: Option<SwarmCommand> = None;
+        let died = loop {
+            if self.stop.load(Ordering::Relaxed) {
+                break None;
+            }
+            if let Some(cmd) = pending.take().or_else(|| self.commands.try_recv().ok()) {
+                self.handle(cmd);
+                continue;
+            }
+            if self.session.formation.is_none() {
+                if let Some(status) = self.session.swarm.sim.try_exited() {
+                    break Some(status.to_string());
+                }
+                self.idle_frames();
+                continue;
+            }
+            match self.supervise() {
+                Ok(Interrupt::Command(c)) => pending = Some(c),
+                Ok(Interrupt::Stop) | Err(Ended::Signal) => break None,
+                Err(Ended::SimExited(s)) => break Some(s),
+                Err(other) => {
+                    // Robots failed and the rest could not re-form: drop the
+                    // formation, keep streaming, wait for a new drawing.
+                    tracing::warn!("formation ended: {other:?}");
+                    self.end_formation("robots stopped and the rest could not re-form");
+                    self.session.formation = None;
+                    self.publish_error(
+                        "Some robots stopped and the others could not re-form: draw again".into(),
+                    );
+                }
+            }
+        };
+        self.end_formation("the server stopped");
+        if let Some(status) = died {
+            tracing::error!("the sim exited ({status}); the page can no longer move robots");
+            self.publish_error(format!(
+                "The simulator stopped ({status}): restart `coordinator serve`"
+            ));
+            self.refuse_until_stopped();
+        }
+        self.session.shutdown();
+        // Dropping the live sender ends every page's stream.
+    }
+
+    /// Before the first drawing: stream the robots as they stand.
+    fn idle_frames(&mut self) {
+        let robots = self.cfg.launch.robots;
+        for snap in self.session.ports.snapshots(Duration::from_millis(100)) {
+            if snap.poses.len() != robots {
+                continue;
+            }
+            let frame = Frame::new(0, &snap.poses, LiveState::Idle, idle_text(robots), 0.0);
+            self.publish(frame);
+            self.session.last = snap;
+        }
+    }
+
+    /// Follows the formation in force until a command arrives or the
+    /// server stops.
+    fn supervise(&mut self) -> Result<Interrupt, Ended> {
+        let Self {
+            session,
+            commands,
+            live,
+            stop,
+            tracker,
+            report_path,
+            cfg,
+        } = self;
+        let (hold_s, max_form_time_s) = (&cfg.hold_s, &cfg.max_form_time_s);
+        session.supervise(|snap, formation| {
+            if stop.load(Ordering::Relaxed) {
+                return ControlFlow::Break(Interrupt::Stop);
+            }
+            if let Ok(cmd) = commands.try_recv() {
+                return ControlFlow::Break(Interrupt::Command(cmd));
+            }
+            // The session re-plans by itself when a robot fails: follow the
+            // new formation from here.
+            if let Some(tr) = tracker.as_mut()
+                && !tr.follows(formation)
+            {
+                if let Some(r) = tr.finish("re-formed without a robot that stopped") {
+                    write_report(report_path.as_ref(), &r);
+                }
+                *tr = Tracker::new(tr.epoch, formation, snap, *hold_s, *max_form_time_s);
+            }
+            if let Some(tr) = tracker.as_mut() {
+                let (verdict, report) = tr.step(snap);
+                if let Some(r) = report {
+                    write_report(report_path.as_ref(), &r);
+                }
+                let frame = Frame::new(
+                    tr.epoch,
+                    &snap.poses,
+                    verdict.state,
+                    verdict.text,
+                    verdict.worst_edge_m,
+                );
+                send(live, frame);
+            }
+            ControlFlow::Continue(())
+        })
+    }
+
+    fn handle(&mut self, cmd: SwarmCommand) {
+        let SwarmCommand::Form {
+            targets,
+            report,
+            reply,
+        } = cmd;
+        let result = self.session.form(&targets).map(Formation::clone);
+        let answer = match result {
+            Ok(formation) => {
+                self.end_formation("superseded by a new drawing");
+                let epoch = self.session.epoch;
+                self.tracker = Some(Tracker::new(
+                    epoch,
+                    &formation,
+                    &self.session.last,
+                    self.cfg.hold_s,
+                    self.cfg.max_form_time_s,
+                ));
+                self.report_path = report;
+                let json = formation_json(epoch, Some(&formation));
+                self.live.send_modify(|live| {
+                    let mut l = (**live).clone();
+                    l.formation = json;
+                    l.epoch = epoch;
+                    *live = Arc::new(l);
+                });
+                Ok(Formed { epoch, formation })
+            }
+            Err(e) => Err(session_error(&e)),
+        };
+        // The page may have gone away meanwhile; nothing to do then.
+        let _ = reply.send(answer);
+    }
+
+    /// Ends the formation in force (if any) for `outcome`.
+    fn end_formation(&mut self, outcome: &str) {
+        if let Some(mut tr) = self.tracker.take()
+            && let Some(r) = tr.finish(outcome)
+        {
+            write_report(self.report_path.as_ref(), &r);
+        }
+        self.report_path = None;
+    }
+
+    fn publish(&self, frame: Frame) {
+        send(&self.live, frame);
+    }
+
+    fn publish_error(&self, text: String) {
+        let poses = self.session.last.poses.clone();
+        let epoch = self.session.epoch;
+        self.publish(Frame::new(epoch, &poses, LiveState::Error, text, 0.0));
+    }
+
+    /// After the sim died: answer every drawing with the reason.
+    fn refuse_until_stopped(&mut self) {
+        while !self.stop.load(Ordering::Relaxed) {
+            match self.commands.recv_timeout(Duration::from_millis(200)) {
+                Ok(SwarmCommand::Form { reply, .. }) => {
+                    let _ = reply.send(Err(ApiError::unavailable(
+                        "The simulator stopped: restart `coordinator serve`",
+                    )));
+                }
+                Err(mpsc::RecvTimeoutError::Timeout) => {}
+                Err(mpsc::RecvTimeoutError::Disconnected) => break,
+            }
+        }
+    }
+}
+
+fn send(live: &watch::Sender<Arc<Live>>, frame: Frame) {
+    let state = frame.state;
+    let json = frame.to_json();
+    live.send_modify(|l| {
+        *l = Arc::new(Live {
+            frame: json,
+            state,
+            epoch: l.epoch,
+            formation: Arc::clone(&l.formation),
+        });
+    });
+}
+
+fn write_report(path: Option<&PathBuf>, report: &FormationReport) {
+    let Some(path) = path else { return };
+    let json = serde_json::to_vec_pretty(report).expect("a report always serializes");
+    if let Err(e) = write_atomically(path, &json) {
+        tracing::error!("{e}");
+    }
+}
+
+/// The sentence for a formation the session refused.
+fn session_error(e: &SessionError) -> ApiError {
+    match e {
+        SessionError::Formation(FormationError::Graph(g)) => super::upload::graph_error(g),
+        SessionError::Formation(FormationError::NoTargets) => {
+            ApiError::drawing("Draw something first")
+        }
+        SessionError::Formation(other) => ApiError::drawing(other.to_string()),
+        other => ApiError::unavailable(format!(
+            "The robots did not take the new shape ({other}): press Done again"
+        )),
+    }
+}

@@ -1,0 +1,321 @@
+//! Following one formation on the page: every step's worst edge error, the
+//! paper's convergence criterion (every edge within 0.025 m, held), the
+//! rotation of the realized shape against the drawing, and the report
+//! written when the formation ends.
+
+use super::live::{LiveState, formed_text, moving_robots, moving_text, stuck_text};
+use crate::plan::Vec2;
+use crate::plan::align::align;
+use crate::plan::formation::Formation;
+use crate::runtime::convergence::{
+    ConvergenceWatch, EDGE_TOLERANCE_M, max_edge_error, targets_within_tolerance,
+};
+use crate::runtime::ports::Snapshot;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// What became of one formation (a study's "run report").
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct FormationReport {
+    /// Assignment epoch (1 for the first drawing of the server's life).
+    pub epoch: u64,
+    pub converged: bool,
+    /// In plain words: "formed", "superseded by a new drawing", ...
+    pub outcome: String,
+    /// Robots in the swarm (N) and targets in the formation (n).
+    pub robots: usize,
+    pub targets: usize,
+    /// Simulated seconds from Done to the criterion first met for good.
+    pub convergence_time_s: Option<f64>,
+    /// Simulated seconds the formation was followed.
+    pub sim_time_s: f64,
+    pub wall_time_s: f64,
+    pub max_edge_error_m: f64,
+    /// Rotation and translation of the realized shape against the drawn
+    /// targets (`p_i ~= R(theta) q_i + tau`), and whether it is mirrored.
+    pub rotation_deg: f64,
+    pub translation_m: [f64; 2],
+    pub reflected: bool,
+    /// Robot pairs that touched while this formation was in force.
+    pub contacts: u64,
+    pub law: String,
+    pub target_positions: Vec<[f64; 2]>,
+    /// Positions of the assigned robots, in target order, at the end.
+    pub final_positions: Vec<[f64; 2]>,
+    pub edges: Vec<(usize, usize, f64)>,
+}
+
+/// The live verdict on the formation at one step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Verdict {
+    pub state: LiveState,
+    pub text: String,
+    pub worst_edge_m: f64,
+}
+
+/// Follows the formation of one epoch.
+pub struct Tracker {
+    pub epoch: u64,
+    formation: Formation,
+    robots: usize,
+    start_t: f64,
+    start_wall: Instant,
+    start_contacts: u64,
+    max_time_s: f64,
+    watch: ConvergenceWatch,
+    /// (seconds to form, rotation) once formed.
+    formed: Option<(f64, f64)>,
+    stuck: bool,
+    last_t: f64,
+    last_err: f64,
+    last_contacts: u64,
+    last_positions: Vec<[f64; 2]>,
+    reported: bool,
+}
+
+impl Tracker {
+    /// Starts following `formation` (epoch `epoch`) from `start`, the
+    /// snapshot at which it was sent; `hold_s` is how long the criterion
+    /// must hold, `max_time_s` when to give up (simulated seconds).
+    pub fn new(
+        epoch: u64,
+        formation: &Formation,
+        start: &Snapshot,
+        hold_s: f64,
+        max_time_s: f64,
+    ) -> Self {
+        let mut t = Self {
+            epoch,
+            formation: formation.clone(),
+            robots: start.poses.len(),
+            start_t: start.status.time_s,
+            start_wall: Instant::now(),
+            start_contacts: start.status.contacts,
+            max_time_s,
+            watch: ConvergenceWatch::new(EDGE_TOLERANCE_M, hold_s),
+            formed: None,
+            stuck: false,
+            last_t: start.status.time_s,
+            last_err: f64::INFINITY,
+            last_contacts: start.status.contacts,
+            last_positions: Vec::new(),
+            reported: false,
+        };
+        t.observe(start);
+        t
+    }
+
+    fn observe(&mut self, snap: &Snapshot) -> f64 {
+        self.last_positions = self
+            .formation
+            .robot_for_target
+            .iter()
+            .map(|&r| snap.poses.get(r).map_or([f64::NAN; 2], |p| [p.x, p.y]))
+            .collect();
+        self.last_err = max_edge_error(&self.last_positions, &self.formation.edges);
+        self.last_t = snap.status.time_s;
+        self.last_contacts = snap.status.contacts;
+        self.last_err
+    }
+
+    /// Feeds one step. Returns the verdict, and the report the first time
+    /// the formation forms or runs out of time.
+    pub fn step(&mut self, snap: &Snapshot) -> (Verdict, Option<FormationReport>) {
+        let err = self.observe(snap);
+        let t = snap.status.time_s;
+        let mut report = None;
+        if let Some(since) = self.watch.update(t, err)
+            && self.formed.is_none()
+        {
+            let rotation = self.alignment().map_or(0.0, |a| a.theta_deg());
+            self.formed = Some(((since - self.start_t).max(0.0), rotation));
+        }
+        let elapsed = t - self.start_t;
+        if self.formed.is_none() && !self.stuck && elapsed >= self.max_time_s {
+            self.stuck = true;
+        }
+        if (self.formed.is_some() || self.stuck) && !self.reported {
+            let outcome = if self.formed.is_some() {
+                "formed".to_string()
+            } else {
+                format!("not formed within {:.0} s", self.max_time_s)
+            };
+            report = Some(self.report(outcome));
+        }
+        let n = self.formation.targets.len();
+        let verdict = match (self.formed, self.stuck) {
+            (Some((secs, rot)), _) => Verdict {
+                state: LiveState::Formed,
+                text: formed_text(secs, rot),
+                worst_edge_m: err,
+            },
+            (None, true) => Verdict {
+                state: LiveState::Stuck,
+                text: stuck_text(self.max_time_s, err),
+                worst_edge_m: err,
+            },
+            (None, false) => {
+                let in_place = targets_within_tolerance(
+                    &self.last_positions,
+                    &self.formation.edges,
+                    EDGE_TOLERANCE_M,
+                );
+                Verdict {
+                    state: LiveState::Moving,
+                    text: moving_text(moving_robots(&snap.poses), in_place, n),
+                    worst_edge_m: err,
+                }
+            }
+        };
+        (verdict, report)
+    }
+
+    /// Whether `f` is the formation this tracker follows (the session
+    /// re-plans by itself when a robot fails).
+    pub fn follows(&self, f: &Formation) -> bool {
+        f.robot_for_target == self.formation.robot_for_target && f.placed == self.formation.placed
+    }
+
+    /// The report when the formation ends for `outcome` (a new drawing,
+    /// the server stopping), unless one was already given.
+    pub fn finish(&mut self, outcome: &str) -> Option<FormationReport> {
+        (!self.reported).then(|| self.report(outcome.to_string()))
+    }
+
+    fn alignment(&self) -> Option<crate::plan::align::Alignment> {
+        let q: Vec<Vec2> = self
+            .formation
+            .targets
+            .iter()
+            .map(|p| Vec2::new(p[0], p[1]))
+            .collect();
+        let p: Vec<Vec2> = self
+            .last_positions
+            .iter()
+            .map(|p| Vec2::new(p[0], p[1]))
+            .collect();
+        align(&q, &p).ok()
+    }
+
+    fn report(&mut self, outcome: String) -> FormationReport {
+        self.reported = true;
+        let alignment = self.alignment();
+        FormationReport {
+            epoch: self.epoch,
+            converged: self.formed.is_some(),
+            outcome,
+            robots: self.robots,
+            targets: self.formation.targets.len(),
+            convergence_time_s: self.formed.map(|f| f.0),
+            sim_time_s: self.last_t - self.start_t,
+            wall_time_s: self.start_wall.elapsed().as_secs_f64(),
+            max_edge_error_m: self.last_err,
+            rotation_deg: alignment.as_ref().map_or(0.0, |a| a.theta_deg()),
+            translation_m: alignment.as_ref().map_or([0.0; 2], |a| [a.tau.x, a.tau.y]),
+            reflected: alignment.as_ref().is_some_and(|a| a.reflected),
+            contacts: self.last_contacts.saturating_sub(self.start_contacts),
+            law: self.formation.law.name().to_string(),
+            target_positions: self.formation.targets.clone(),
+            final_positions: self.last_positions.clone(),
+            edges: self.formation.edges.clone(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::formation::{FormationParams, plan_formation};
+    use swarm_msgs::{Pose, SimStatus};
+
+    fn snapshot(step: u64, t: f64, positions: &[[f64; 2]]) -> Snapshot {
+        Snapshot {
+            status: SimStatus {
+                step,
+                time_s: t,
+                ..SimStatus::default()
+            },
+            poses: positions
+                .iter()
+                .enumerate()
+                .map(|(k, p)| Pose {
+                    step,
+                    time_s: t,
+                    x: p[0],
+                    y: p[1],
+                    robot: k as u32,
+                    v: 0.05,
+                    ..Pose::default()
+                })
+                .collect(),
+        }
+    }
+
+    fn triangle() -> (Formation, Vec<[f64; 2]>) {
+        let q = [
+            Vec2::new(-0.5, -0.3),
+            Vec2::new(0.5, -0.3),
+            Vec2::new(0.0, 0.5),
+        ];
+        let robots = [
+            Vec2::new(-1.2, -0.8),
+            Vec2::new(1.2, -0.8),
+            Vec2::new(0.0, 0.8),
+        ];
+        let f = plan_formation(&q, &robots, &FormationParams::default()).unwrap();
+        let start = robots.iter().map(|p| [p.x, p.y]).collect();
+        (f, start)
+    }
+
+    /// Robot positions that realize the formation exactly.
+    fn formed_positions(f: &Formation) -> Vec<[f64; 2]> {
+        let mut p = vec![[0.0; 2]; f.robot_for_target.len()];
+        for (i, &r) in f.robot_for_target.iter().enumerate() {
+            p[r] = f.placed[i];
+        }
+        p
+    }
+
+    #[test]
+    fn moving_then_formed_after_the_hold_time_with_one_report() {
+        let (f, start) = triangle();
+        let mut tr = Tracker::new(1, &f, &snapshot(0, 10.0, &start), 1.0, 120.0);
+        let (v, r) = tr.step(&snapshot(1, 10.1, &start));
+        assert_eq!(v.state, LiveState::Moving);
+        assert!(v.text.starts_with("3 robots moving"), "{}", v.text);
+        assert!(r.is_none());
+        let done = formed_positions(&f);
+        assert!(tr.step(&snapshot(2, 14.0, &done)).1.is_none());
+        let (v, r) = tr.step(&snapshot(3, 15.0, &done));
+        assert_eq!(v.state, LiveState::Formed);
+        // Formed at 14.0, four seconds after Done at 10.0.
+        assert!(v.text.starts_with("Formed in 4.0 s, turned"), "{}", v.text);
+        let r = r.expect("the first formed step reports");
+        assert!(r.converged);
+        assert_eq!(r.outcome, "formed");
+        assert_eq!(r.convergence_time_s, Some(4.0));
+        assert!(r.max_edge_error_m < 1e-9);
+        assert!(!r.reflected);
+        assert!((r.rotation_deg - f.rotation_deg).abs() < 1e-6);
+        // Only one report per formation.
+        assert!(tr.step(&snapshot(4, 15.1, &done)).1.is_none());
+        assert!(tr.finish("superseded by a new drawing").is_none());
+    }
+
+    #[test]
+    fn out_of_time_is_stuck_and_a_superseded_formation_is_not_converged() {
+        let (f, start) = triangle();
+        let mut tr = Tracker::new(2, &f, &snapshot(0, 0.0, &start), 1.0, 5.0);
+        let (v, r) = tr.step(&snapshot(1, 5.0, &start));
+        assert_eq!(v.state, LiveState::Stuck);
+        assert!(!r.unwrap().converged);
+
+        let mut tr = Tracker::new(3, &f, &snapshot(0, 0.0, &start), 1.0, 5.0);
+        tr.step(&snapshot(1, 1.0, &start));
+        let r = tr.finish("superseded by a new drawing").unwrap();
+        assert!(!r.converged);
+        assert_eq!(r.outcome, "superseded by a new drawing");
+        assert_eq!(r.targets, 3);
+        assert!((r.sim_time_s - 1.0).abs() < 1e-12);
+    }
+}

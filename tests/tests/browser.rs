@@ -1,0 +1,168 @@
+//! The sketch page in a real browser: headless Chromium (Debian's
+//! `chromium`) opens `coordinator serve`, draws with pointer events (mouse,
+//! pen and finger), presses the page's buttons and waits for what the page
+//! reports. The swarm behind it is real: one sim and one agent process per
+//! robot, realtime.
+
+mod page;
+
+use page::{
+    Pointer, Server, browser, click, draw_letter_a, eval, ink_pixels, open, preview, status,
+    stroke, stroke_count, wait_state,
+};
+use std::sync::Mutex;
+
+const STRAIGHT: &str =
+    "This sketch is a straight line: add a bend so the robots can hold its shape";
+
+/// Two cores: one server and one browser at a time.
+static SERIAL: Mutex<()> = Mutex::new(());
+
+#[test]
+fn empty_canvas_straight_line_undo_and_clear_are_explained() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let server = Server::start(&["--robots", "10", "--seed", "2"]);
+    let chrome = browser();
+    let tab = open(&chrome, &server.url);
+    wait_state(&tab, "idle", 0, 20);
+    let (_, _, text) = status(&tab);
+    assert_eq!(text, "10 robots ready: draw a shape, then press Done");
+
+    // Done on an empty canvas: the server's refusal, in plain words.
+    click(&tab, "#done");
+    let text = wait_state(&tab, "error", 0, 10);
+    assert_eq!(text, "Draw something first");
+
+    // Three dashes on one line (New Line before each new dash): the
+    // preview already says why the robots cannot hold it.
+    stroke(&tab, Pointer::Mouse, &[(0.15, 0.5), (0.27, 0.5)]);
+    click(&tab, "#newline");
+    stroke(&tab, Pointer::Pen, &[(0.40, 0.5), (0.52, 0.5)]);
+    click(&tab, "#newline");
+    stroke(&tab, Pointer::Finger, &[(0.65, 0.5), (0.77, 0.5)]);
+    assert_eq!(
+        eval(&tab, "window.__sketch.strokes.map(s => s.joined)"),
+        serde_json::json!([false, false, false])
+    );
+    let (targets, hint) = preview(&tab);
+    assert_eq!(targets, 0, "{hint}");
+    assert_eq!(hint, STRAIGHT);
+    let dashes = ink_pixels(&tab);
+    assert!(dashes > 0);
+    click(&tab, "#done");
+    let text = wait_state(&tab, "error", 0, 10);
+    assert_eq!(text, STRAIGHT);
+
+    // A stroke without New Line carries on from the last dash: a bend.
+    stroke(&tab, Pointer::Mouse, &[(0.77, 0.5), (0.77, 0.15)]);
+    assert_eq!(eval(&tab, "window.__sketch.strokes[3].joined"), true);
+    let (targets, hint) = preview(&tab);
+    assert!(targets >= 3, "{targets} targets: {hint}");
+    assert!(hint.ends_with("robots will go to the blue dots"), "{hint}");
+    assert!(ink_pixels(&tab) > dashes);
+    let (state, _, _) = status(&tab);
+    assert_eq!(state, "idle", "drawing again clears the error");
+
+    // Undo takes exactly the last stroke back.
+    click(&tab, "#undo");
+    assert_eq!(stroke_count(&tab), 3);
+    assert_eq!(ink_pixels(&tab), dashes);
+    let (targets, hint) = preview(&tab);
+    assert_eq!(targets, 0);
+    assert_eq!(hint, STRAIGHT);
+
+    // Clear: nothing left, nothing previewed, the error gone.
+    click(&tab, "#clear");
+    assert_eq!(stroke_count(&tab), 0);
+    assert_eq!(ink_pixels(&tab), 0);
+    let (targets, _) = preview(&tab);
+    assert_eq!(targets, 0);
+    let (state, _, _) = status(&tab);
+    assert_eq!(state, "idle");
+    // Nothing was ever formed.
+    assert_eq!(
+        eval(&tab, "window.__sketch.formation"),
+        serde_json::Value::Null
+    );
+}
+
+#[test]
+fn draw_press_done_and_watch_the_swarm_form_then_reform() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let server = Server::start(&["--robots", "12", "--seed", "4"]);
+    let chrome = browser();
+    let tab = open(&chrome, &server.url);
+    wait_state(&tab, "idle", 0, 20);
+
+    draw_letter_a(&tab);
+    assert_eq!(stroke_count(&tab), 3);
+    assert_eq!(
+        eval(&tab, "window.__sketch.strokes.map(s => s.joined)"),
+        serde_json::json!([false, true, false]),
+        "the right leg carries on from the apex; New Line starts the crossbar"
+    );
+    let (targets, hint) = preview(&tab);
+    assert!((3..=12).contains(&targets), "{targets}: {hint}");
+
+    let t0 = std::time::Instant::now();
+    click(&tab, "#done");
+    let moving = wait_state(&tab, "moving", 1, 20);
+    assert!(
+        moving.contains("moving") || moving.contains("Sending"),
+        "{moving}"
+    );
+    let formed = wait_state(&tab, "formed", 1, 90);
+    let wall = t0.elapsed().as_secs_f64();
+    assert!(
+        formed.starts_with("Formed in ")
+            && formed.ends_with(" degrees")
+            && formed.contains(" s, turned "),
+        "{formed}"
+    );
+    let placed = eval(&tab, "window.__sketch.formation.placed.length")
+        .as_u64()
+        .unwrap();
+    assert_eq!(placed, targets, "the formation holds the previewed targets");
+    // The live view: every robot streamed, one frame per step.
+    let st = eval(&tab, "window.__stream");
+    let frames = st["frames"].as_f64().unwrap();
+    let seconds = (st["lastMs"].as_f64().unwrap() - st["firstMs"].as_f64().unwrap()) / 1000.0;
+    let steps = st["lastStep"].as_f64().unwrap() - st["firstStep"].as_f64().unwrap();
+    assert!(frames > 30.0, "{st}");
+    assert_eq!(
+        eval(&tab, "window.__sketch.frame.poses.length").as_u64(),
+        Some(12)
+    );
+    eprintln!(
+        "stream: {frames} frames over {seconds:.1} s = {:.1} Hz ({:.2} frames per sim step); Done -> formed {wall:.1} s wall; page: {formed}",
+        (frames - 1.0) / seconds,
+        frames / steps.max(1.0)
+    );
+    let shot = tab
+        .capture_screenshot(
+            headless_chrome::protocol::cdp::Page::CaptureScreenshotFormatOption::Png,
+            None,
+            None,
+            true,
+        )
+        .expect("a screenshot");
+    let path = e2e::repo_root().join("docs/sketch_page.png");
+    std::fs::write(&path, &shot).expect("docs/ is writable");
+    assert!(shot.starts_with(b"\x89PNG"));
+
+    // Draw again: the swarm re-forms from where it stands.
+    let before = eval(&tab, "window.__sketch.frame.poses");
+    click(&tab, "#clear");
+    stroke(&tab, Pointer::Mouse, &[(0.25, 0.75), (0.75, 0.75)]);
+    stroke(&tab, Pointer::Mouse, &[(0.75, 0.75), (0.5, 0.3)]);
+    stroke(&tab, Pointer::Mouse, &[(0.5, 0.3), (0.25, 0.75)]);
+    preview(&tab);
+    click(&tab, "#done");
+    let formed2 = wait_state(&tab, "formed", 2, 90);
+    assert!(formed2.starts_with("Formed in "), "{formed2}");
+    let epoch = eval(&tab, "window.__sketch.formationEpoch").as_u64();
+    assert_eq!(epoch, Some(2));
+    let after = eval(&tab, "window.__sketch.frame.poses");
+    assert_ne!(before, after, "the robots moved to the new shape");
+    eprintln!("re-formed: {formed2}");
+}

@@ -1,0 +1,336 @@
+//! Helpers for the browser tests: start `coordinator serve` on a free
+//! loopback port, drive Debian's headless Chromium over the DevTools
+//! protocol (real Pointer Events from the browser's input pipeline), read
+//! the page's state.
+
+#![allow(dead_code)]
+
+use e2e::{Guard, binary};
+use headless_chrome::protocol::cdp::Input;
+use headless_chrome::{Browser, LaunchOptions, Tab};
+use serde_json::Value;
+use std::ffi::OsStr;
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Stdio};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Where `.ci/run` installs Chromium (Debian's `chromium` package).
+pub const CHROMIUM: &str = "/usr/bin/chromium";
+
+/// A running `coordinator serve`; the whole process group (coordinator,
+/// sim, agents) is killed when dropped.
+pub struct Server {
+    pub guard: Guard,
+    pub url: String,
+}
+
+impl Server {
+    /// Starts `coordinator serve --bind 127.0.0.1:0 EXTRA` and waits for
+    /// its "listening on http://ADDR/" line.
+    pub fn start(extra: &[&str]) -> Self {
+        let mut guard = Guard::spawn(
+            Command::new(binary("coordinator"))
+                .args(["serve", "--bind", "127.0.0.1:0"])
+                .args(extra)
+                .stdout(Stdio::piped())
+                .stderr(Stdio::inherit()),
+        );
+        let stdout = guard
+            .0
+            .as_mut()
+            .and_then(|c| c.stdout.take())
+            .expect("stdout is piped");
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+                if let Some(url) = line.strip_prefix("listening on ") {
+                    let _ = tx.send(url.to_string());
+                }
+            }
+        });
+        let url = rx
+            .recv_timeout(Duration::from_secs(60))
+            .expect("`coordinator serve` printed its address within 60 s");
+        Self { guard, url }
+    }
+}
+
+/// Headless Chromium, as the machine notes say it runs here. Fails (does
+/// not skip) when Chromium is missing.
+pub fn browser() -> Browser {
+    assert!(
+        std::path::Path::new(CHROMIUM).is_file(),
+        "{CHROMIUM} is missing: install Debian's chromium (`apt-get install -y chromium`; .ci/run does)"
+    );
+    let args: Vec<&OsStr> = [
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+    ]
+    .iter()
+    .map(OsStr::new)
+    .collect();
+    let options = LaunchOptions::default_builder()
+        .path(Some(CHROMIUM.into()))
+        .headless(true)
+        .sandbox(false)
+        .window_size(Some((1280, 900)))
+        .idle_browser_timeout(Duration::from_secs(300))
+        .args(args)
+        .build()
+        .expect("valid launch options");
+    Browser::new(options).expect("headless chromium starts")
+}
+
+/// Opens `url` in a new tab and waits for the page's script to load.
+pub fn open(browser: &Browser, url: &str) -> Arc<Tab> {
+    let tab = browser.new_tab().expect("a tab opens");
+    tab.set_default_timeout(Duration::from_secs(20));
+    tab.navigate_to(url).expect("the page loads");
+    tab.wait_until_navigated().expect("navigation completes");
+    wait_for(&tab, "window.__sketch && window.__sketch.cfg !== null", 20);
+    tab
+}
+
+/// Evaluates `expr` in the page and returns it as JSON.
+pub fn eval(tab: &Tab, expr: &str) -> Value {
+    let wrapped = format!("JSON.stringify(({expr}))");
+    let r = tab
+        .evaluate(&wrapped, false)
+        .unwrap_or_else(|e| panic!("cannot evaluate {expr}: {e}"));
+    match r.value {
+        Some(Value::String(s)) => serde_json::from_str(&s).expect("JSON from the page"),
+        other => panic!("{expr} gave {other:?}"),
+    }
+}
+
+/// Evaluates a promise-returning `expr` and returns its value as JSON.
+pub fn eval_async(tab: &Tab, expr: &str) -> Value {
+    let wrapped = format!("(async () => JSON.stringify(await ({expr})))()");
+    let r = tab
+        .evaluate(&wrapped, true)
+        .unwrap_or_else(|e| panic!("cannot evaluate {expr}: {e}"));
+    match r.value {
+        Some(Value::String(s)) => serde_json::from_str(&s).expect("JSON from the page"),
+        other => panic!("{expr} gave {other:?}"),
+    }
+}
+
+/// Waits until `expr` is true in the page, at most `secs` seconds; panics
+/// with the page's status otherwise.
+pub fn wait_for(tab: &Tab, expr: &str, secs: u64) {
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(secs) {
+        if let Ok(r) = tab.evaluate(&format!("!!({expr})"), false)
+            && r.value == Some(Value::Bool(true))
+        {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let status = tab
+        .evaluate(
+            "(() => { const s = document.getElementById('status'); return s ? s.dataset.state + ': ' + s.textContent : 'no status'; })()",
+            false,
+        )
+        .ok()
+        .and_then(|r| r.value);
+    panic!("waited {secs} s for `{expr}`; the page says {status:?}");
+}
+
+/// The status element: (data-state, data-epoch, text).
+pub fn status(tab: &Tab) -> (String, u64, String) {
+    let v = eval(
+        tab,
+        "(() => { const s = document.getElementById('status'); return [s.dataset.state, Number(s.dataset.epoch), s.textContent]; })()",
+    );
+    (
+        v[0].as_str().unwrap_or_default().to_string(),
+        v[1].as_u64().unwrap_or(0),
+        v[2].as_str().unwrap_or_default().to_string(),
+    )
+}
+
+/// Waits until the status says `state` for a formation of at least `epoch`.
+pub fn wait_state(tab: &Tab, state: &str, epoch: u64, secs: u64) -> String {
+    wait_for(
+        tab,
+        &format!(
+            "document.getElementById('status').dataset.state === '{state}' && Number(document.getElementById('status').dataset.epoch) >= {epoch}"
+        ),
+        secs,
+    );
+    status(tab).2
+}
+
+/// Clicks the element `selector` (a real mouse click at its middle).
+pub fn click(tab: &Tab, selector: &str) {
+    tab.find_element(selector)
+        .unwrap_or_else(|e| panic!("no {selector}: {e}"))
+        .click()
+        .unwrap_or_else(|e| panic!("cannot click {selector}: {e}"));
+}
+
+/// How a stroke is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Pointer {
+    Mouse,
+    Pen,
+    Finger,
+}
+
+/// The drawing canvas's box in page pixels: (left, top, width, height).
+pub fn ink_box(tab: &Tab) -> (f64, f64, f64, f64) {
+    let v = eval(
+        tab,
+        "(() => { const r = document.getElementById('ink').getBoundingClientRect(); return [r.left, r.top, r.width, r.height]; })()",
+    );
+    let f = |k: usize| v[k].as_f64().expect("a number");
+    (f(0), f(1), f(2), f(3))
+}
+
+fn mouse(tab: &Tab, kind: Input::DispatchMouseEventTypeOption, x: f64, y: f64, pen: bool) {
+    let pressed = !matches!(kind, Input::DispatchMouseEventTypeOption::MouseReleased);
+    tab.call_method(Input::DispatchMouseEvent {
+        Type: kind,
+        x,
+        y,
+        modifiers: None,
+        timestamp: None,
+        button: Some(Input::MouseButton::Left),
+        buttons: Some(if pressed { 1 } else { 0 }),
+        click_count: Some(1),
+        force: pen.then_some(0.5),
+        tangential_pressure: None,
+        tilt_x: None,
+        tilt_y: None,
+        twist: None,
+        delta_x: None,
+        delta_y: None,
+        pointer_Type: Some(if pen {
+            Input::DispatchMouseEventPointer_TypeOption::Pen
+        } else {
+            Input::DispatchMouseEventPointer_TypeOption::Mouse
+        }),
+    })
+    .expect("the browser takes the pointer event");
+}
+
+fn touch(tab: &Tab, kind: Input::DispatchTouchEventTypeOption, at: Option<(f64, f64)>) {
+    let touch_points = at
+        .map(|(x, y)| Input::TouchPoint {
+            x,
+            y,
+            radius_x: Some(4.0),
+            radius_y: Some(4.0),
+            rotation_angle: None,
+            force: Some(0.5),
+            tangential_pressure: None,
+            tilt_x: None,
+            tilt_y: None,
+            twist: None,
+            id: Some(1.0),
+        })
+        .into_iter()
+        .collect();
+    tab.call_method(Input::DispatchTouchEvent {
+        Type: kind,
+        touch_points,
+        modifiers: None,
+        timestamp: None,
+    })
+    .expect("the browser takes the touch event");
+}
+
+/// Draws one stroke through `points` (fractions of the canvas: 0,0 top
+/// left, 1,1 bottom right), pressing at the first and lifting at the last,
+/// with a move every few pixels as a hand would make.
+pub fn stroke(tab: &Tab, pointer: Pointer, points: &[(f64, f64)]) {
+    use Input::DispatchMouseEventTypeOption as M;
+    use Input::DispatchTouchEventTypeOption as T;
+    let (left, top, w, h) = ink_box(tab);
+    let px = |p: (f64, f64)| (left + p.0 * w, top + p.1 * h);
+    let mut path = vec![px(points[0])];
+    for pair in points.windows(2) {
+        let (a, b) = (px(pair[0]), px(pair[1]));
+        let steps = ((b.0 - a.0).hypot(b.1 - a.1) / 6.0).ceil().max(1.0) as usize;
+        for k in 1..=steps {
+            let t = k as f64 / steps as f64;
+            path.push((a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)));
+        }
+    }
+    let (first, last) = (path[0], *path.last().expect("a path"));
+    match pointer {
+        Pointer::Mouse | Pointer::Pen => {
+            let pen = pointer == Pointer::Pen;
+            mouse(tab, M::MouseMoved, first.0, first.1, pen);
+            mouse(tab, M::MousePressed, first.0, first.1, pen);
+            for p in &path[1..] {
+                mouse(tab, M::MouseMoved, p.0, p.1, pen);
+            }
+            mouse(tab, M::MouseReleased, last.0, last.1, pen);
+        }
+        Pointer::Finger => {
+            touch(tab, T::TouchStart, Some(first));
+            for p in &path[1..] {
+                touch(tab, T::TouchMove, Some(*p));
+            }
+            touch(tab, T::TouchEnd, None);
+        }
+    }
+}
+
+/// Strokes in the page's model.
+pub fn stroke_count(tab: &Tab) -> u64 {
+    eval(tab, "window.__sketch.strokes.length")
+        .as_u64()
+        .expect("a count")
+}
+
+/// Dark pixels on the drawing canvas (what the person sees of the ink).
+pub fn ink_pixels(tab: &Tab) -> u64 {
+    eval(
+        tab,
+        "(() => { const c = document.getElementById('ink'); const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data; let n = 0; for (let i = 3; i < d.length; i += 4) if (d[i] > 40) n++; return n; })()",
+    )
+    .as_u64()
+    .expect("a count")
+}
+
+/// Waits until the preview settled; returns (targets shown, hint text).
+pub fn preview(tab: &Tab) -> (u64, String) {
+    wait_for(tab, "!window.__sketch.previewPending", 10);
+    let v = eval(
+        tab,
+        "[Number(document.getElementById('hint').dataset.targets), document.getElementById('hint').textContent]",
+    );
+    (
+        v[0].as_u64().unwrap_or(0),
+        v[1].as_str().unwrap_or_default().to_string(),
+    )
+}
+
+/// The letter "A" in three strokes: left leg, right leg (carried on from
+/// the apex), then New Line and the crossbar. Pointers: mouse, pen, finger.
+pub fn draw_letter_a(tab: &Tab) {
+    stroke(
+        tab,
+        Pointer::Mouse,
+        &[(0.30, 0.80), (0.40, 0.50), (0.50, 0.20)],
+    );
+    stroke(
+        tab,
+        Pointer::Pen,
+        &[(0.50, 0.20), (0.60, 0.50), (0.70, 0.80)],
+    );
+    click(tab, "#newline");
+    stroke(
+        tab,
+        Pointer::Finger,
+        &[(0.38, 0.58), (0.50, 0.58), (0.62, 0.58)],
+    );
+}
