@@ -7,7 +7,7 @@
 
 mod spares;
 
-pub use spares::{SparePrice, assign_with_spares, traps};
+pub use spares::{SparePrice, assign_with_spares, in_traps, traps};
 
 use super::Vec2;
 use super::align::align;

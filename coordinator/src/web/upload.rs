@@ -123,14 +123,17 @@ mod tests {
     }
 
     fn line(img: &mut GrayImage, a: (f32, f32), b: (f32, f32)) {
-        for d in -3..=3 {
-            let o = d as f32;
-            imageproc::drawing::draw_line_segment_mut(
-                img,
-                (a.0 + o, a.1),
-                (b.0 + o, b.1),
-                Luma([0]),
-            );
+        // A 7 px square pen.
+        for dx in -3..=3 {
+            for dy in -3..=3 {
+                let (ox, oy) = (dx as f32, dy as f32);
+                imageproc::drawing::draw_line_segment_mut(
+                    img,
+                    (a.0 + ox, a.1 + oy),
+                    (b.0 + ox, b.1 + oy),
+                    Luma([0]),
+                );
+            }
         }
     }
 
@@ -143,9 +146,13 @@ mod tests {
     }
 
     #[test]
-    fn a_straight_line_asks_for_a_bend() {
+    fn dashes_on_one_line_ask_for_a_bend() {
+        // One straight stroke has two ends, two targets: a formable pair.
+        // Three dashes on one line give six targets in a row.
         let mut img = GrayImage::from_pixel(700, 400, Luma([255]));
-        line(&mut img, (50.0, 200.0), (650.0, 200.0));
+        for x in [50.0, 280.0, 510.0] {
+            line(&mut img, (x, 200.0), (x + 140.0, 200.0));
+        }
         let e = plan_upload(&png(&img), &planner()).unwrap_err();
         assert_eq!(
             e.error,

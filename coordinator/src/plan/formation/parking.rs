@@ -11,6 +11,8 @@
 
 use crate::plan::Vec2;
 use crate::plan::assign::{AssignError, solve};
+use crate::plan::graph::delaunay_triangles;
+use crate::plan::placement::{SparePrice, in_traps, traps};
 
 /// A spot (and a spare robot that stays) is clear of the shape when every
 /// placed target is at least this far, metres.
@@ -82,9 +84,14 @@ pub fn parking_spots(
         ((arena[1] - 2.0 * margin) / STEP).floor() as usize + 1,
     );
     let taken: Vec<Vec2> = out.iter().map(|(_, p)| Vec2::new(p[0], p[1])).collect();
+    // Not inside the shape either, where formation robots would close
+    // around the parked one (the placement's traps).
+    let triangles = delaunay_triangles(placed).unwrap_or_default();
+    let traps = traps(placed, &triangles, &SparePrice::default());
     let spots: Vec<Vec2> = (0..nx * ny)
         .map(|k| Vec2::new(x0 + (k % nx) as f64 * STEP, y0 + (k / nx) as f64 * STEP))
         .filter(|s| clear(s) && taken.iter().all(|t| (t - s).norm() >= 0.25))
+        .filter(|s| !in_traps(*s, placed, &traps))
         .collect();
     if spots.len() < movers.len() {
         // No room to park them all: they stay where they are.

@@ -38,7 +38,7 @@ impl Default for SparePrice {
     fn default() -> Self {
         Self {
             inside: 4.0,
-            trap_side: 0.8,
+            trap_side: 100.0,
         }
     }
 }
@@ -58,6 +58,14 @@ pub fn traps(targets: &[Vec2], triangles: &[[usize; 3]], price: &SparePrice) -> 
 
 fn cross(o: Vec2, a: Vec2, b: Vec2) -> f64 {
     (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x)
+}
+
+/// Whether `p` lies inside (or on) one of the triangles `traps` of the
+/// points `placed`.
+pub fn in_traps(p: Vec2, placed: &[Vec2], traps: &[[usize; 3]]) -> bool {
+    traps
+        .iter()
+        .any(|t| inside(p, placed[t[0]], placed[t[1]], placed[t[2]]))
 }
 
 /// Whether `p` lies inside (or on) the triangle `a b c` of either orientation.
@@ -84,10 +92,11 @@ pub fn assign_with_spares(
         let row: Vec<f64> = robots
             .iter()
             .map(|&p| {
-                let trapped = traps
-                    .iter()
-                    .any(|t| inside(p, placed[t[0]], placed[t[1]], placed[t[2]]));
-                if trapped { price.inside } else { 0.0 }
+                if in_traps(p, placed, traps) {
+                    price.inside
+                } else {
+                    0.0
+                }
             })
             .collect();
         for _ in n..big_n {
