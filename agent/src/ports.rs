@@ -52,6 +52,8 @@ pub struct Ports {
     pub command: Publisher<Svc, Command, ()>,
     pub command_ready: Notifier<Svc>,
     pub assignment: Subscriber<Svc, Assignment, ()>,
+    /// Echo of the assignment held, for a coordinator that attaches later.
+    pub held: Publisher<Svc, Assignment, ()>,
     pub neighbours: Vec<NeighbourPort>,
 }
 
@@ -83,7 +85,12 @@ impl Ports {
             .subscriber_builder()
             .create()
             .map_err(|e| port_err("subscriber", names.assignment(robot))(format!("{e:?}")))?;
+        let held = ipc::held(&node, names, robot)?
+            .publisher_builder()
+            .create()
+            .map_err(|e| port_err("publisher", names.held(robot))(format!("{e:?}")))?;
         Ok(Self {
+            held,
             robot,
             names: names.clone(),
             node,

@@ -39,7 +39,7 @@ pub struct RunnerConfig {
 impl Default for RunnerConfig {
     fn default() -> Self {
         Self {
-            liveness_check: Duration::from_secs(2),
+            liveness_check: Duration::from_secs(1),
         }
     }
 }
@@ -104,12 +104,16 @@ impl Agent {
                     return CallbackProgression::Stop;
                 }
             }
-            if id.has_event_from(&interval)
-                && self.last_tick.elapsed() >= self.cfg.liveness_check
-                && self.orphaned()
-            {
-                exit = Some(Exit::Orphaned);
-                return CallbackProgression::Stop;
+            if id.has_event_from(&interval) {
+                // Re-send the echo: iceoryx2 hands history to a new
+                // subscriber (an attaching coordinator) only on a send.
+                if self.assignment.epoch > 0 {
+                    let _ = self.ports.held.send_copy(self.assignment);
+                }
+                if self.last_tick.elapsed() >= self.cfg.liveness_check && self.orphaned() {
+                    exit = Some(Exit::Orphaned);
+                    return CallbackProgression::Stop;
+                }
             }
             CallbackProgression::Continue
         });
@@ -203,6 +207,7 @@ impl Agent {
         self.ports.set_neighbours(&robots)?;
         self.neighbour_poses = vec![None; robots.len()];
         self.assignment = a;
+        let _ = self.ports.held.send_copy(a);
         tracing::info!(
             "robot {}: assignment epoch {} ({} neighbours)",
             self.ports.robot,

@@ -3,7 +3,7 @@
 
 use clap::Parser;
 use coordinator::cli::{
-    Cli, Command, inspect_cmd, plan_cmd, run_cmd, serve_cmd, study_cmd, trials_cmd,
+    Cli, Command, attach_cmd, inspect_cmd, plan_cmd, run_cmd, serve_cmd, study_cmd, trials_cmd,
 };
 use std::process::ExitCode;
 
@@ -19,6 +19,7 @@ fn main() -> ExitCode {
         Command::Plan(args) => plan_cmd::run(args).map(|()| true),
         Command::Run(args) => run_cmd::run_sketch(&args.sketch, &args.run, None),
         Command::Demo(args) => run_cmd::demo(args),
+        Command::Attach(args) => attach_cmd::run(args),
         Command::Inspect(args) => inspect_cmd::run(args).map(|()| true),
         Command::Trials(args) => trials_cmd::run(args),
         Command::Serve(args) => serve_cmd::run(args).map(|()| true),

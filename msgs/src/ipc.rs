@@ -162,6 +162,22 @@ pub fn assignment(
 /// evaluates every step, so that lockstep runs are reproducible).
 pub const SNAPSHOT_BUFFER: usize = 256;
 
+/// The assignment robot K holds, echoed by its agent (agent -> a later
+/// coordinator). One publisher, history 1.
+pub fn held(node: &Node<Svc>, names: &Names, robot: u32) -> Result<PubSub<Assignment>, IpcError> {
+    let name = names.held(robot);
+    node.service_builder(&service_name(&name)?)
+        .publish_subscribe::<Assignment>()
+        .max_publishers(1)
+        .max_subscribers(4)
+        .max_nodes(8)
+        .history_size(1)
+        .subscriber_max_buffer_size(2)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| service_error(&name)(format!("{e:?}")))
+}
+
 /// The whole swarm once per step (sim -> coordinator).
 pub fn snapshot(node: &Node<Svc>, names: &Names) -> Result<SnapshotService, IpcError> {
     let name = names.snapshot();

@@ -69,6 +69,10 @@ impl Names {
     pub fn assignment(&self, robot: u32) -> String {
         self.robot(robot, "assignment")
     }
+    /// Agent K -> a later coordinator (`attach`): the assignment K holds.
+    pub fn held(&self, robot: u32) -> String {
+        self.robot(robot, "held")
+    }
     /// Agents -> sim (event, id = robot): "my command for this step is out".
     pub fn command_ready(&self) -> String {
         format!("{PREFIX}/{}/sim/cmd_ready", self.swarm)

@@ -90,6 +90,6 @@ fn main() -> anyhow::Result<()> {
     let exit = Runner::new(world, ports, cfg).run(&stop);
     tracing::info!("sim exits: {exit:?}");
     match exit {
-        Exit::Shutdown | Exit::Signal | Exit::MaxSteps => Ok(()),
+        Exit::Shutdown | Exit::Signal | Exit::MaxSteps | Exit::Orphaned => Ok(()),
     }
 }

@@ -69,7 +69,14 @@ pub enum Exit {
     Shutdown,
     Signal,
     MaxSteps,
+    /// No coordinator and no agent of this swarm is alive: nobody to serve.
+    Orphaned,
 }
+
+/// How often the sim looks for its coordinator and agents, and how many
+/// looks in a row must find nobody before it exits.
+const ORPHAN_CHECK: Duration = Duration::from_secs(2);
+const ORPHAN_LOOKS: u32 = 3;
 
 /// The loop itself. Owns the world and the ports.
 pub struct Runner {
@@ -82,6 +89,8 @@ pub struct Runner {
     paused: bool,
     foreign_commands: u64,
     last_latency_us: u64,
+    orphan_checked: Instant,
+    orphan_looks: u32,
 }
 
 impl Runner {
@@ -98,6 +107,8 @@ impl Runner {
             paused,
             foreign_commands: 0,
             last_latency_us: 0,
+            orphan_checked: Instant::now(),
+            orphan_looks: 0,
         }
     }
 
@@ -109,6 +120,9 @@ impl Runner {
             }
             if let Some(SimCommand::Shutdown) = self.read_control() {
                 return Exit::Shutdown;
+            }
+            if self.orphaned() {
+                return Exit::Orphaned;
             }
             if let Some(max) = self.cfg.max_steps
                 && self.world.step_count() >= max
@@ -140,6 +154,41 @@ impl Runner {
                 self.integrate();
             }
         }
+    }
+
+    /// Whether, for several looks in a row, no other process of this swarm
+    /// (coordinator, agent, or a tool attached to it) was alive.
+    fn orphaned(&mut self) -> bool {
+        if self.orphan_checked.elapsed() < ORPHAN_CHECK {
+            return false;
+        }
+        self.orphan_checked = Instant::now();
+        let me = self.ports.node.name().as_str().to_string();
+        let swarm = me.trim_end_matches("-sim").to_string();
+        let (coordinator, agent, tool) = (
+            format!("{swarm}-coordinator"),
+            format!("{swarm}-agent-"),
+            format!("{swarm}-tool-"),
+        );
+        let mut company = false;
+        let _ = iceoryx2::prelude::Node::<swarm_msgs::ipc::Svc>::list(
+            self.ports.node.config(),
+            |state| {
+                use iceoryx2::node::NodeView;
+                if let iceoryx2::prelude::NodeState::Alive(view) = &state
+                    && let Some(d) = view.details()
+                {
+                    let name = d.name().as_str();
+                    if name == coordinator || name.starts_with(&agent) || name.starts_with(&tool) {
+                        company = true;
+                        return iceoryx2::prelude::CallbackProgression::Stop;
+                    }
+                }
+                iceoryx2::prelude::CallbackProgression::Continue
+            },
+        );
+        self.orphan_looks = if company { 0 } else { self.orphan_looks + 1 };
+        self.orphan_looks >= ORPHAN_LOOKS
     }
 
     /// Applies the latest control message; returns it.

@@ -231,3 +231,54 @@ fn after_everything_is_killed_the_next_run_starts_cleanly() {
     assert!(!stderr.contains("rror"), "errors on restart: {stderr}");
     assert_eq!(read_json(&report)["converged"], true);
 }
+
+#[test]
+fn the_coordinator_killed_a_new_one_attaches_and_carries_on() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let run = start("attach1", 7, &[]);
+    // Kill only the coordinator: the agents keep their assignments.
+    signal(run.guard.pid(), libc::SIGKILL);
+    std::thread::sleep(Duration::from_millis(1500));
+    assert!(
+        swarm_process("agent", "attach1", Some(0)).is_some(),
+        "the agents died with the coordinator"
+    );
+    assert!(
+        swarm_process("sim", "attach1", None).is_some(),
+        "the sim died with the coordinator"
+    );
+    let dir = scratch("attach1b");
+    let report = dir.join("report.json");
+    let out = Guard::spawn(
+        Command::new(binary("coordinator"))
+            .args([
+                "attach",
+                "--swarm",
+                "attach1",
+                "--report",
+                report.to_str().unwrap(),
+            ])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped()),
+    )
+    .wait_output(Duration::from_secs(120));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r = read_json(&report);
+    assert_eq!(r["converged"], true, "{r:#}");
+    assert_eq!(r["targets"], 7);
+    assert_eq!(r["reflected"], false);
+    // With the attached coordinator gone too, the swarm winds itself down.
+    assert!(
+        wait_until(Duration::from_secs(10), || swarm_process(
+            "agent", "attach1", None
+        )
+        .is_none()
+            && swarm_process("sim", "attach1", None).is_none()),
+        "processes outlived the swarm"
+    );
+    drop(run);
+}

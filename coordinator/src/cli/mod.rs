@@ -1,5 +1,6 @@
 //! The `coordinator` command line: one file per subcommand.
 
+pub mod attach_cmd;
 pub mod common;
 pub mod figures;
 pub mod inspect_cmd;
@@ -27,6 +28,8 @@ pub enum Command {
     Run(run_cmd::RunArgs),
     /// The bundled letter "a" with 20 robots: nothing to download or draw.
     Demo(run_cmd::DemoArgs),
+    /// Take over a running swarm whose coordinator died and supervise it.
+    Attach(attach_cmd::AttachArgs),
     /// List a running swarm's services and the processes attached to each.
     Inspect(inspect_cmd::InspectArgs),
     /// Many seeded formations in one process, each classified: correct, mirrored, wrong shape, timeout.

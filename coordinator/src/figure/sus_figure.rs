@@ -63,9 +63,17 @@ impl Figure for SusFigure<'_> {
             .margin(16)
             .x_label_area_size(48)
             .y_label_area_size(60)
-            .build_cartesian_2d(0.5..n as f64 + 0.5, 0.0..105.0)
+            .build_cartesian_2d(0.5..n as f64 + 0.5, 0.0..122.0)
             .map_err(draw_err)?;
         let label = |v: &f64| format!("{v:.0}");
+        // The space above 100 holds the legend: no ticks there.
+        let y_label = |v: &f64| {
+            if *v > 100.0 {
+                String::new()
+            } else {
+                format!("{v:.0}")
+            }
+        };
         chart
             .configure_mesh()
             .x_desc("participants, sorted by score")
@@ -74,7 +82,7 @@ impl Figure for SusFigure<'_> {
             .axis_desc_style(text(16.0))
             .x_labels(n.min(20))
             .x_label_formatter(&label)
-            .y_label_formatter(&label)
+            .y_label_formatter(&y_label)
             .disable_x_mesh()
             .bold_line_style(RGBColor(225, 225, 225))
             .light_line_style(RGBColor(245, 245, 245))
@@ -111,7 +119,7 @@ impl Figure for SusFigure<'_> {
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], MEAN.stroke_width(3)));
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
+            .position(SeriesLabelPosition::UpperLeft)
             .label_font(text(15.0))
             .background_style(WHITE.mix(0.9))
             .border_style(RGBColor(180, 180, 180))

@@ -10,7 +10,7 @@ use super::Vec2;
 use super::assign::{AssignError, AssignmentCost, assign};
 use super::graph::{FormationGraph, GraphError, GraphKind, GraphParams, build};
 use super::placement::{PlacementParams, place};
-use parking::parking_spots;
+use parking::{assign_roles, parking_spots};
 use serde::Serialize;
 use swarm_msgs::limits::MAX_NEIGHBOURS;
 use swarm_msgs::{Assignment, Law, Neighbour, Role};
@@ -144,7 +144,13 @@ pub fn plan_formation(
             (p.placed, p.robot_for_target, p.parked, p.theta_rad)
         }
     };
-    let parking = parking_spots(&placed, robots, &parked, [w, h], params.margin)?;
+    let (robot_for_target, parking) = match params.law {
+        LawChoice::Paper => {
+            let parking = parking_spots(&placed, robots, &parked, [w, h], params.margin)?;
+            (robot_for_target, parking)
+        }
+        LawChoice::Guarded => assign_roles(&placed, robots, [w, h], params.margin)?,
+    };
     Ok(Formation {
         epoch: 0,
         law: params.law,

@@ -70,6 +70,12 @@ impl ChildProcess {
         })
     }
 
+    /// A placeholder for a process this coordinator did not start (an
+    /// attached swarm's sim): never reports an exit, has nothing to stop.
+    pub fn none(label: String) -> Self {
+        Self { label, child: None }
+    }
+
     pub fn pid(&self) -> u32 {
         self.child.as_ref().map_or(0, Child::id)
     }

@@ -106,6 +106,15 @@ impl Swarm {
         })
     }
 
+    /// A swarm whose processes someone else started (`coordinator attach`).
+    pub fn adopted(cfg: &LaunchConfig) -> Self {
+        Self {
+            sim: ChildProcess::none("sim".into()),
+            agents: Vec::new(),
+            cfg: cfg.clone(),
+        }
+    }
+
     /// Replaces robot `k`'s agent with a fresh process.
     pub fn respawn_agent(&mut self, k: usize) -> Result<(), LaunchError> {
         let new = Self::spawn_agent(&self.cfg, k)?;

@@ -1,6 +1,7 @@
 //! The runtime side of the coordinator: start the swarm's processes, hand
 //! out assignments, supervise, report.
 
+pub mod attach;
 pub mod children;
 pub mod convergence;
 pub mod faults;

@@ -84,6 +84,22 @@ impl Ports {
         })
     }
 
+    /// Opens assignment publishers up to robot `robots - 1` (an attaching
+    /// coordinator learns the swarm's size from the first snapshot).
+    pub fn open_assignments(&mut self, robots: usize) -> Result<(), PortsError> {
+        for k in self.assignments.len() as u32..robots as u32 {
+            self.assignments.push(
+                ipc::assignment(&self.node, &self.names, k)?
+                    .publisher_builder()
+                    .create()
+                    .map_err(|e| {
+                        port_err("publisher", self.names.assignment(k))(format!("{e:?}"))
+                    })?,
+            );
+        }
+        Ok(())
+    }
+
     /// Sends a control command to the sim.
     pub fn control(&mut self, command: SimCommand) {
         self.control_seq += 1;

@@ -58,6 +58,16 @@ pub fn run(extraction: &Extraction, cfg: &RunConfig) -> anyhow::Result<RunOutcom
     let mut session = Session::start(cfg.launch.clone(), cfg.formation)?;
     session.respawn = cfg.respawn;
     session.form(&extraction.targets)?;
+    supervise_to_end(session, cfg, wall)
+}
+
+/// Supervises a formed session until it converges or runs out of time,
+/// shuts the swarm down and builds the report.
+pub fn supervise_to_end(
+    mut session: Session,
+    cfg: &RunConfig,
+    wall: Instant,
+) -> anyhow::Result<RunOutcome> {
     let formation = session
         .formation
         .clone()

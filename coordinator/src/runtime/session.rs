@@ -56,7 +56,7 @@ pub struct Session {
     pub formation: Option<Formation>,
     /// The newest snapshot seen.
     pub last: Snapshot,
-    stop: Arc<AtomicBool>,
+    pub(super) stop: Arc<AtomicBool>,
     pub started: Instant,
     /// Whether each robot's agent is alive (as far as the coordinator knows).
     pub alive: Vec<bool>,
@@ -80,17 +80,13 @@ impl Session {
         // Ports first: the coordinator owns the assignment services (one
         // publisher each), so a second coordinator on this swarm fails here.
         let ports = Ports::open(&names, launch.robots, launch.domain.as_deref())?;
-        // Ctrl-C or SIGTERM: stop the swarm cleanly instead of orphaning it.
         let stop = Arc::new(AtomicBool::new(false));
-        for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-            signal_hook::flag::register(sig, Arc::clone(&stop)).map_err(SessionError::Signal)?;
-        }
         let mut swarm = Swarm::spawn(&launch)?;
         let startup = Duration::from_secs(15) + Duration::from_millis(40 * launch.robots as u64);
         let last = swarm.wait_ready(&ports, startup)?;
         let dead_watch = DeadNodeWatch::new(&names, Duration::from_millis(100));
         let alive = vec![true; launch.robots];
-        Ok(Self {
+        let session = Self {
             alive,
             faults: Vec::new(),
             respawn: false,
@@ -106,7 +102,18 @@ impl Session {
             last,
             stop,
             started,
-        })
+        };
+        session.install_signal_handlers()?;
+        Ok(session)
+    }
+
+    /// Ctrl-C or SIGTERM: stop the swarm cleanly instead of orphaning it.
+    pub(super) fn install_signal_handlers(&self) -> Result<(), SessionError> {
+        for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+            signal_hook::flag::register(sig, Arc::clone(&self.stop))
+                .map_err(SessionError::Signal)?;
+        }
+        Ok(())
     }
 
     /// The robots' newest positions, in robot order.

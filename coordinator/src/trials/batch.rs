@@ -94,6 +94,9 @@ pub struct TrialRecord {
     pub final_positions: Option<Vec<[f64; 2]>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub assignment: Option<Vec<usize>>,
+    /// (robot, parking spot) of the spare robots.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub parking: Option<Vec<(usize, [f64; 2])>>,
 }
 
 impl TrialRecord {
@@ -120,6 +123,7 @@ impl TrialRecord {
             placed_positions: None,
             final_positions: None,
             assignment: None,
+            parking: None,
         }
     }
 }
@@ -187,6 +191,7 @@ pub fn run_trial(
                         placed_positions: keep.then(|| f.placed.clone()),
                         final_positions: keep.then(|| run.final_positions.clone()),
                         assignment: keep.then(|| f.robot_for_target.clone()),
+                        parking: keep.then(|| f.parking.clone()),
                     }
                 }
             }

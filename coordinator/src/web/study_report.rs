@@ -235,11 +235,12 @@ impl StudyReport {
     pub fn to_text(&self) -> String {
         let mut s = String::new();
         let answered = self.scores().len();
+        let n = self.participants.len();
         let _ = writeln!(
             s,
-            "Study in {}: {} participants, {answered} answered the questionnaire\n",
+            "Study in {}: {n} participant{}, {answered} answered the questionnaire\n",
             self.dir.display(),
-            self.participants.len()
+            if n == 1 { "" } else { "s" }
         );
         if !self.items.is_empty() {
             let _ = writeln!(s, "SUS items (n = {answered})");
@@ -348,7 +349,8 @@ mod tests {
         assert_eq!(r.scores(), vec![100.0, 50.0]);
         let m = r.sus.unwrap();
         assert_eq!((m.mean, m.median, m.above_reference), (75.0, 75.0, 1));
-        assert!((m.sd - 50f64.hypot(0.0) / 2f64.sqrt()).abs() < 1e-9);
+        // Sample SD of 100 and 50: sqrt(2 * 25^2 / 1).
+        assert!((m.sd - 50.0 / 2f64.sqrt()).abs() < 1e-9);
         assert_eq!(r.items[0].mean, 4.0);
         assert_eq!(r.items[1].mean, 2.0);
         assert_eq!((r.formations, r.converged, r.all_converged), (3, 1, false));

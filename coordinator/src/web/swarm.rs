@@ -273,7 +273,7 @@ impl SwarmLoop {
             report,
             reply,
         } = cmd;
-        let result = self.session.form(&targets).map(Formation::clone);
+        let result = self.session.form(&targets).cloned();
         let answer = match result {
             Ok(formation) => {
                 self.end_formation("superseded by a new drawing");

@@ -19,8 +19,11 @@ fn main() {
         std::process::exit(2);
     }
     let names = Names::new(&args[1]).expect("a valid swarm name");
-    let node = ipc::create_node(&format!("{}-rogue-{}", args[1], std::process::id()), None)
-        .expect("a node");
+    let node = ipc::create_node(
+        &format!("{}-tool-rogue-{}", args[1], std::process::id()),
+        None,
+    )
+    .expect("a node");
     let num = |i: usize| -> u64 { args.get(i).and_then(|a| a.parse().ok()).unwrap_or(0) };
     match args[2].as_str() {
         "command" => {

@@ -110,6 +110,86 @@ pub fn parking_spots(
     Ok(out)
 }
 
+/// Every robot's role at once: the optimal assignment of robots to the
+/// `placed` targets *and* to parking, so that who forms the shape and who
+/// stands aside is decided together. Each robot takes one of: a target
+/// (cost `|p - q|^2`), a parking spot clear of the shape ([`trip_cost`]),
+/// or, if it is already clear, its own place (cost 0). Every target is
+/// taken (the target costs carry a bonus larger than any other cost). A
+/// robot inside the shape therefore becomes a spare only if no other robot
+/// can take its target for less than its way out.
+///
+/// Returns (robot for each target, (robot, spot) for every other robot).
+pub fn assign_roles(
+    placed: &[Vec2],
+    robots: &[Vec2],
+    arena: [f64; 2],
+    margin: f64,
+) -> Result<(Vec<usize>, Vec<(usize, [f64; 2])>), AssignError> {
+    const BONUS: f64 = 1e4;
+    const BARRED: f64 = 1e7;
+    let (n, big_n) = (placed.len(), robots.len());
+    let clear = |p: &Vec2| placed.iter().all(|q| (q - p).norm() >= CLEARANCE);
+    let triangles = delaunay_triangles(placed).unwrap_or_default();
+    let traps = traps(placed, &triangles, &SparePrice::default());
+    // Clear of every target but inside the shape is in the way: it moves.
+    let stays: Vec<bool> = robots
+        .iter()
+        .map(|p| clear(p) && !in_traps(*p, placed, &traps))
+        .collect();
+    let spots = free_spots(placed, robots, &stays, &traps, arena, margin);
+    let cols = n + spots.len() + big_n;
+    let mut matrix = Vec::with_capacity(big_n * cols);
+    for (r, &p) in robots.iter().enumerate() {
+        matrix.extend(placed.iter().map(|&q| (p - q).norm_squared() - BONUS));
+        matrix.extend(spots.iter().map(|&s| trip_cost(p, s, placed)));
+        matrix.extend((0..big_n).map(|k| if k == r && stays[r] { 0.0 } else { BARRED }));
+    }
+    let solution = solve(&matrix, big_n, cols)?;
+    let mut robot_for_target = vec![usize::MAX; n];
+    let mut parking = Vec::with_capacity(big_n.saturating_sub(n));
+    for (r, &c) in solution.col_for_row.iter().enumerate() {
+        if c < n {
+            robot_for_target[c] = r;
+        } else if c < n + spots.len() {
+            let s = spots[c - n];
+            parking.push((r, [s.x, s.y]));
+        } else {
+            // Its own place (or, when every spot is taken, where it stands).
+            parking.push((r, [robots[r].x, robots[r].y]));
+        }
+    }
+    Ok((robot_for_target, parking))
+}
+
+/// Grid spots clear of the shape, outside its traps, and not within 0.25 m
+/// of a robot that may stay where it is.
+fn free_spots(
+    placed: &[Vec2],
+    robots: &[Vec2],
+    stays: &[bool],
+    traps: &[[usize; 3]],
+    arena: [f64; 2],
+    margin: f64,
+) -> Vec<Vec2> {
+    let clear = |p: &Vec2| placed.iter().all(|q| (q - p).norm() >= CLEARANCE);
+    let (x0, y0) = (-arena[0] / 2.0 + margin, -arena[1] / 2.0 + margin);
+    let (nx, ny) = (
+        ((arena[0] - 2.0 * margin) / STEP).floor() as usize + 1,
+        ((arena[1] - 2.0 * margin) / STEP).floor() as usize + 1,
+    );
+    (0..nx * ny)
+        .map(|k| Vec2::new(x0 + (k % nx) as f64 * STEP, y0 + (k / nx) as f64 * STEP))
+        .filter(|s| clear(s) && !in_traps(*s, placed, traps))
+        .filter(|s| {
+            robots
+                .iter()
+                .zip(stays)
+                .all(|(p, &stay)| !stay || (p - s).norm() >= 0.25)
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,0 +1,75 @@
+//! `coordinator attach --swarm NAME`: take over a running swarm whose
+//! coordinator died, supervise it to convergence, report, shut it down.
+
+use crate::plan::formation::FormationParams;
+use crate::runtime::launch::LaunchConfig;
+use crate::runtime::run::{RunConfig, supervise_to_end};
+use crate::runtime::session::Session;
+use clap::Args;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Debug, Clone, Args)]
+pub struct AttachArgs {
+    /// The running swarm to take over.
+    #[arg(long)]
+    pub swarm: String,
+    /// Arena width and height of that swarm, metres.
+    #[arg(long, num_args = 2, value_names = ["WIDTH", "HEIGHT"], default_values_t = [3.2, 2.0])]
+    pub arena: Vec<f64>,
+    /// Give up after this much simulated time, seconds (the swarm's clock).
+    #[arg(long, default_value_t = 300.0)]
+    pub max_sim_time: f64,
+    /// How long every edge must stay within 0.025 m, simulated seconds.
+    #[arg(long, default_value_t = 1.0)]
+    pub hold: f64,
+    /// Write the report (JSON) here.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+}
+
+pub fn run(args: &AttachArgs) -> anyhow::Result<bool> {
+    let wall = Instant::now();
+    let launch = LaunchConfig {
+        swarm: args.swarm.clone(),
+        robots: 0,
+        seed: 0,
+        initial: None,
+        arena: [args.arena[0], args.arena[1]],
+        mode: String::new(),
+        domain: None,
+    };
+    let params = FormationParams {
+        arena: launch.arena,
+        ..FormationParams::default()
+    };
+    let session = Session::attach(launch, params)?;
+    let cfg = RunConfig {
+        launch: session.launch.clone(),
+        formation: params,
+        max_sim_time_s: args.max_sim_time,
+        hold_s: args.hold,
+        record: false,
+        graph_name: "as held by the agents".into(),
+        respawn: false,
+    };
+    let outcome = supervise_to_end(session, &cfg, wall)?;
+    if let Some(path) = &args.report {
+        outcome.report.write(path)?;
+    }
+    let r = &outcome.report;
+    println!(
+        "{}: {} robots, {} targets, {:.1} s simulated, max edge error {:.4} m, reflected {}",
+        if r.converged {
+            "converged"
+        } else {
+            "NOT converged"
+        },
+        r.robots,
+        r.targets,
+        r.sim_time_s,
+        r.max_edge_error_m,
+        r.reflected
+    );
+    Ok(r.converged)
+}
