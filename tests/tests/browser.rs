@@ -6,11 +6,15 @@
 
 mod page;
 
+use e2e::{Guard, binary, processes_matching};
 use page::{
-    Pointer, Server, browser, click, draw_letter_a, eval, ink_pixels, open, preview, status,
-    stroke, stroke_count, wait_state,
+    Pointer, Server, browser, click, draw_letter_a, eval, eval_async, ink_pixels, open, preview,
+    status, stroke, stroke_count, wait_state,
 };
+use std::io::{BufRead, BufReader, Read, Write};
+use std::process::{Command, Stdio};
 use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
 const STRAIGHT: &str =
     "This sketch is a straight line: add a bend so the robots can hold its shape";
@@ -70,6 +74,26 @@ fn empty_canvas_straight_line_undo_and_clear_are_explained() {
     let (targets, hint) = preview(&tab);
     assert_eq!(targets, 0);
     assert_eq!(hint, STRAIGHT);
+
+    // Uploads that are not drawings, or too big, are refused with a reason.
+    let bad = eval_async(
+        &tab,
+        "fetch('/api/preview', {method: 'POST', body: 'not an image'}).then(async r => [r.status, (await r.json()).error])",
+    );
+    assert_eq!(bad[0], 400, "{bad}");
+    assert!(
+        bad[1].as_str().unwrap().contains("not a PNG or JPEG"),
+        "{bad}"
+    );
+    let big = eval_async(
+        &tab,
+        "fetch('/api/preview', {method: 'POST', body: new Uint8Array(9 * 1024 * 1024)}).then(async r => [r.status, (await r.json()).error])",
+    );
+    assert_eq!(big[0], 413, "{big}");
+    assert!(
+        big[1].as_str().unwrap().contains("larger than 8 MiB"),
+        "{big}"
+    );
 
     // Clear: nothing left, nothing previewed, the error gone.
     click(&tab, "#clear");
@@ -165,4 +189,80 @@ fn draw_press_done_and_watch_the_swarm_form_then_reform() {
     let after = eval(&tab, "window.__sketch.frame.poses");
     assert_ne!(before, after, "the robots moved to the new shape");
     eprintln!("re-formed: {formed2}");
+}
+
+#[test]
+fn ctrl_c_stops_the_server_and_every_robot_process() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let swarm = format!("servestop{}", std::process::id());
+    let mut server = Server::start(&["--robots", "3", "--swarm", &swarm]);
+    // A request naming another host is refused (no DNS rebinding).
+    let addr = server
+        .url
+        .trim_start_matches("http://")
+        .trim_end_matches('/');
+    let mut tcp = std::net::TcpStream::connect(addr).unwrap();
+    write!(
+        tcp,
+        "GET /api/config HTTP/1.1\r\nHost: robots.example:80\r\nConnection: close\r\n\r\n"
+    )
+    .unwrap();
+    let mut answer = String::new();
+    tcp.read_to_string(&mut answer).unwrap();
+    assert!(answer.starts_with("HTTP/1.1 421"), "{answer}");
+    assert!(answer.contains("This server answers only at"), "{answer}");
+    assert!(
+        processes_matching(&swarm).len() >= 4,
+        "sim and 3 agents run"
+    );
+
+    // SAFETY: kill(2) on the child this test started.
+    unsafe { libc::kill(server.guard.pid() as libc::pid_t, libc::SIGINT) };
+    let child = server.guard.0.as_mut().unwrap();
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "still running 20 s after Ctrl-C"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert!(status.success(), "{status:?}");
+    let left = processes_matching(&swarm);
+    assert!(left.is_empty(), "left running: {left:?}");
+}
+
+#[test]
+fn binding_beyond_loopback_warns_loudly() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let mut guard = Guard::spawn(
+        Command::new(binary("coordinator"))
+            .args(["serve", "--robots", "1", "--bind", "0.0.0.0:0"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped()),
+    );
+    let stderr = guard.0.as_mut().unwrap().stderr.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+            let _ = tx.send(line);
+        }
+    });
+    let start = Instant::now();
+    let mut seen = Vec::new();
+    while start.elapsed() < Duration::from_secs(30) {
+        if let Ok(line) = rx.recv_timeout(Duration::from_millis(200)) {
+            seen.push(line);
+            if seen.iter().any(|l| l.contains("--bind 127.0.0.1:")) {
+                break;
+            }
+        }
+    }
+    let text = seen.join("\n");
+    assert!(text.contains("WARNING"), "{text}");
+    assert!(text.contains("reachable from other computers"), "{text}");
+    assert!(text.contains("--bind 127.0.0.1:"), "{text}");
 }

@@ -60,8 +60,12 @@ impl Default for FormationParams {
     fn default() -> Self {
         Self {
             law: LawChoice::Guarded,
+            // Delaunay + 4 nearest neighbours, capped at 8 neighbours per
+            // robot: as reliable as the uncapped graph on the bundled
+            // sketches, and bounded as the swarm grows
+            // (docs/shape-guarantee.md).
             graph: GraphParams {
-                kind: GraphKind::DelaunayKnn,
+                kind: GraphKind::BoundedDegree,
                 ..GraphParams::default()
             },
             gain: 10.0,

@@ -16,6 +16,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::ops::ControlFlow;
 use std::time::{Duration, Instant};
 
+/// Simulated seconds a re-formed swarm may take before it is re-planned.
+const STUCK_S: f64 = 20.0;
+
 /// Everything a run needs beyond the extracted targets.
 #[derive(Debug, Clone)]
 pub struct RunConfig {
@@ -81,12 +84,21 @@ pub fn supervise_to_end(
     let mut converged_at = None;
     let mut last = session.last.clone();
     let mut epoch = formation.epoch;
-    let ended = session.supervise(|snap, f| {
+    let mut epoch_since = session.last.status.time_s;
+    let ended = loop {
+        let had_fault = !session.faults.is_empty();
+        let r = session.supervise(|snap, f| {
         if f.epoch != epoch {
             // Re-formed after a fault: the criterion starts over.
             epoch = f.epoch;
+            epoch_since = snap.status.time_s;
             watch.reset();
             paths = vec![Vec::new(); f.robot_for_target.len()];
+        }
+        // After a fault the survivors can wedge behind a stopped robot:
+        // if they have not formed within STUCK_S, plan again from here.
+        if had_fault && snap.status.time_s - epoch_since > STUCK_S {
+            return ControlFlow::Break(None);
         }
         let positions = positions_of(snap, &f.robot_for_target);
         let err = max_edge_error(&positions, &f.edges);
@@ -103,13 +115,13 @@ pub fn supervise_to_end(
         last = snap.clone();
         if let Some(t) = watch.update(time_s, err) {
             converged_at = Some(t);
-            return ControlFlow::Break(format!("formed in {t:.1} s of simulated time"));
+            return ControlFlow::Break(Some(format!("formed in {t:.1} s of simulated time")));
         }
         if time_s >= cfg.max_sim_time_s {
-            return ControlFlow::Break(format!(
+            return ControlFlow::Break(Some(format!(
                 "not formed within {:.0} s (worst edge {err:.3} m)",
                 cfg.max_sim_time_s
-            ));
+            )));
         }
         if step % 10 == 0 {
             let in_place = targets_within_tolerance(&positions, &f.edges, EDGE_TOLERANCE_M);
@@ -119,7 +131,19 @@ pub fn supervise_to_end(
             ));
         }
         ControlFlow::Continue(())
-    });
+        });
+        match r {
+            Ok(Some(text)) => break Ok(text),
+            Ok(None) => {
+                tracing::warn!("the re-formed swarm is stuck; planning again from where it stands");
+                epoch_since = session.last.status.time_s;
+                if let Err(e) = session.reform() {
+                    break Err(Ended::Replan(e.to_string()));
+                }
+            }
+            Err(e) => break Err(e),
+        }
+    };
     bar.finish_and_clear();
     let outcome = match ended {
         Ok(text) => text,

@@ -20,14 +20,17 @@ fn asset(body: &'static str, content_type: &'static str) -> Response {
         .into_response()
 }
 
+/// The page itself.
 pub async fn index() -> Response {
     asset(INDEX_HTML, "text/html; charset=utf-8")
 }
 
+/// The page's script.
 pub async fn app_js() -> Response {
     asset(APP_JS, "text/javascript; charset=utf-8")
 }
 
+/// The page's style sheet.
 pub async fn style_css() -> Response {
     asset(STYLE_CSS, "text/css; charset=utf-8")
 }

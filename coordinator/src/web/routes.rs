@@ -34,9 +34,13 @@ use tokio_stream::wrappers::WatchStream;
 
 /// Everything the handlers share.
 pub struct App {
+    /// How uploads become targets.
     pub planner: Planner,
+    /// To the swarm thread.
     pub commands: mpsc::Sender<SwarmCommand>,
+    /// The newest frame and formation.
     pub live: watch::Receiver<Arc<Live>>,
+    /// Study mode's storage, if on.
     pub study: Option<Study>,
     /// `GET /api/config`.
     pub config: serde_json::Value,
@@ -44,6 +48,7 @@ pub struct App {
     pub hosts: Option<Vec<String>>,
 }
 
+/// The handlers' shared state.
 pub type AppState = Arc<App>;
 
 /// The header that carries a study participant's token.

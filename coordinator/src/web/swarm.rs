@@ -27,7 +27,9 @@ use tokio::sync::{oneshot, watch};
 /// How the swarm thread runs.
 #[derive(Debug, Clone)]
 pub struct SwarmConfig {
+    /// The sim and agents to start (realtime mode for the page).
     pub launch: LaunchConfig,
+    /// Law, graph and gains of every formation.
     pub formation: FormationParams,
     /// How long every edge must hold within 0.025 m, simulated seconds.
     pub hold_s: f64,
@@ -38,6 +40,7 @@ pub struct SwarmConfig {
 /// A formation that was sent to the robots.
 #[derive(Debug, Clone)]
 pub struct Formed {
+    /// Its assignment epoch.
     pub epoch: u64,
     pub formation: Formation,
 }
@@ -67,8 +70,11 @@ pub struct Live {
 
 /// The HTTP side's end of the swarm thread.
 pub struct SwarmHandle {
+    /// Drawings to form.
     pub commands: mpsc::Sender<SwarmCommand>,
+    /// The newest state, one update per simulation step.
     pub live: watch::Receiver<Arc<Live>>,
+    /// Ends after the stop flag is set and every process is stopped.
     pub thread: std::thread::JoinHandle<()>,
 }
 

@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# Random agent kills at random times over T runs of the real runtime, pinned
+# to two cores. One line per trial, then a summary line:
+#   chaos: T trials, K kills, C converged, F failed
+# Exit 0 only if every trial's survivors converged.
+#
+# Usage: scripts/chaos.sh [--robots N] [--trials T] [--seed S]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+robots=20 trials=10 seed=1
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --robots) robots=$2; shift 2 ;;
+    --trials) trials=$2; shift 2 ;;
+    --seed) seed=$2; shift 2 ;;
+    *) echo "usage: scripts/chaos.sh [--robots N] [--trials T] [--seed S]" >&2; exit 2 ;;
+  esac
+done
+cargo build --release --workspace --bins >/dev/null 2>&1 || cargo build --release --workspace --bins
+bin=target/release
+pin=""
+command -v taskset >/dev/null && pin="taskset -c 0,1"
+out=$(mktemp -d)
+trap 'pkill -KILL -f -- "--swarm chaos$$-" 2>/dev/null || true; rm -rf "$out"' EXIT
+RANDOM=$seed
+total_kills=0 converged=0 failed=0
+recover_times=()
+for t in $(seq 1 "$trials"); do
+  swarm="chaos$$-$t"
+  report="$out/$t.json"
+  $pin "$bin/coordinator" run --sketch examples/sketches/letter_a.png --robots "$robots" \
+      --mode realtime --seed $((seed * 1000 + t)) --swarm "$swarm" --max-sim-time 120 \
+      --report "$report" >/dev/null 2>"$out/$t.log" &
+  coord=$!
+  # Up to a quarter of the swarm, killed one after another at random times.
+  kills=$(( (RANDOM % (robots / 4 > 0 ? robots / 4 : 1)) + 1 ))
+  sleep "$(( 1 + RANDOM % 3 )).$(( RANDOM % 10 ))"
+  victims=()
+  for _ in $(seq 1 "$kills"); do
+    k=$(( RANDOM % robots ))
+    pid=$(pgrep -f -- "agent --swarm $swarm --arena [0-9.]+ [0-9.]+ --id $k\$" | head -n1 || true)
+    if [ -n "$pid" ]; then kill -KILL "$pid" && victims+=("$k"); fi
+    sleep "0.$(( RANDOM % 10 ))"
+  done
+  status=0
+  wait "$coord" || status=$?
+  total_kills=$(( total_kills + ${#victims[@]} ))
+  line=$(python3 - "$report" "${#victims[@]}" <<'PY'
+import json, sys
+try:
+    r = json.load(open(sys.argv[1]))
+except Exception as e:
+    print(f"no report ({e})"); sys.exit(0)
+faults = [f for f in r["faults"] if f["process"] == "agent"]
+gaps = [f["reconverged_wall_s"] - f["detected_wall_s"] for f in faults if f.get("reconverged_wall_s") is not None]
+ok = r["converged"] and len(faults) == int(sys.argv[2]) and not r["reflected"]
+print(("converged" if ok else "FAILED") + f" faults={len(faults)} kill_to_reconverged_s=" +
+      (f"{max(gaps):.2f}" if gaps else "-"))
+PY
+)
+  echo "chaos trial $t: killed [${victims[*]:-}] exit=$status $line"
+  case "$line" in
+    converged*) converged=$((converged + 1))
+      recover_times+=("$(echo "$line" | sed -n 's/.*kill_to_reconverged_s=\([0-9.]*\).*/\1/p')") ;;
+    *) failed=$((failed + 1)); sed 's/^/    /' "$out/$t.log" | tail -n 5 ;;
+  esac
+done
+if [ ${#recover_times[@]} -gt 0 ]; then
+  printf '%s\n' "${recover_times[@]}" | grep -v '^$' | sort -n | awk '{a[NR]=$1} END {if (NR) printf "chaos: kill to re-convergence (wall s): median %.2f, worst %.2f\n", a[int((NR+1)/2)], a[NR]}'
+fi
+echo "chaos: $trials trials, $total_kills kills, $converged converged, $failed failed"
+[ "$failed" -eq 0 ]
