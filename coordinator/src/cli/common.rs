@@ -19,7 +19,7 @@ pub struct SketchArgs {
     #[arg(long, default_value_t = 20)]
     pub robots: usize,
     /// Minimum distance between targets, metres (the paper's 0.35).
-    #[arg(long, default_value_t = 0.35)]
+    #[arg(long, default_value_t = 0.35, allow_negative_numbers = true)]
     pub d_min: f64,
     /// Arena width and height, metres (centred at the origin).
     #[arg(long, num_args = 2, value_names = ["WIDTH", "HEIGHT"], default_values_t = [3.2, 2.0])]
