@@ -61,6 +61,8 @@ struct AgentState {
     epoch: u64,
     /// The command for the current step, if in.
     pending: Option<(f64, f64)>,
+    /// When the last command arrived.
+    answered: Option<Instant>,
 }
 
 /// Why the loop ended.
@@ -315,8 +317,16 @@ impl Runner {
                 }
             }
         }
+        // While paused the same step is re-published, so a silent agent is
+        // judged by how long it has been silent rather than by one step.
+        let silent_for = self.cfg.deadline.max(self.cfg.paused_period * 3);
         for (k, a) in self.agents.iter_mut().enumerate() {
-            if a.responsive && a.pending.is_none() && !self.paused {
+            let silent = if self.paused {
+                a.answered.is_none_or(|t| t.elapsed() > silent_for)
+            } else {
+                a.pending.is_none()
+            };
+            if a.responsive && silent {
                 tracing::info!("robot {k}: no command for step {step}; not waiting for it");
                 a.responsive = false;
             }
@@ -346,6 +356,7 @@ impl Runner {
                 continue;
             }
             let a = &mut self.agents[k];
+            a.answered = Some(Instant::now());
             a.last_step = Some(cmd.step);
             a.epoch = cmd.epoch;
             let current = cmd.step == step;

@@ -30,6 +30,14 @@ impl Session {
         }
         let mut dead: Vec<(usize, bool)> = self.dead_watch.poll(&self.ports.node);
         dead.retain(|(k, _)| *k < self.alive.len() && self.alive[*k]);
+        // A child we reaped is dead even if another process's clean-up
+        // already removed its node (iceoryx2 reclaims dead nodes whenever a
+        // node is created), so the node list never showed it.
+        for &k in &exited {
+            if !dead.iter().any(|(d, _)| *d == k) {
+                dead.push((k, true));
+            }
+        }
         if dead.is_empty() {
             return Ok(());
         }
