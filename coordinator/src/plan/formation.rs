@@ -70,7 +70,7 @@ impl Default for FormationParams {
             },
             gain: 10.0,
             guarded_gain: 10.0,
-            displacement_gain: 1.0,
+            displacement_gain: 2.0,
             max_speed: 0.15,
             arena: [3.2, 2.0],
             margin: 0.2,

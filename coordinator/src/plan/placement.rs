@@ -48,8 +48,8 @@ impl PlacementParams {
     /// Defaults for an arena of `width` x `height` with a `margin`.
     pub fn for_arena(width: f64, height: f64, margin: f64) -> Self {
         Self {
-            max_rotation_rad: 180f64.to_radians(),
-            rotation_samples: 13,
+            max_rotation_rad: 30f64.to_radians(),
+            rotation_samples: 7,
             iterations: 8,
             bounds: [
                 -width / 2.0 + margin,
