@@ -234,10 +234,14 @@ impl Controller {
 
     /// The unicycle command `(v, w)` for this step: Idle gives (0, 0); Park
     /// drives to `assignment.target` ([`law::go_to`], `assignment.gain` in
-    /// 1/s) through the barrier; Formation runs the assignment's law with
-    /// gain `assignment.gain` (and `displacement_gain` when guarded), capped
+    /// 1/s) through the barrier; Formation runs the assignment's law, capped
     /// at `assignment.max_speed` (and the robot's top speed), through the
-    /// barrier, the unicycle map and the wheel limit.
+    /// barrier, the unicycle map and the wheel limit. Paper:
+    /// [`law::paper_velocity`] with gain `assignment.gain`. Guarded:
+    /// [`law::anchored_velocity`] with distance gain `assignment.gain` and
+    /// `displacement_gain` for both the displacement and the target term
+    /// (towards `assignment.target`, the robot's place in the placed shape);
+    /// a guarded robot that hears none of its listed neighbours holds still.
     ///
     /// `neighbour_poses[i]` is the pose of `assignment.neighbours()[i]`, or
     /// `None` if it did not arrive (that term is skipped); a shorter slice

@@ -258,6 +258,69 @@ mod tests {
         assert_eq!(u, [0.0, -4.0]);
     }
 
+    /// `W = k_d/2 sum_edges |(p_i - p_j) - (t_i - t_j)|^2 + k_t/2 sum_i |p_i - t_i|^2`.
+    fn convex_potential(
+        p: &[[f64; 2]],
+        t: &[[f64; 2]],
+        edges: &[(usize, usize)],
+        kd: f64,
+        kt: f64,
+    ) -> f64 {
+        let mut w = 0.0;
+        for &(i, j) in edges {
+            for a in 0..2 {
+                let e = (p[i][a] - p[j][a]) - (t[i][a] - t[j][a]);
+                w += kd / 2.0 * e * e;
+            }
+        }
+        for (pi, ti) in p.iter().zip(t) {
+            w += kt / 2.0 * ((pi[0] - ti[0]).powi(2) + (pi[1] - ti[1]).powi(2));
+        }
+        w
+    }
+
+    #[test]
+    fn anchored_law_without_distance_term_is_the_gradient_of_a_convex_potential() {
+        let t = [[0.0, 0.0], [0.5, 0.1], [0.2, 0.6], [-0.3, 0.4]];
+        let p = [[0.3, -0.2], [0.1, 0.5], [0.9, 0.2], [-0.6, -0.1]];
+        let edges = [(0, 1), (1, 2), (0, 2), (2, 3), (0, 3)];
+        let (kd, kt, h) = (2.0, 1.5, 1e-6);
+        for i in 0..p.len() {
+            let terms = edges.iter().filter_map(|&(a, b)| {
+                let j = if a == i {
+                    b
+                } else if b == i {
+                    a
+                } else {
+                    return None;
+                };
+                Some(NeighbourTerm {
+                    position: Some(p[j]),
+                    desired_distance: 1.0,
+                    offset: [t[i][0] - t[j][0], t[i][1] - t[j][1]],
+                })
+            });
+            let u = anchored_velocity(p[i], t[i], terms, 0.0, kd, kt);
+            for axis in 0..2 {
+                let (mut plus, mut minus) = (p, p);
+                plus[i][axis] += h;
+                minus[i][axis] -= h;
+                let grad = (convex_potential(&plus, &t, &edges, kd, kt)
+                    - convex_potential(&minus, &t, &edges, kd, kt))
+                    / (2.0 * h);
+                assert!((u[axis] + grad).abs() < 1e-6, "robot {i} axis {axis}");
+            }
+        }
+        // At the placed shape every term vanishes, distance term included.
+        let at = NeighbourTerm {
+            position: Some(t[1]),
+            desired_distance: (t[1][0].hypot(t[1][1])),
+            offset: [-t[1][0], -t[1][1]],
+        };
+        let u = anchored_velocity(t[0], t[0], [at], 10.0, kd, kt);
+        assert!(u[0].abs() < 1e-15 && u[1].abs() < 1e-15, "{u:?}");
+    }
+
     #[test]
     fn saturate_keeps_direction_and_rejects_nonsense() {
         let u = saturate([3.0, 4.0], 0.15);

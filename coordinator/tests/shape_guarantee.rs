@@ -9,6 +9,7 @@ use coordinator::plan::Vec2;
 use coordinator::plan::formation::{FormationParams, LawChoice, plan_formation};
 use coordinator::plan::graph::{GraphKind, GraphParams};
 use coordinator::plan::targets::TargetParams;
+use coordinator::plan::workspace::Workspace;
 use coordinator::trials::batch::{BatchConfig, Combination, run_batch};
 use coordinator::trials::classify::{Outcome, classify};
 use coordinator::trials::simulate::{SimConfig, simulate};
@@ -68,18 +69,18 @@ fn three_robot_counterexample_paper_mirrors_default_does_not() {
 }
 
 /// Four robots that already hold every length of the Delaunay graph of the
-/// drawn quadrilateral, but with the last robot folded across the diagonal
-/// 0-2: an equilibrium of the distance law that is not the drawn shape. The
+/// drawn quadrilateral, but with robot 0 folded across the diagonal 1-3:
+/// an equilibrium of the distance law that is not the drawn shape. The
 /// paper's method stays there (a wrong shape); the default unfolds it. The
-/// mirror image of the same quadrilateral fools the paper's method too.
+/// mirror image of a flat quadrilateral fools the paper's method too.
 #[test]
 fn four_robot_fold_and_mirror() {
     let targets = [v(-0.5, -0.3), v(0.4, -0.35), v(0.55, 0.35), v(-0.35, 0.3)];
-    // Robot 3 reflected across the line through targets 0 and 2.
-    let (a, c, d) = (targets[0], targets[2], targets[3]);
+    // Robot 0 reflected across the line through targets 1 and 3.
+    let (a, c, d) = (targets[1], targets[3], targets[0]);
     let u = (c - a).normalize();
     let folded = a + u * 2.0 * (d - a).dot(&u) - (d - a);
-    let robots = [targets[0], targets[1], targets[2], folded];
+    let robots = [folded, targets[1], targets[2], targets[3]];
     let paper = params(LawChoice::Paper, GraphKind::Delaunay);
     let f = plan_formation(&targets, &robots, &paper).unwrap();
     assert_eq!(
@@ -88,8 +89,8 @@ fn four_robot_fold_and_mirror() {
         "Delaunay of a quadrilateral: 4 sides and one diagonal"
     );
     assert!(
-        f.edges.iter().any(|&(i, j, _)| (i, j) == (0, 2)),
-        "the diagonal is 0-2: {:?}",
+        f.edges.iter().any(|&(i, j, _)| (i, j) == (1, 3)),
+        "the diagonal is 1-3: {:?}",
         f.edges
     );
     assert_eq!(f.robot_for_target, vec![0, 1, 2, 3]);
@@ -101,13 +102,15 @@ fn four_robot_fold_and_mirror() {
         Outcome::Correct
     );
 
-    // The mirror image (about the x axis): every distance already right.
-    let mirrored: Vec<Vec2> = targets.iter().map(|q| v(q.x, -q.y)).collect();
-    let f = plan_formation(&targets, &mirrored, &paper).unwrap();
+    // A flat quadrilateral and its mirror image about the x axis: every
+    // distance already right, each robot nearest its own target.
+    let flat = [v(-0.6, 0.0), v(0.6, 0.0), v(0.2, 0.15), v(-0.3, -0.12)];
+    let mirrored: Vec<Vec2> = flat.iter().map(|q| v(q.x, -q.y)).collect();
+    let f = plan_formation(&flat, &mirrored, &paper).unwrap();
     assert_eq!(f.robot_for_target, vec![0, 1, 2, 3]);
-    assert_eq!(outcome(&targets, &mirrored, &paper), Outcome::Mirrored);
+    assert_eq!(outcome(&flat, &mirrored, &paper), Outcome::Mirrored);
     assert_eq!(
-        outcome(&targets, &mirrored, &FormationParams::default()),
+        outcome(&flat, &mirrored, &FormationParams::default()),
         Outcome::Correct
     );
 }
@@ -187,7 +190,7 @@ fn seeded_batch_default_is_always_correct() {
     )
     .unwrap();
     let cfg = BatchConfig {
-        trials: 320,
+        trials: 480,
         robots,
         seed: 7000,
         base: FormationParams::default(),
@@ -198,9 +201,54 @@ fn seeded_batch_default_is_always_correct() {
     let combo = Combination::runtime_default();
     let records = run_batch(&cases, &[combo], &cfg, &|_| {});
     let s = summarize(combo, &records[0]);
-    assert_eq!(s.trials, 320);
+    assert_eq!(s.trials, 480);
     assert_eq!(s.mirrored, 0, "{s:?}");
-    assert_eq!(s.correct, 320, "{s:?}");
+    assert_eq!(s.correct, 480, "{s:?}");
+    assert_eq!(s.contacts, 0, "{s:?}");
     assert!(s.max_degree <= 8, "{s:?}");
     assert_eq!(s.errors, 0, "{s:?}");
+}
+
+/// A hundred robots forming a hundred targets (the dense grid sketch in a
+/// 6.4 x 4.0 m arena): never mirrored, every robot listening to at most 8
+/// others, and these seeds all form the drawn shape.
+#[test]
+fn hundred_robot_batch_is_bounded_and_never_mirrored() {
+    let robots = 100;
+    let arena = [6.4, 4.0];
+    let files = sketch_files(Some(&repo_sketch("grid_dense.png"))).unwrap();
+    let cases = load_cases(
+        &files,
+        &TargetParams {
+            max_targets: robots,
+            workspace: Workspace::new(arena[0], arena[1], Workspace::default().margin).unwrap(),
+            ..TargetParams::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(cases[0].targets.len(), 100);
+    let cfg = BatchConfig {
+        trials: 24,
+        robots,
+        seed: 1,
+        base: FormationParams {
+            arena,
+            ..FormationParams::default()
+        },
+        sim: SimConfig::default(),
+        threads: 2,
+        keep_positions: false,
+    };
+    let combo = Combination::runtime_default();
+    let records = run_batch(&cases, &[combo], &cfg, &|_| {});
+    let s = summarize(combo, &records[0]);
+    assert_eq!(s.mirrored, 0, "{s:?}");
+    assert!(s.max_degree <= 8, "{s:?}");
+    assert_eq!(s.correct, 24, "{s:?}");
+}
+
+fn repo_sketch(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../examples/sketches")
+        .join(name)
 }

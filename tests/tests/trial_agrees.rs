@@ -88,7 +88,10 @@ fn agree(name: &str, robots: &str, seed: &str) {
     assert_eq!(trial["graph"], run["graph"]);
     assert_eq!(run["converged"], true, "run report: {run:#}");
     assert_eq!(trial["outcome"], "correct", "trial: {trial:#}");
-    assert_eq!(trial["assignment"], run["assignment"], "a different formation");
+    assert_eq!(
+        trial["assignment"], run["assignment"],
+        "a different formation"
+    );
     assert_eq!(
         trial["steps"], run["steps"],
         "converged at a different step: trial {} vs run {}",

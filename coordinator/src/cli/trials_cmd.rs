@@ -284,7 +284,7 @@ pub fn run(args: &TrialsArgs) -> anyhow::Result<bool> {
             paired: &pairs,
             records: records.iter().flatten().collect(),
         };
-        let bytes = serde_json::to_vec_pretty(&json).context("serializing the trials")?;
+        let bytes = serde_json::to_vec(&json).context("serializing the trials")?;
         write_atomically(path, &bytes)?;
     }
     if let Some(path) = &args.record {
@@ -350,4 +350,25 @@ fn record_trial(
         path.display()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_runtime_default_comes_first() {
+        let all = combinations(LawArg::All, Some("all")).unwrap();
+        assert_eq!(all.len(), 8);
+        assert_eq!(all[0], Combination::runtime_default());
+        let one = combinations(LawArg::Paper, Some("delaunay")).unwrap();
+        assert_eq!(
+            one,
+            vec![Combination {
+                law: LawChoice::Paper,
+                graph: GraphKind::Delaunay
+            }]
+        );
+        assert!(combinations(LawArg::All, Some("triangles")).is_err());
+    }
 }

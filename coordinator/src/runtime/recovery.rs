@@ -23,13 +23,20 @@ impl Session {
         self.handle_sim()?;
         // Reap exited agents (so their node locks are released) and note when.
         let mut exited = Vec::new();
+        let mut running = vec![false; self.alive.len()];
         for (k, child) in self.swarm.agents.iter_mut().enumerate() {
-            if self.alive[k] && child.try_exited().is_some() {
-                exited.push(k);
+            if child.try_exited().is_some() {
+                if self.alive[k] {
+                    exited.push(k);
+                }
+            } else {
+                running[k] = true;
             }
         }
         let mut dead: Vec<(usize, bool)> = self.dead_watch.poll(&self.ports.node);
-        dead.retain(|(k, _)| *k < self.alive.len() && self.alive[*k]);
+        // A dead node of a robot whose (restarted) agent process runs is the
+        // previous instance's: reclaimed above, not a new fault.
+        dead.retain(|(k, _)| *k < self.alive.len() && self.alive[*k] && !running[*k]);
         // A child we reaped is dead even if another process's clean-up
         // already removed its node (iceoryx2 reclaims dead nodes whenever a
         // node is created), so the node list never showed it.

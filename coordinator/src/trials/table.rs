@@ -215,3 +215,42 @@ pub fn paired_line(p: &Paired) -> String {
             .map_or_else(|| "-".to_string(), |r| format!("{r:.3}"))
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_line_has_the_documented_fields_in_order() {
+        let s = Summary {
+            law: "guarded",
+            graph: "bounded-degree",
+            trials: 10000,
+            correct: 9998,
+            mirrored: 0,
+            wrong_shape: 1,
+            timeout: 1,
+            errors: 0,
+            median_s: Some(3.8),
+            p95_s: Some(6.04),
+            contacts: 0,
+            trials_with_contacts: 0,
+            max_degree: 8,
+            targets_min: 7,
+            targets_max: 11,
+            first_error: None,
+        };
+        assert_eq!(
+            line(&s),
+            "trials: law=guarded graph=bounded-degree T=10000 correct=9998 mirrored=0 wrong_shape=1 timeout=1 median_s=3.80 p95_s=6.04"
+        );
+    }
+
+    #[test]
+    fn percentile_is_nearest_rank() {
+        let mut v = vec![5.0, 1.0, 3.0, 2.0, 4.0];
+        assert_eq!(percentile(&mut v, 50.0), Some(3.0));
+        assert_eq!(percentile(&mut v, 100.0), Some(5.0));
+        assert_eq!(percentile(&mut [], 50.0), None);
+    }
+}

@@ -110,6 +110,9 @@ pub fn parking_spots(
     Ok(out)
 }
 
+/// (robot for each target, (robot, spot) for every other robot).
+pub type Roles = (Vec<usize>, Vec<(usize, [f64; 2])>);
+
 /// Every robot's role at once: the optimal assignment of robots to the
 /// `placed` targets *and* to parking, so that who forms the shape and who
 /// stands aside is decided together. Each robot takes one of: a target
@@ -125,7 +128,7 @@ pub fn assign_roles(
     robots: &[Vec2],
     arena: [f64; 2],
     margin: f64,
-) -> Result<(Vec<usize>, Vec<(usize, [f64; 2])>), AssignError> {
+) -> Result<Roles, AssignError> {
     const BONUS: f64 = 1e4;
     const BARRED: f64 = 1e7;
     let (n, big_n) = (placed.len(), robots.len());

@@ -7,9 +7,10 @@
 //! cannot close (measured: the main cause of formations not forming, see
 //! docs/shape-guarantee.md). So the assignment charges a price for leaving
 //! out a robot that stands inside a *trap*: a Delaunay triangle of the
-//! placed targets whose sides are all short enough for the robots on its
-//! corners to close the gaps. The robots inside such triangles then take
-//! targets, the robots left out stand outside and drive away freely.
+//! placed targets whose sides are all at most [`SparePrice::trap_side`]
+//! (by default any, so the trap is the shape's convex hull). The robots
+//! inside then take targets, the robots left out stand outside and drive
+//! away freely.
 //!
 //! Formally the `n x N` problem `min sum |p_sigma(i) - q_i|^2` becomes the
 //! square `N x N` problem with `N - n` extra "spare" rows whose cost for
@@ -28,9 +29,10 @@ pub struct SparePrice {
     /// cost of a 2 m trip.
     pub inside: f64,
     /// A triangle is a trap when its longest side is at most this, metres.
-    /// Default 0.8 m: two formation robots 0.8 m apart leave a 0.46 m gap at
-    /// the default 0.17 m safety radius, more than a robot needs, but robots
-    /// on the way to their targets are not yet where they will be.
+    /// Default 100 m, so every Delaunay triangle counts and the trap is the
+    /// whole convex hull of the shape: with 0.8 m (gaps a robot could pass)
+    /// 4 of 1,000 twenty-robot trials still had a spare caught inside a
+    /// large hollow shape (house, square), with 1.2 m 2 (docs/shape-guarantee.md).
     pub trap_side: f64,
 }
 
