@@ -84,9 +84,9 @@ pub fn supervise_to_end(
     let mut converged_at = None;
     let mut last = session.last.clone();
     let mut epoch = formation.epoch;
+    let first_epoch = formation.epoch;
     let mut epoch_since = session.last.status.time_s;
     let ended = loop {
-        let had_fault = !session.faults.is_empty();
         let r = session.supervise(|snap, f| {
         if f.epoch != epoch {
             // Re-formed after a fault: the criterion starts over.
@@ -97,7 +97,7 @@ pub fn supervise_to_end(
         }
         // After a fault the survivors can wedge behind a stopped robot:
         // if they have not formed within STUCK_S, plan again from here.
-        if had_fault && snap.status.time_s - epoch_since > STUCK_S {
+        if f.epoch > first_epoch && snap.status.time_s - epoch_since > STUCK_S {
             return ControlFlow::Break(None);
         }
         let positions = positions_of(snap, &f.robot_for_target);
