@@ -87,20 +87,49 @@ fn service_error(service: &str) -> impl FnOnce(String) -> IpcError + '_ {
     }
 }
 
+/// The settings that differ between the per-robot publish-subscribe
+/// services.
+struct Qos {
+    publishers: usize,
+    subscribers: usize,
+    nodes: usize,
+    history: usize,
+    buffer: usize,
+}
+
+/// Opens (or creates) a publish-subscribe service of a fixed-size payload
+/// with `qos`; safe overflow always on (the newest sample wins).
+fn pubsub<T: core::fmt::Debug + ZeroCopySend + 'static>(
+    node: &Node<Svc>,
+    name: &str,
+    qos: Qos,
+) -> Result<PubSub<T>, IpcError> {
+    node.service_builder(&service_name(name)?)
+        .publish_subscribe::<T>()
+        .max_publishers(qos.publishers)
+        .max_subscribers(qos.subscribers)
+        .max_nodes(qos.nodes)
+        .history_size(qos.history)
+        .subscriber_max_buffer_size(qos.buffer)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| service_error(name)(format!("{e:?}")))
+}
+
 /// One robot's pose (sim -> the robot, its neighbours). History 1 so a
 /// late or restarted agent sees the last pose at once.
 pub fn pose(node: &Node<Svc>, names: &Names, robot: u32) -> Result<PubSub<Pose>, IpcError> {
-    let name = names.pose(robot);
-    node.service_builder(&service_name(&name)?)
-        .publish_subscribe::<Pose>()
-        .max_publishers(1)
-        .max_subscribers(POSE_MAX_SUBSCRIBERS)
-        .max_nodes(ROBOT_SERVICE_MAX_NODES)
-        .history_size(1)
-        .subscriber_max_buffer_size(2)
-        .enable_safe_overflow(true)
-        .open_or_create()
-        .map_err(|e| service_error(&name)(format!("{e:?}")))
+    pubsub::<Pose>(
+        node,
+        &names.pose(robot),
+        Qos {
+            publishers: 1,
+            subscribers: POSE_MAX_SUBSCRIBERS,
+            nodes: ROBOT_SERVICE_MAX_NODES,
+            history: 1,
+            buffer: 2,
+        },
+    )
 }
 
 /// One robot's proximity reading (sim -> the robot only).
@@ -109,33 +138,33 @@ pub fn proximity(
     names: &Names,
     robot: u32,
 ) -> Result<PubSub<Proximity>, IpcError> {
-    let name = names.proximity(robot);
-    node.service_builder(&service_name(&name)?)
-        .publish_subscribe::<Proximity>()
-        .max_publishers(1)
-        .max_subscribers(4)
-        .max_nodes(8)
-        .history_size(1)
-        .subscriber_max_buffer_size(2)
-        .enable_safe_overflow(true)
-        .open_or_create()
-        .map_err(|e| service_error(&name)(format!("{e:?}")))
+    pubsub::<Proximity>(
+        node,
+        &names.proximity(robot),
+        Qos {
+            publishers: 1,
+            subscribers: 4,
+            nodes: 8,
+            history: 1,
+            buffer: 2,
+        },
+    )
 }
 
 /// One robot's command (the robot's agent -> sim). One publisher: a second
 /// process claiming to drive the same robot is refused.
 pub fn command(node: &Node<Svc>, names: &Names, robot: u32) -> Result<PubSub<Command>, IpcError> {
-    let name = names.command(robot);
-    node.service_builder(&service_name(&name)?)
-        .publish_subscribe::<Command>()
-        .max_publishers(1)
-        .max_subscribers(4)
-        .max_nodes(8)
-        .history_size(0)
-        .subscriber_max_buffer_size(4)
-        .enable_safe_overflow(true)
-        .open_or_create()
-        .map_err(|e| service_error(&name)(format!("{e:?}")))
+    pubsub::<Command>(
+        node,
+        &names.command(robot),
+        Qos {
+            publishers: 1,
+            subscribers: 4,
+            nodes: 8,
+            history: 0,
+            buffer: 4,
+        },
+    )
 }
 
 /// One robot's assignment (coordinator -> the robot). One publisher: only
@@ -145,17 +174,17 @@ pub fn assignment(
     names: &Names,
     robot: u32,
 ) -> Result<PubSub<Assignment>, IpcError> {
-    let name = names.assignment(robot);
-    node.service_builder(&service_name(&name)?)
-        .publish_subscribe::<Assignment>()
-        .max_publishers(1)
-        .max_subscribers(4)
-        .max_nodes(8)
-        .history_size(1)
-        .subscriber_max_buffer_size(2)
-        .enable_safe_overflow(true)
-        .open_or_create()
-        .map_err(|e| service_error(&name)(format!("{e:?}")))
+    pubsub::<Assignment>(
+        node,
+        &names.assignment(robot),
+        Qos {
+            publishers: 1,
+            subscribers: 4,
+            nodes: 8,
+            history: 1,
+            buffer: 2,
+        },
+    )
 }
 
 /// Snapshots a slow coordinator may fall behind before it loses one (it
@@ -165,17 +194,17 @@ pub const SNAPSHOT_BUFFER: usize = 256;
 /// The assignment robot K holds, echoed by its agent (agent -> a later
 /// coordinator). One publisher, history 1.
 pub fn held(node: &Node<Svc>, names: &Names, robot: u32) -> Result<PubSub<Assignment>, IpcError> {
-    let name = names.held(robot);
-    node.service_builder(&service_name(&name)?)
-        .publish_subscribe::<Assignment>()
-        .max_publishers(1)
-        .max_subscribers(4)
-        .max_nodes(8)
-        .history_size(1)
-        .subscriber_max_buffer_size(2)
-        .enable_safe_overflow(true)
-        .open_or_create()
-        .map_err(|e| service_error(&name)(format!("{e:?}")))
+    pubsub::<Assignment>(
+        node,
+        &names.held(robot),
+        Qos {
+            publishers: 1,
+            subscribers: 4,
+            nodes: 8,
+            history: 1,
+            buffer: 2,
+        },
+    )
 }
 
 /// The whole swarm once per step (sim -> coordinator).
@@ -196,17 +225,17 @@ pub fn snapshot(node: &Node<Svc>, names: &Names) -> Result<SnapshotService, IpcE
 
 /// Run / pause / shut down (coordinator -> sim).
 pub fn sim_control(node: &Node<Svc>, names: &Names) -> Result<PubSub<SimControl>, IpcError> {
-    let name = names.sim_control();
-    node.service_builder(&service_name(&name)?)
-        .publish_subscribe::<SimControl>()
-        .max_publishers(1)
-        .max_subscribers(4)
-        .max_nodes(8)
-        .history_size(1)
-        .subscriber_max_buffer_size(4)
-        .enable_safe_overflow(true)
-        .open_or_create()
-        .map_err(|e| service_error(&name)(format!("{e:?}")))
+    pubsub::<SimControl>(
+        node,
+        &names.sim_control(),
+        Qos {
+            publishers: 1,
+            subscribers: 4,
+            nodes: 8,
+            history: 1,
+            buffer: 4,
+        },
+    )
 }
 
 /// The plan in force as a postcard record (coordinator -> a later one).
