@@ -163,7 +163,7 @@ pub fn run_formation_observed(
     let mut proximity: Vec<Proximity> = Vec::with_capacity(n);
     let mut neighbour_poses: Vec<Option<Pose>> = Vec::with_capacity(16);
     let mut positions = vec![[0.0; 2]; formation.robot_for_target.len()];
-    let mut stuck = StuckWatch::new(cfg, world.params().dt, positions.len());
+    let mut stuck = StuckWatch::new(cfg, world.params().dt);
     let mut infeasible_steps = 0;
     let (converged_at, stuck_now, err) = loop {
         // What the sim publishes at this step.
@@ -238,7 +238,7 @@ struct StuckWatch {
 }
 
 impl StuckWatch {
-    fn new(cfg: &SimConfig, dt: f64, _robots: usize) -> Self {
+    fn new(cfg: &SimConfig, dt: f64) -> Self {
         let every = (1.0 / dt).round().max(1.0) as u64;
         Self {
             every,
