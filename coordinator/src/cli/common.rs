@@ -25,7 +25,7 @@ pub struct SketchArgs {
     #[arg(long, num_args = 2, value_names = ["WIDTH", "HEIGHT"], default_values_t = [3.2, 2.0])]
     pub arena: Vec<f64>,
     /// Formation graph: delaunay, delaunay-knn, complete, bounded-degree.
-    #[arg(long, default_value = "delaunay-knn")]
+    #[arg(long, default_value = "bounded-degree")]
     pub graph: GraphKind,
     /// Control method: guarded (default) or paper.
     #[arg(long, value_enum, default_value_t = LawChoice::Guarded)]

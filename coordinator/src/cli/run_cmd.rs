@@ -183,7 +183,7 @@ pub fn demo(args: &DemoArgs) -> anyhow::Result<bool> {
         robots: args.robots,
         d_min: 0.35,
         arena: vec![3.2, 2.0],
-        graph: "delaunay-knn".parse().expect("a known graph kind"),
+        graph: "bounded-degree".parse().expect("a known graph kind"),
         law: crate::plan::formation::LawChoice::Guarded,
         sigma: None,
     };
