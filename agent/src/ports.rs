@@ -6,7 +6,7 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use swarm_msgs::ipc::{self, IpcError, Svc};
+use swarm_msgs::ipc::{self, IpcError, PortError, Svc};
 use swarm_msgs::{Assignment, Command, Names, Pose, Proximity};
 
 /// Why an agent could not attach to the swarm.
@@ -14,21 +14,18 @@ use swarm_msgs::{Assignment, Command, Names, Pose, Proximity};
 pub enum PortsError {
     #[error(transparent)]
     Ipc(#[from] IpcError),
-    #[error(
-        "cannot create the {port} port of {service}: {detail}. Is another agent already running with this --id? Each robot takes exactly one agent"
-    )]
-    Port {
-        port: &'static str,
-        service: String,
-        detail: String,
-    },
+    #[error(transparent)]
+    Port(#[from] PortError),
 }
 
 fn port_err(port: &'static str, service: String) -> impl FnOnce(String) -> PortsError {
-    move |detail| PortsError::Port {
-        port,
-        service,
-        detail,
+    move |detail| {
+        PortsError::Port(PortError {
+            port,
+            service,
+            detail,
+            hint: "Is another agent already running with this --id? Each robot takes exactly one agent",
+        })
     }
 }
 

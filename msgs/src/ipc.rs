@@ -38,6 +38,17 @@ pub enum IpcError {
     Name(String),
 }
 
+/// Why a port (publisher, subscriber, notifier, listener) could not be
+/// created on an open service; `hint` tells the user what to do about it.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot create the {port} port of {service}: {detail}. {hint}")]
+pub struct PortError {
+    pub port: &'static str,
+    pub service: String,
+    pub detail: String,
+    pub hint: &'static str,
+}
+
 /// The iceoryx2 configuration of this product, for one domain. A domain is
 /// a separate iceoryx2 namespace on the host (its own file prefix), so two
 /// domains never share memory.

@@ -8,7 +8,7 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use swarm_msgs::ipc::{self, IpcError, Svc};
+use swarm_msgs::ipc::{self, IpcError, PortError, Svc};
 use swarm_msgs::{Command, Names, Pose, Proximity, SimControl, SimStatus};
 
 /// Why the simulator could not attach to the swarm.
@@ -16,21 +16,18 @@ use swarm_msgs::{Command, Names, Pose, Proximity, SimControl, SimStatus};
 pub enum PortsError {
     #[error(transparent)]
     Ipc(#[from] IpcError),
-    #[error(
-        "cannot create the {port} port of {service}: {detail}. Is another sim already running for this swarm? Stop it, or pick another --swarm name"
-    )]
-    Port {
-        port: &'static str,
-        service: String,
-        detail: String,
-    },
+    #[error(transparent)]
+    Port(#[from] PortError),
 }
 
 fn port_err(port: &'static str, service: String) -> impl FnOnce(String) -> PortsError {
-    move |detail| PortsError::Port {
-        port,
-        service,
-        detail,
+    move |detail| {
+        PortsError::Port(PortError {
+            port,
+            service,
+            detail,
+            hint: "Is another sim already running for this swarm? Stop it, or pick another --swarm name",
+        })
     }
 }
 

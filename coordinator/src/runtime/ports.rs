@@ -6,7 +6,7 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use swarm_msgs::ipc::{self, IpcError, Svc};
+use swarm_msgs::ipc::{self, IpcError, PortError, Svc};
 use swarm_msgs::{Assignment, Names, Pose, SimCommand, SimControl, SimStatus};
 
 /// Why the coordinator could not attach to its swarm.
@@ -14,21 +14,18 @@ use swarm_msgs::{Assignment, Names, Pose, SimCommand, SimControl, SimStatus};
 pub enum PortsError {
     #[error(transparent)]
     Ipc(#[from] IpcError),
-    #[error(
-        "cannot create the {port} port of {service}: {detail}. Only one coordinator may drive a swarm: is another `coordinator run` using this --swarm name?"
-    )]
-    Port {
-        port: &'static str,
-        service: String,
-        detail: String,
-    },
+    #[error(transparent)]
+    Port(#[from] PortError),
 }
 
 fn port_err(port: &'static str, service: String) -> impl FnOnce(String) -> PortsError {
-    move |detail| PortsError::Port {
-        port,
-        service,
-        detail,
+    move |detail| {
+        PortsError::Port(PortError {
+            port,
+            service,
+            detail,
+            hint: "Only one coordinator may drive a swarm: is another `coordinator run` using this --swarm name?",
+        })
     }
 }
 
