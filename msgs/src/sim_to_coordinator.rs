@@ -33,4 +33,7 @@ pub struct SimStatus {
     pub epoch_lagging: u32,
     /// Mode: 0 lockstep, 1 realtime.
     pub mode: u32,
+    /// Wall-clock microseconds since the previous step was published (the
+    /// step period; 0 for the first).
+    pub step_period_us: u64,
 }

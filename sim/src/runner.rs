@@ -91,6 +91,9 @@ pub struct Runner {
     paused: bool,
     foreign_commands: u64,
     last_latency_us: u64,
+    /// When the previous step was published, and the period since then.
+    last_published: Option<Instant>,
+    last_period_us: u64,
     orphan_checked: Instant,
     orphan_looks: u32,
 }
@@ -109,6 +112,8 @@ impl Runner {
             paused,
             foreign_commands: 0,
             last_latency_us: 0,
+            last_published: None,
+            last_period_us: 0,
             orphan_checked: Instant::now(),
             orphan_looks: 0,
         }
@@ -132,6 +137,10 @@ impl Runner {
                 return Exit::MaxSteps;
             }
             let published = Instant::now();
+            self.last_period_us = self
+                .last_published
+                .map_or(0, |t| published.duration_since(t).as_micros() as u64);
+            self.last_published = Some(published);
             self.publish();
             let wait = if self.paused {
                 self.cfg.paused_period
@@ -270,6 +279,7 @@ impl Runner {
             min_epoch,
             epoch_lagging: responsive.iter().filter(|a| a.epoch != min_epoch).count() as u32,
             mode: (self.cfg.mode == Mode::Realtime) as u32,
+            step_period_us: self.last_period_us,
         }
     }
 

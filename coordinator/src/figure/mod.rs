@@ -15,6 +15,7 @@ mod metric;
 pub mod plan_figure;
 mod raster;
 pub mod run_figure;
+pub mod stress_figure;
 pub mod sus_figure;
 
 pub use plan_figure::{PlanFigure, draw_plan_figure};

@@ -157,6 +157,7 @@ impl Session {
             last: first,
             stop: Arc::new(AtomicBool::new(false)),
             started,
+            startup: started.elapsed(),
             alive,
             faults: Vec::new(),
             respawn: false,

@@ -33,6 +33,24 @@ pub struct FaultRecord {
     pub respawned: bool,
 }
 
+impl FaultRecord {
+    /// An agent that exited before the swarm's first step, `wall_s` after
+    /// the start (seen when reaped; its node may never have existed).
+    pub fn startup(robot: usize, wall_s: f64) -> Self {
+        Self {
+            process: "agent".into(),
+            robot: Some(robot),
+            exited_wall_s: Some(wall_s),
+            detected_wall_s: wall_s,
+            detected_sim_s: 0.0,
+            cleaned: true,
+            reconverged_sim_s: None,
+            reconverged_wall_s: None,
+            respawned: false,
+        }
+    }
+}
+
 /// Polls the node list for dead agents of one swarm.
 pub struct DeadNodeWatch {
     agent_prefix: String,

@@ -35,6 +35,8 @@ pub enum LaunchError {
     },
     #[error("the sim published nothing within {0:.0} s")]
     SimSilent(f64),
+    #[error("every agent exited during start-up; their messages are above")]
+    AllAgentsExited,
 }
 
 /// The running processes of one swarm.
@@ -135,7 +137,8 @@ impl Swarm {
         self.agents.iter().map(ChildProcess::pid).collect()
     }
 
-    /// Waits until the sim publishes and every agent answered a step.
+    /// Waits until the sim publishes and every agent still running answered
+    /// a step.
     pub fn wait_ready(
         &mut self,
         ports: &Ports,
@@ -147,8 +150,18 @@ impl Swarm {
             if let Some(status) = self.sim.try_exited() {
                 return Err(LaunchError::SimExited(status.to_string()));
             }
+            // An agent that dies during start-up is not waited for: the
+            // session starts without it and reports the fault.
+            let running = self
+                .agents
+                .iter_mut()
+                .filter_map(|a| a.try_exited().is_none().then_some(()))
+                .count();
+            if running == 0 {
+                return Err(LaunchError::AllAgentsExited);
+            }
             if let Some(s) = ports.next_snapshot(Duration::from_millis(50)) {
-                if s.status.responsive as usize == self.agents.len() {
+                if s.status.responsive as usize >= running {
                     return Ok(s);
                 }
                 last = Some(s);

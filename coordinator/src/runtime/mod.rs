@@ -4,10 +4,12 @@
 pub mod attach;
 pub mod children;
 pub mod convergence;
+pub mod cost;
 pub mod faults;
 pub mod inspect;
 pub mod launch;
 pub mod ports;
+pub mod procstat;
 pub mod recovery;
 pub mod report;
 pub mod run;

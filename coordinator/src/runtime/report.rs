@@ -52,6 +52,11 @@ pub struct RunReport {
     pub outcome: String,
     /// Every process that died during the run.
     pub faults: Vec<super::faults::FaultRecord>,
+    /// Wall-clock seconds from starting the processes until the sim and
+    /// every agent had answered a first step.
+    pub startup_s: f64,
+    #[serde(flatten)]
+    pub cost: super::cost::CostFigures,
 }
 
 /// Why a result file could not be written.

@@ -1,5 +1,6 @@
 //! `coordinator run`: sketch in, converged swarm (and a report) out.
 
+use super::cost::CostMeter;
 use super::convergence::{
     ConvergenceWatch, EDGE_TOLERANCE_M, max_edge_error, targets_within_tolerance,
 };
@@ -80,6 +81,12 @@ pub fn supervise_to_end(
     let mut watch = ConvergenceWatch::new(EDGE_TOLERANCE_M, cfg.hold_s);
     let mut recorder = cfg.record.then(Recorder::new);
     let mut latencies = Vec::new();
+    let mut cost = CostMeter::new();
+    let pids = {
+        let mut p = session.swarm.agent_pids();
+        p.push(session.swarm.sim.pid());
+        p
+    };
     let mut paths: Vec<Vec<[f64; 2]>> = vec![Vec::new(); formation.robot_for_target.len()];
     let mut converged_at = None;
     let mut last = session.last.clone();
@@ -111,6 +118,7 @@ pub fn supervise_to_end(
             }
         }
         latencies.push(snap.status.step_latency_us);
+        cost.on_step(snap, || pids.clone());
         let (time_s, step) = (snap.status.time_s, snap.status.step);
         last = snap.clone();
         if let Some(t) = watch.update(time_s, err) {
@@ -159,6 +167,8 @@ pub fn supervise_to_end(
     let faults = session.faults.clone();
     let sim_pid = session.swarm.sim.pid();
     let agent_pids = session.swarm.agent_pids();
+    let cost = cost.finish(sim_pid, &agent_pids);
+    let startup_s = session.startup.as_secs_f64();
     session.shutdown();
 
     let last_poses = last.poses.clone();
@@ -174,6 +184,8 @@ pub fn supervise_to_end(
         &mut latencies,
     );
     report.faults = faults;
+    report.startup_s = startup_s;
+    report.cost = cost;
     Ok(RunOutcome {
         report,
         formation,
@@ -262,6 +274,6 @@ fn build_report(
         step_latency_p50_us: percentile(latencies, 50.0),
         step_latency_p99_us: percentile(latencies, 99.0),
         outcome,
-        faults: Vec::new(),
+        ..RunReport::default()
     }
 }

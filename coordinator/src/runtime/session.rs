@@ -58,6 +58,8 @@ pub struct Session {
     pub last: Snapshot,
     pub(super) stop: Arc<AtomicBool>,
     pub started: Instant,
+    /// How long the processes took to start and answer a first step.
+    pub startup: Duration,
     /// Whether each robot's agent is alive (as far as the coordinator knows).
     pub alive: Vec<bool>,
     /// Every agent or sim that died, in order.
@@ -84,11 +86,20 @@ impl Session {
         let mut swarm = Swarm::spawn(&launch)?;
         let startup = Duration::from_secs(15) + Duration::from_millis(40 * launch.robots as u64);
         let last = swarm.wait_ready(&ports, startup)?;
+        let startup = started.elapsed();
         let dead_watch = DeadNodeWatch::new(&names, Duration::from_millis(100));
-        let alive = vec![true; launch.robots];
+        let mut alive = vec![true; launch.robots];
+        let mut faults = Vec::new();
+        for (k, agent) in swarm.agents.iter_mut().enumerate() {
+            if let Some(status) = agent.try_exited() {
+                eprintln!("agent {k} exited during start-up ({status}); the swarm forms without it");
+                alive[k] = false;
+                faults.push(FaultRecord::startup(k, started.elapsed().as_secs_f64()));
+            }
+        }
         let session = Self {
             alive,
-            faults: Vec::new(),
+            faults,
             respawn: false,
             targets: Vec::new(),
             dead_watch,
@@ -102,6 +113,7 @@ impl Session {
             last,
             stop,
             started,
+            startup,
         };
         session.install_signal_handlers()?;
         Ok(session)

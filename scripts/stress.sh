@@ -1,0 +1,130 @@
+#!/usr/bin/env bash
+# Scale on two cores: N agent processes (each its own OS process) in
+# lockstep, for each N, plus a realtime run for the 30 Hz period's jitter.
+#
+# Usage: scripts/stress.sh [--robots 20,100,200,500] [--realtime N] [--out DIR]
+#
+# One line per N on stdout:
+#   stress: N=100 steps_per_s=X p50_us=A p99_us=B agent_private_mib=M startup_s=S converged=yes|no
+# then the realtime line, the wake-up chain bound, and a Markdown table
+# (also written to DIR/table.md, with DIR/table.csv and the figure
+# DIR/stress.png: cost per step against N). DIR defaults to target/stress.
+#
+# Every run uses examples/sketches/grid_dense.png with d_min 0.3 m, in an
+# arena that gives at least N targets (see arena_for below).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+sizes=20,100,200,500 realtime_n=200 out=target/stress
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --robots) sizes=$2; shift 2 ;;
+    --realtime) realtime_n=$2; shift 2 ;;
+    --out) out=$2; shift 2 ;;
+    *) echo "usage: scripts/stress.sh [--robots 20,100,200,500] [--realtime N] [--out DIR]" >&2; exit 2 ;;
+  esac
+done
+mkdir -p "$out"
+
+# The arena (metres) in which grid_dense.png gives at least N targets at
+# d_min 0.3 (measured with `coordinator plan`: 33, 134, 303, 507 targets).
+arena_for() {
+  local n=$1
+  if [ "$n" -le 33 ]; then echo "3.2 2"
+  elif [ "$n" -le 134 ]; then echo "6.4 4"
+  elif [ "$n" -le 303 ]; then echo "9.6 6"
+  elif [ "$n" -le 507 ]; then echo "12 8"
+  else echo "stress: N=$n is more than the 507 targets grid_dense.png gives" >&2; exit 2
+  fi
+}
+
+# Each agent holds about ten descriptors (iceoryx2 segments and event
+# sockets) and the sim about eight per robot: raise the soft limit to the
+# hard one and say so if that is still too low.
+largest=$(tr ',' '\n' <<<"$sizes,$realtime_n" | sort -n | tail -n1)
+need=$(( largest * 12 + 256 ))
+hard=$(ulimit -Hn)
+if [ "$hard" != unlimited ] && [ "$hard" -lt "$need" ]; then
+  echo "stress: N=$largest needs about $need open files but the hard limit is $hard." >&2
+  echo "        Raise it (e.g. 'ulimit -Hn $need' as root, or LimitNOFILE in systemd) and run again." >&2
+  exit 1
+fi
+ulimit -n "$hard"
+
+echo "stress: building (release)..." >&2
+cargo build --release --workspace --bins >/dev/null 2>&1 || cargo build --release --workspace --bins
+cargo build --release -p sim --example wakeup_chain >/dev/null 2>&1 || cargo build --release -p sim --example wakeup_chain
+cargo build --release -p coordinator --example stress_figure >/dev/null 2>&1 || cargo build --release -p coordinator --example stress_figure
+bin=target/release
+pin=""
+if command -v taskset >/dev/null; then pin="taskset -c 0,1"; else echo "stress: taskset not found; not pinned" >&2; fi
+trap 'pkill -KILL -f -- "--swarm stress$$-" 2>/dev/null || true' EXIT
+
+# The first-principles bound: one agent's bare wake-up chain.
+chain=$($pin "$bin/examples/wakeup_chain" 20000)
+bound_us=$(sed -E 's/.*p50_us=([0-9.]+).*/\1/' <<<"$chain")
+echo "$chain"
+
+echo "n,wall_ms,cpu_ms,bound_ms" >"$out/table.csv"
+: >"$out/rows.md"
+for n in ${sizes//,/ }; do
+  read -r w h <<<"$(arena_for "$n")"
+  report="$out/lockstep-$n.json"
+  rm -f "$report"
+  status=0
+  $pin "$bin/coordinator" run --sketch examples/sketches/grid_dense.png --robots "$n" \
+      --arena "$w" "$h" --d-min 0.3 --mode lockstep --seed 1 --max-sim-time 300 \
+      --swarm "stress$$-$n" --report "$report" >"$out/lockstep-$n.log" 2>&1 || status=$?
+  if [ ! -f "$report" ]; then
+    echo "stress: N=$n failed (exit $status); see $out/lockstep-$n.log:" >&2
+    tail -n 5 "$out/lockstep-$n.log" >&2
+    echo "stress: N=$n steps_per_s=0 p50_us=0 p99_us=0 agent_private_mib=0 startup_s=0 converged=no"
+    continue
+  fi
+  python3 - "$report" "$n" "$bound_us" "$w x $h" "$out" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1])); n = int(sys.argv[2]); bound_us = float(sys.argv[3])
+arena, out = sys.argv[4], sys.argv[5]
+sps = r["steps_per_s"]
+wall_ms = 1000.0 / sps if sps > 0 else float("nan")
+cpu_ms = (r["cpu_s_per_step"] or 0.0) * 1000.0
+mem, mem_max = r["agent_private_mib_mean"] or 0.0, r["agent_private_mib_max"] or 0.0
+bound_ms = n * bound_us / 1000.0
+conv_t = r["convergence_time_s"]
+print(f"stress: N={n} steps_per_s={sps:.0f} p50_us={r['step_latency_p50_us']} "
+      f"p99_us={r['step_latency_p99_us']} agent_private_mib={mem:.1f} "
+      f"startup_s={r['startup_s']:.2f} converged={'yes' if r['converged'] else 'no'}")
+with open(f"{out}/table.csv", "a") as f:
+    f.write(f"{n},{wall_ms:.4f},{cpu_ms:.4f},{bound_ms:.4f}\n")
+with open(f"{out}/rows.md", "a") as f:
+    f.write(f"| {n} | {arena} | {r['targets']} | {sps:.0f} | {r['step_latency_p50_us']} / "
+            f"{r['step_latency_p99_us']} | {cpu_ms / 1000.0:.4f} | {mem:.1f} (max {mem_max:.1f}) | "
+            f"{r['startup_s']:.2f} | {f'{conv_t:.1f}' if conv_t is not None else 'not formed'} / "
+            f"{r['wall_time_s']:.1f} | {wall_ms / bound_ms:.1f}x |\n")
+PY
+done
+
+# Realtime: does the 30 Hz period hold?
+read -r w h <<<"$(arena_for "$realtime_n")"
+report="$out/realtime-$realtime_n.json"
+rm -f "$report"
+$pin "$bin/coordinator" run --sketch examples/sketches/grid_dense.png --robots "$realtime_n" \
+    --arena "$w" "$h" --d-min 0.3 --mode realtime --seed 1 --max-sim-time 30 \
+    --swarm "stress$$-rt" --report "$report" >"$out/realtime.log" 2>&1 || true
+if [ -f "$report" ]; then
+  python3 - "$report" "$realtime_n" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1]))
+print(f"stress: realtime N={sys.argv[2]} period_p50_us={r['step_period_p50_us']} "
+      f"period_p99_us={r['step_period_p99_us']} (target 33333) steps={r['stepping_steps']}")
+PY
+else
+  echo "stress: realtime N=$realtime_n failed; see $out/realtime.log" >&2
+fi
+
+{
+  echo "| N | arena (m) | targets | lockstep steps/s | step latency p50 / p99 (us) | CPU s per step | agent private MiB | start-up s | converge: sim s / wall s | step / (N x chain) |"
+  echo "|---|---|---|---|---|---|---|---|---|---|"
+  cat "$out/rows.md"
+} | tee "$out/table.md"
+"$bin/examples/stress_figure" "$out/table.csv" "$out/stress.png" >/dev/null
+echo "stress: table in $out/table.md, figure in $out/stress.png"
