@@ -1,9 +1,9 @@
 //! `coordinator run`: sketch in, converged swarm (and a report) out.
 
-use super::cost::CostMeter;
 use super::convergence::{
     ConvergenceWatch, EDGE_TOLERANCE_M, max_edge_error, targets_within_tolerance,
 };
+use super::cost::CostMeter;
 use super::launch::LaunchConfig;
 use super::ports::Snapshot;
 use super::report::{Recorder, RunReport, percentile};

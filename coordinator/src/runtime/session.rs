@@ -92,7 +92,9 @@ impl Session {
         let mut faults = Vec::new();
         for (k, agent) in swarm.agents.iter_mut().enumerate() {
             if let Some(status) = agent.try_exited() {
-                eprintln!("agent {k} exited during start-up ({status}); the swarm forms without it");
+                eprintln!(
+                    "agent {k} exited during start-up ({status}); the swarm forms without it"
+                );
                 alive[k] = false;
                 faults.push(FaultRecord::startup(k, started.elapsed().as_secs_f64()));
             }
