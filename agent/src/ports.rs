@@ -56,7 +56,7 @@ pub struct Ports {
 
 impl Ports {
     pub fn open(names: &Names, robot: u32, domain: Option<&str>) -> Result<Self, PortsError> {
-        let node = ipc::create_node(&names.agent_node(robot), domain)?;
+        let node = ipc::create_member_node(&names.agent_node(robot), domain)?;
         let own_pose = ipc::pose(&node, names, robot)?
             .subscriber_builder()
             .create()

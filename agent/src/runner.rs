@@ -34,12 +34,21 @@ pub struct RunnerConfig {
     /// With no tick for this long, check whether the sim and the
     /// coordinator are still alive.
     pub liveness_check: Duration,
+    /// No liveness check this soon after the agent starts: while a large
+    /// swarm starts up the sim publishes nothing yet, and hundreds of
+    /// agents listing every node each second would slow start-up down.
+    pub startup_grace: Duration,
+    /// At least this long between two liveness checks (listing the nodes
+    /// costs time proportional to the swarm's size).
+    pub check_every: Duration,
 }
 
 impl Default for RunnerConfig {
     fn default() -> Self {
         Self {
             liveness_check: Duration::from_secs(1),
+            startup_grace: Duration::from_secs(10),
+            check_every: Duration::from_secs(2),
         }
     }
 }
@@ -54,6 +63,7 @@ pub struct Agent {
     proximity: Proximity,
     neighbour_poses: Vec<Option<Pose>>,
     last_tick: Instant,
+    next_liveness_check: Instant,
     rejected_assignments: u64,
     rejected_poses: u64,
 }
@@ -61,6 +71,7 @@ pub struct Agent {
 impl Agent {
     pub fn new(ports: Ports, controller: Controller, cfg: RunnerConfig) -> Self {
         let robot = ports.robot;
+        let next_liveness_check = Instant::now() + cfg.startup_grace;
         Self {
             ports,
             controller,
@@ -70,6 +81,7 @@ impl Agent {
             proximity: Proximity::default(),
             neighbour_poses: Vec::new(),
             last_tick: Instant::now(),
+            next_liveness_check,
             rejected_assignments: 0,
             rejected_poses: 0,
         }
@@ -110,7 +122,13 @@ impl Agent {
                 if self.assignment.epoch > 0 {
                     let _ = self.ports.held.send_copy(self.assignment);
                 }
-                if self.last_tick.elapsed() >= self.cfg.liveness_check && self.orphaned() {
+                if self.last_tick.elapsed() >= self.cfg.liveness_check
+                    && Instant::now() >= self.next_liveness_check
+                    && {
+                        self.next_liveness_check = Instant::now() + self.cfg.check_every;
+                        self.orphaned()
+                    }
+                {
                     exit = Some(Exit::Orphaned);
                     return CallbackProgression::Stop;
                 }

@@ -71,13 +71,33 @@ pub fn config(domain: Option<&str>) -> Config {
 }
 
 /// Creates the node of one process. Logging from iceoryx2 itself is limited
-/// to errors; the product logs through `tracing`.
+/// to errors; the product logs through `tracing`. The node reclaims the
+/// resources of dead nodes when it is created and when it is dropped
+/// (iceoryx2's default), which is what the coordinator, the bridge and the
+/// tools want.
 pub fn create_node(name: &str, domain: Option<&str>) -> Result<Node<Svc>, IpcError> {
+    build_node(name, domain, true)
+}
+
+/// Creates the node of a swarm member (an agent or the sim) without
+/// iceoryx2's clean-up of dead nodes on creation and destruction: that
+/// clean-up lists every node and parses each one's record, so with N
+/// members starting together it costs O(N^2) (seconds at N = 500). The
+/// coordinator does the clean-up instead: when its node is created (before
+/// it starts the swarm) and when it watches for dead agents.
+pub fn create_member_node(name: &str, domain: Option<&str>) -> Result<Node<Svc>, IpcError> {
+    build_node(name, domain, false)
+}
+
+fn build_node(name: &str, domain: Option<&str>, cleanup: bool) -> Result<Node<Svc>, IpcError> {
     set_log_level(LogLevel::Error);
     let node_name = NodeName::new(name).map_err(|_| IpcError::Name(name.to_string()))?;
+    let mut cfg = config(domain);
+    cfg.global.node.cleanup_dead_nodes_on_creation = cleanup;
+    cfg.global.node.cleanup_dead_nodes_on_destruction = cleanup;
     NodeBuilder::new()
         .name(&node_name)
-        .config(&config(domain))
+        .config(&cfg)
         // The processes handle SIGINT/SIGTERM themselves (signal-hook).
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<Svc>()

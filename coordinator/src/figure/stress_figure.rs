@@ -16,6 +16,9 @@ const WALL: RGBColor = RGBColor(31, 119, 180);
 const CPU: RGBColor = RGBColor(200, 82, 0);
 const BOUND: RGBColor = RGBColor(90, 90, 90);
 
+/// One line of the figure: its legend, colour and value per point.
+type Series = (&'static str, RGBColor, fn(&StressPoint) -> f64);
+
 /// One row of the stress table.
 #[derive(Debug, Clone, Copy)]
 pub struct StressPoint {
@@ -94,7 +97,7 @@ impl Figure for StressFigure<'_> {
             .light_line_style(RGBColor(245, 245, 245))
             .draw()
             .map_err(draw_err)?;
-        let series: [(&str, RGBColor, fn(&StressPoint) -> f64); 3] = [
+        let series: [Series; 3] = [
             ("wall-clock time per step", WALL, |p| p.wall_ms),
             ("CPU time per step (all processes)", CPU, |p| p.cpu_ms),
             ("N x bare wake-up chain (lower bound)", BOUND, |p| {

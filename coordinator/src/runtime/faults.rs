@@ -54,6 +54,7 @@ impl FaultRecord {
 /// Polls the node list for dead agents of one swarm.
 pub struct DeadNodeWatch {
     agent_prefix: String,
+    base: Duration,
     period: Duration,
     last: Instant,
 }
@@ -63,6 +64,7 @@ impl DeadNodeWatch {
     pub fn new(names: &Names, period: Duration) -> Self {
         Self {
             agent_prefix: format!("{}-agent-", names.swarm()),
+            base: period,
             period,
             last: Instant::now() - period,
         }
@@ -74,7 +76,8 @@ impl DeadNodeWatch {
         if self.last.elapsed() < self.period {
             return Vec::new();
         }
-        self.last = Instant::now();
+        let started = Instant::now();
+        self.last = started;
         let mut dead = Vec::new();
         let _ = Node::<Svc>::list(node.config(), |state| {
             if let NodeState::Dead(view) = state {
@@ -91,6 +94,10 @@ impl DeadNodeWatch {
             }
             CallbackProgression::Continue
         });
+        // Listing reads every node's record, so it takes time in proportion
+        // to the swarm (about 25 ms at N = 500): poll at most a fifth of
+        // the time, so supervising a large swarm does not spend a core on it.
+        self.period = self.base.max(started.elapsed() * 5);
         dead
     }
 }
