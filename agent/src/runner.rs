@@ -235,15 +235,18 @@ impl Agent {
         Ok(())
     }
 
-    /// Whether neither the sim nor the coordinator of this swarm is alive.
+    /// Whether neither the sim nor the coordinator of this swarm is alive
+    /// (on a remote host, the bridge stands in for both).
     fn orphaned(&self) -> bool {
         let names = &self.ports.names;
         let wanted = [names.sim_node(), names.coordinator_node()];
+        let bridge = names.bridge_node_prefix();
         let mut alive = false;
         let _ = Node::<Svc>::list(self.ports.node.config(), |state| {
             if let NodeState::Alive(view) = &state
                 && let Some(details) = view.details()
-                && wanted.iter().any(|w| details.name().as_str() == w)
+                && (wanted.iter().any(|w| details.name().as_str() == w)
+                    || details.name().as_str().starts_with(&bridge))
             {
                 alive = true;
                 return CallbackProgression::Stop;

@@ -1,10 +1,11 @@
 //! Agent -> sim traffic: one robot's wheel command.
 
 use iceoryx2::prelude::*;
+use serde::{Deserialize, Serialize};
 
 /// A unicycle command for one step, published on `robot/K/cmd`. After
 /// publishing, the agent notifies `sim/cmd_ready` with event id K.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 #[repr(C)]
 pub struct Command {
     /// The step whose pose this command answers.

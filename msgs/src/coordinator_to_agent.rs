@@ -2,6 +2,7 @@
 
 use crate::limits::MAX_NEIGHBOURS;
 use iceoryx2::prelude::*;
+use serde::{Deserialize, Serialize};
 
 /// What a robot is asked to do.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -26,7 +27,7 @@ pub enum Law {
 }
 
 /// One graph neighbour of the robot.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 #[repr(C)]
 pub struct Neighbour {
     /// The neighbour's robot id (whose pose service to read).
@@ -41,7 +42,7 @@ pub struct Neighbour {
 
 /// A robot's assignment, published on `robot/K/assignment` (history 1, one
 /// publisher: only the coordinator).
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 #[repr(C)]
 pub struct Assignment {
     /// Increases with every re-plan; commands echo it.

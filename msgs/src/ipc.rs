@@ -50,8 +50,10 @@ pub struct PortError {
 }
 
 /// The iceoryx2 configuration of this product, for one domain. A domain is
-/// a separate iceoryx2 namespace on the host (its own file prefix), so two
-/// domains never share memory.
+/// a separate iceoryx2 namespace on the host: its own file prefix (shared
+/// memory under /dev/shm) and its own root directory ([`domain_root`]: node
+/// and service records, event files), so two domains share no file at all,
+/// as if they were two hosts.
 pub fn config(domain: Option<&str>) -> Config {
     let mut cfg = Config::default();
     let event = &mut cfg.defaults.event;
@@ -63,11 +65,32 @@ pub fn config(domain: Option<&str>) -> Config {
     ps.max_subscribers = POSE_MAX_SUBSCRIBERS;
     ps.max_nodes = ROBOT_SERVICE_MAX_NODES;
     if let Some(domain) = domain
-        && let Ok(prefix) = FileName::new(format!("iox2_{domain}_").as_bytes())
+        && let Ok(prefix) = FileName::new(domain_prefix(Some(domain)).as_bytes())
     {
         cfg.global.prefix = prefix;
     }
+    if let Some(domain) = domain
+        && let Ok(root) = Path::new(domain_root(domain).as_bytes())
+    {
+        cfg.global.set_root_path(&root);
+    }
     cfg
+}
+
+/// The iceoryx2 root directory of a named domain (the default domain keeps
+/// iceoryx2's own, /tmp/iceoryx2/).
+pub fn domain_root(domain: &str) -> String {
+    format!("/tmp/iceoryx2-domains/{domain}/")
+}
+
+/// The file prefix of a domain's shared memory under /dev/shm. A named
+/// domain's prefix does not start with the default domain's `iox2_`, so no
+/// file of one can be taken for the other's.
+pub fn domain_prefix(domain: Option<&str>) -> String {
+    match domain {
+        Some(d) => format!("ioxd_{d}_"),
+        None => "iox2_".to_string(),
+    }
 }
 
 /// Creates the node of one process. Logging from iceoryx2 itself is limited

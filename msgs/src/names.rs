@@ -104,6 +104,16 @@ impl Names {
     pub fn coordinator_node(&self) -> String {
         format!("{}-coordinator", self.swarm)
     }
+    /// The iceoryx2 node names of the cross-host bridge (`bridge`) start
+    /// with this; a tool node, so the sim's orphan check counts it.
+    pub fn bridge_node_prefix(&self) -> String {
+        format!("{}-tool-bridge", self.swarm)
+    }
+    /// One node of the bridge's side `side` ("a" or "b"); `role` tells its
+    /// two threads apart ("out", "in").
+    pub fn bridge_node(&self, side: &str, role: &str) -> String {
+        format!("{}-{side}-{role}", self.bridge_node_prefix())
+    }
 }
 
 #[cfg(test)]

@@ -2,10 +2,11 @@
 
 use crate::limits::MAX_PROXIMITY;
 use iceoryx2::prelude::*;
+use serde::{Deserialize, Serialize};
 
 /// One robot's pose at one step, as the simulator measured it (the
 /// Robotarium's tracking system). Published on `robot/K/pose`.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 #[repr(C)]
 pub struct Pose {
     /// Simulation step this pose belongs to.
@@ -41,7 +42,7 @@ impl Pose {
 }
 
 /// One robot seen by another robot's range sensor.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 #[repr(C)]
 pub struct ProximityReading {
     /// Other robot's position minus this robot's position, metres.
@@ -51,7 +52,7 @@ pub struct ProximityReading {
 
 /// The robots within sensing range of one robot, nearest first. Published on
 /// `robot/K/proximity`.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 #[repr(C)]
 pub struct Proximity {
     pub step: u64,

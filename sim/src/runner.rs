@@ -80,6 +80,10 @@ pub enum Exit {
 const ORPHAN_CHECK: Duration = Duration::from_secs(2);
 const ORPHAN_LOOKS: u32 = 3;
 
+/// Lockstep: an agent not waited for is waited for again once it answers
+/// a step at most this many steps old.
+const REJOIN_STEPS: u64 = 30;
+
 /// The loop itself. Owns the world and the ports.
 pub struct Runner {
     world: World,
@@ -372,6 +376,11 @@ impl Runner {
             let current = cmd.step == step;
             if current || self.cfg.mode == Mode::Realtime {
                 a.pending = Some((cmd.v, cmd.w));
+                a.responsive = true;
+            } else if !a.responsive && cmd.step + REJOIN_STEPS >= step {
+                // A recent but late answer (an agent behind a slow link that
+                // was not waited for): wait for it again from now on, or it
+                // could never catch up with the agents on this host.
                 a.responsive = true;
             }
         }

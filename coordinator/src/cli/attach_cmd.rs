@@ -38,6 +38,7 @@ pub fn run(args: &AttachArgs) -> anyhow::Result<bool> {
         arena: [args.arena[0], args.arena[1]],
         mode: String::new(),
         domain: None,
+        remote: Vec::new(),
     };
     let params = FormationParams {
         arena: launch.arena,

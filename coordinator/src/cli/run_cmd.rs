@@ -51,6 +51,10 @@ pub struct RunOptions {
     /// Restart an agent (or the sim) that dies, instead of forming without it.
     #[arg(long)]
     pub respawn: bool,
+    /// Run these robots' agents as on a second host (e.g. 1,4,5): a separate
+    /// iceoryx2 domain, reached through a Zenoh bridge on 127.0.0.1.
+    #[arg(long, value_delimiter = ',')]
+    pub remote: Vec<usize>,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -89,6 +93,8 @@ pub fn run_sketch(
         .swarm
         .clone()
         .unwrap_or_else(|| format!("run{}", std::process::id()));
+    crate::runtime::remote::check_remote(&opts.remote, sketch.robots)
+        .map_err(anyhow::Error::msg)?;
     let n = extraction.targets.len();
     eprintln!(
         "{n} targets from the sketch; {} of {} robots form it{}",
@@ -113,6 +119,7 @@ pub fn run_sketch(
             }
             .to_string(),
             domain: None,
+            remote: opts.remote.clone(),
         },
         formation: sketch.formation_params(),
         max_sim_time_s: opts.max_sim_time,

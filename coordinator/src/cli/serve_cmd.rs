@@ -88,6 +88,7 @@ impl ServeArgs {
                     arena,
                     mode: "realtime".into(),
                     domain: None,
+                    remote: Vec::new(),
                 },
                 formation,
                 hold_s: 1.0,

@@ -70,6 +70,43 @@ impl ChildProcess {
         })
     }
 
+    /// Like [`spawn`](Self::spawn), but the child inherits no file
+    /// descriptor beyond stdin, stdout and stderr: a process standing for
+    /// another host must not hold this host's iceoryx2 files open
+    /// (iceoryx2 opens some without close-on-exec).
+    pub fn spawn_isolated(
+        label: String,
+        program: &Path,
+        args: &[String],
+    ) -> Result<Self, SpawnError> {
+        use std::os::unix::process::CommandExt;
+        let mut cmd = Command::new(program);
+        cmd.args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::inherit());
+        // SAFETY: between fork and exec only close_range(2) and close(2),
+        // both async-signal-safe, run.
+        unsafe {
+            cmd.pre_exec(|| {
+                if libc::close_range(3, libc::c_uint::MAX, 0) != 0 {
+                    for fd in 3..65536 {
+                        libc::close(fd);
+                    }
+                }
+                Ok(())
+            });
+        }
+        let child = cmd.spawn().map_err(|source| SpawnError::Spawn {
+            program: program.display().to_string(),
+            source,
+        })?;
+        Ok(Self {
+            label,
+            child: Some(child),
+        })
+    }
+
     /// A placeholder for a process this coordinator did not start (an
     /// attached swarm's sim): never reports an exit, has nothing to stop.
     pub fn none(label: String) -> Self {

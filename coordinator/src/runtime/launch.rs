@@ -3,6 +3,7 @@
 
 use super::children::{ChildProcess, SpawnError, program};
 use super::ports::{Ports, Snapshot};
+use super::remote::RemoteHost;
 use std::time::{Duration, Instant};
 
 /// What `launch` needs to know.
@@ -16,6 +17,8 @@ pub struct LaunchConfig {
     /// "lockstep" or "realtime".
     pub mode: String,
     pub domain: Option<String>,
+    /// Robots whose agents run on a second host (`--remote`, see remote.rs).
+    pub remote: Vec<usize>,
 }
 
 /// Why the swarm did not come up.
@@ -43,6 +46,8 @@ pub enum LaunchError {
 pub struct Swarm {
     pub sim: ChildProcess,
     pub agents: Vec<ChildProcess>,
+    /// The second host's bridges, when some agents run there.
+    pub remote: Option<RemoteHost>,
     cfg: LaunchConfig,
 }
 
@@ -83,6 +88,9 @@ impl Swarm {
 
     /// Starts the agent process of robot `k`.
     pub fn spawn_agent(cfg: &LaunchConfig, k: usize) -> Result<ChildProcess, LaunchError> {
+        if cfg.remote.contains(&k) {
+            return RemoteHost::spawn_agent(cfg, k);
+        }
         let mut args = Self::common_args(cfg);
         args.extend(["--id".into(), k.to_string()]);
         Ok(ChildProcess::spawn(
@@ -97,6 +105,7 @@ impl Swarm {
         // Fail before starting anything if a program is missing.
         program("sim")?;
         program("agent")?;
+        let remote = RemoteHost::start(cfg)?;
         let sim = Self::spawn_sim(cfg, None)?;
         let agents = (0..cfg.robots)
             .map(|k| Self::spawn_agent(cfg, k))
@@ -104,6 +113,7 @@ impl Swarm {
         Ok(Self {
             sim,
             agents,
+            remote,
             cfg: cfg.clone(),
         })
     }
@@ -113,6 +123,7 @@ impl Swarm {
         Self {
             sim: ChildProcess::none("sim".into()),
             agents: Vec::new(),
+            remote: None,
             cfg: cfg.clone(),
         }
     }
@@ -150,6 +161,9 @@ impl Swarm {
             if let Some(status) = self.sim.try_exited() {
                 return Err(LaunchError::SimExited(status.to_string()));
             }
+            if let Some(remote) = &mut self.remote {
+                remote.supervise();
+            }
             // An agent that dies during start-up is not waited for: the
             // session starts without it and reports the fault.
             let running = self
@@ -184,5 +198,8 @@ impl Swarm {
         self.sim.signal(libc::SIGTERM);
         super::children::stop_all(&mut self.agents, grace);
         self.sim.stop(grace);
+        if let Some(remote) = &mut self.remote {
+            remote.shutdown(grace);
+        }
     }
 }

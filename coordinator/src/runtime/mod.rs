@@ -11,6 +11,7 @@ pub mod launch;
 pub mod ports;
 pub mod procstat;
 pub mod recovery;
+pub mod remote;
 pub mod report;
 pub mod run;
 pub mod session;

@@ -21,6 +21,7 @@ impl Session {
     /// Checks for dead agents and a dead sim; re-forms when needed.
     pub(super) fn handle_faults(&mut self) -> Result<(), SessionError> {
         self.handle_sim()?;
+        self.handle_bridges();
         // Reap exited agents (so their node locks are released) and note when.
         let mut exited = Vec::new();
         let mut running = vec![false; self.alive.len()];

@@ -214,6 +214,7 @@ impl Session {
             if let Some(status) = self.swarm.sim.try_exited() {
                 return Err(SessionError::SimExited(status.to_string()));
             }
+            self.handle_bridges();
             if let Some(s) = self.ports.next_snapshot(Duration::from_millis(50)) {
                 let acked = s.status.min_epoch >= epoch && s.status.epoch_lagging == 0;
                 self.last = s;

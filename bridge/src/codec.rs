@@ -1,0 +1,183 @@
+//! What crosses the link, and the checks on what arrives. Payloads are the
+//! shared message types encoded with postcard (`swarm_msgs::wire`), which
+//! is independent of either host's memory layout. Whatever arrives is
+//! checked before it is published into the local iceoryx2 swarm: size, the
+//! robot id against the key, finite numbers, a valid assignment. A refused
+//! message is dropped and logged with a running count.
+
+use crate::link::Kind;
+use serde::Serialize;
+use std::sync::atomic::{AtomicU64, Ordering};
+use swarm_msgs::limits::MAX_PROXIMITY;
+use swarm_msgs::{Assignment, Command, Pose, Proximity, wire};
+
+/// Largest payload accepted from the link, bytes (an encoded assignment,
+/// the largest message, is well under 1 KiB).
+pub const MAX_PAYLOAD: usize = 4096;
+
+/// One decoded, checked message.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Message {
+    Pose(Pose),
+    Proximity(Proximity),
+    /// The sim's tick for a step (the step number).
+    Tick(u64),
+    Command(Command),
+    Assignment(Assignment),
+    Held(Assignment),
+}
+
+/// Encodes a message for the link. The shared types always encode.
+pub fn encode<T: Serialize>(value: &T) -> Vec<u8> {
+    wire::encode(value).unwrap_or_default()
+}
+
+/// Decodes `bytes` as the message `kind` of robot `robot` says it is, and
+/// checks it.
+pub fn decode(kind: Kind, robot: u32, bytes: &[u8]) -> Result<Message, String> {
+    if bytes.len() > MAX_PAYLOAD {
+        return Err(format!(
+            "{} bytes, more than the {MAX_PAYLOAD}-byte limit",
+            bytes.len()
+        ));
+    }
+    let bad = |e: wire::DecodeError| e.to_string();
+    let msg = match kind {
+        Kind::Pose => Message::Pose(wire::decode(bytes).map_err(bad)?),
+        Kind::Proximity => Message::Proximity(wire::decode(bytes).map_err(bad)?),
+        Kind::Tick => Message::Tick(wire::decode(bytes).map_err(bad)?),
+        Kind::Command => Message::Command(wire::decode(bytes).map_err(bad)?),
+        Kind::Assignment => Message::Assignment(wire::decode(bytes).map_err(bad)?),
+        Kind::Held => Message::Held(wire::decode(bytes).map_err(bad)?),
+    };
+    check(&msg, robot)?;
+    Ok(msg)
+}
+
+fn check(msg: &Message, robot: u32) -> Result<(), String> {
+    let claims = |r: u32| {
+        if r == robot {
+            Ok(())
+        } else {
+            Err(format!("it claims robot {r}"))
+        }
+    };
+    match msg {
+        Message::Pose(p) => {
+            claims(p.robot)?;
+            if !p.is_finite() {
+                return Err("a pose with a NaN or infinite number".into());
+            }
+        }
+        Message::Proximity(p) => {
+            claims(p.robot)?;
+            if p.count as usize > MAX_PROXIMITY {
+                return Err(format!("{} proximity readings", p.count));
+            }
+            if !p
+                .readings()
+                .iter()
+                .all(|r| r.dx.is_finite() && r.dy.is_finite())
+            {
+                return Err("a proximity reading with a NaN or infinite number".into());
+            }
+        }
+        Message::Tick(_) => {}
+        Message::Command(c) => {
+            claims(c.robot)?;
+            if !(c.v.is_finite() && c.w.is_finite()) {
+                return Err("a command with a NaN or infinite speed".into());
+            }
+        }
+        Message::Assignment(a) | Message::Held(a) => {
+            claims(a.robot)?;
+            a.validate()?;
+        }
+    }
+    Ok(())
+}
+
+/// Counts the messages refused from the link and logs each one.
+#[derive(Debug, Default)]
+pub struct Refusals(AtomicU64);
+
+impl Refusals {
+    /// Logs why the message on `key` was refused, with the running count.
+    pub fn refuse(&self, key: &str, why: &str) {
+        let n = self.0.fetch_add(1, Ordering::Relaxed) + 1;
+        tracing::warn!("bridge: refused {key} from the link: {why} ({n} refused so far)");
+    }
+
+    pub fn count(&self) -> u64 {
+        self.0.load(Ordering::Relaxed)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pose(robot: u32) -> Pose {
+        Pose {
+            step: 7,
+            x: 0.5,
+            y: -0.25,
+            robot,
+            ..Pose::default()
+        }
+    }
+
+    #[test]
+    fn round_trip_and_checks() {
+        let bytes = encode(&pose(3));
+        assert_eq!(
+            decode(Kind::Pose, 3, &bytes).unwrap(),
+            Message::Pose(pose(3))
+        );
+        assert!(
+            decode(Kind::Pose, 4, &bytes)
+                .unwrap_err()
+                .contains("claims")
+        );
+        let mut nan = pose(3);
+        nan.x = f64::NAN;
+        assert!(
+            decode(Kind::Pose, 3, &encode(&nan))
+                .unwrap_err()
+                .contains("NaN")
+        );
+        assert!(decode(Kind::Pose, 3, &bytes[..bytes.len() - 2]).is_err());
+        assert!(decode(Kind::Pose, 3, &vec![0u8; MAX_PAYLOAD + 1]).is_err());
+    }
+
+    #[test]
+    fn commands_and_assignments_are_checked() {
+        let cmd = Command {
+            step: 1,
+            v: f64::INFINITY,
+            robot: 2,
+            ..Command::default()
+        };
+        assert!(decode(Kind::Command, 2, &encode(&cmd)).is_err());
+        let a = Assignment::idle(5);
+        assert_eq!(
+            decode(Kind::Assignment, 5, &encode(&a)).unwrap(),
+            Message::Assignment(a)
+        );
+        let mut bad = a;
+        bad.role = 99;
+        assert!(decode(Kind::Held, 5, &encode(&bad)).is_err());
+        assert_eq!(
+            decode(Kind::Tick, 5, &encode(&42u64)).unwrap(),
+            Message::Tick(42)
+        );
+    }
+
+    #[test]
+    fn refusals_are_counted() {
+        let r = Refusals::default();
+        r.refuse("k", "why");
+        r.refuse("k", "why");
+        assert_eq!(r.count(), 2);
+    }
+}

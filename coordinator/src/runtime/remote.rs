@@ -1,0 +1,215 @@
+//! Agents on a second host (`coordinator run --remote K1,K2,...`): the
+//! listed robots' agents run in a second, separate iceoryx2 domain (its own
+//! file prefix and root directory, so they cannot reach this host's shared
+//! memory), and a `bridge` process on each side carries what they need
+//! over Zenoh on 127.0.0.1. On one machine this stands in for a second
+//! computer; on two, start `bridge --side b` and the agents there by hand
+//! (README, "Beyond one host").
+//!
+//! The coordinator supervises the bridges: one that dies is started again
+//! (at most once a second) and recorded as a fault. A killed remote agent
+//! is a reaped child like any other, so the swarm re-forms without it (or
+//! restarts it with `--respawn`).
+
+use super::children::{ChildProcess, program};
+use super::faults::FaultRecord;
+use super::launch::{LaunchConfig, LaunchError};
+use super::session::Session;
+use std::time::{Duration, Instant};
+
+/// One side's bridge process and when it was last (re)started.
+struct Bridge {
+    side: &'static str,
+    child: ChildProcess,
+    started: Instant,
+}
+
+/// The second host: its domain and the two bridges.
+pub struct RemoteHost {
+    /// Robots whose agents run there.
+    pub robots: Vec<usize>,
+    /// iceoryx2 domain of the second host.
+    pub domain: String,
+    port: u16,
+    bridges: Vec<Bridge>,
+    /// Sides restarted and not yet recorded as faults.
+    restarted: Vec<&'static str>,
+    cfg: LaunchConfig,
+}
+
+/// The second host's iceoryx2 domain for a swarm.
+pub fn domain_of(swarm: &str) -> String {
+    format!("{swarm}-b")
+}
+
+/// A free TCP port on 127.0.0.1 for side A to listen on.
+fn free_port() -> Result<u16, LaunchError> {
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").map_err(|e| {
+        LaunchError::Spawn(super::children::SpawnError::Spawn {
+            program: "bridge (no free port on 127.0.0.1)".into(),
+            source: e,
+        })
+    })?;
+    listener.local_addr().map(|a| a.port()).map_err(|e| {
+        LaunchError::Spawn(super::children::SpawnError::Spawn {
+            program: "bridge (no free port on 127.0.0.1)".into(),
+            source: e,
+        })
+    })
+}
+
+impl RemoteHost {
+    /// Starts both bridges when `cfg.remote` names robots; None otherwise.
+    pub fn start(cfg: &LaunchConfig) -> Result<Option<Self>, LaunchError> {
+        if cfg.remote.is_empty() {
+            return Ok(None);
+        }
+        program("bridge")?;
+        let mut host = Self {
+            robots: cfg.remote.clone(),
+            domain: domain_of(&cfg.swarm),
+            port: free_port()?,
+            bridges: Vec::new(),
+            restarted: Vec::new(),
+            cfg: cfg.clone(),
+        };
+        for side in ["a", "b"] {
+            let child = host.spawn_bridge(side)?;
+            host.bridges.push(Bridge {
+                side,
+                child,
+                started: Instant::now(),
+            });
+        }
+        Ok(Some(host))
+    }
+
+    fn spawn_bridge(&self, side: &'static str) -> Result<ChildProcess, LaunchError> {
+        let remote: Vec<String> = self.robots.iter().map(usize::to_string).collect();
+        let endpoint = format!("tcp/127.0.0.1:{}", self.port);
+        let mut args = vec![
+            "--swarm".to_string(),
+            self.cfg.swarm.clone(),
+            "--side".into(),
+            side.into(),
+            "--remote".into(),
+            remote.join(","),
+        ];
+        let domain = if side == "a" {
+            self.cfg.domain.clone()
+        } else {
+            Some(self.domain.clone())
+        };
+        if let Some(d) = domain {
+            args.extend(["--domain".into(), d]);
+        }
+        let label = format!("bridge {side}");
+        let bridge = program("bridge")?;
+        Ok(if side == "a" {
+            args.extend(["--listen".into(), endpoint]);
+            ChildProcess::spawn(label, &bridge, &args)?
+        } else {
+            args.extend(["--connect".into(), endpoint]);
+            ChildProcess::spawn_isolated(label, &bridge, &args)?
+        })
+    }
+
+    /// Starts robot `k`'s agent in the second host's domain, holding no
+    /// file of this host's domain.
+    pub fn spawn_agent(cfg: &LaunchConfig, k: usize) -> Result<ChildProcess, LaunchError> {
+        let args = [
+            "--swarm".to_string(),
+            cfg.swarm.clone(),
+            "--domain".into(),
+            domain_of(&cfg.swarm),
+            "--arena".into(),
+            cfg.arena[0].to_string(),
+            cfg.arena[1].to_string(),
+            "--id".into(),
+            k.to_string(),
+        ];
+        Ok(ChildProcess::spawn_isolated(
+            format!("agent {k}"),
+            &program("agent")?,
+            &args,
+        )?)
+    }
+
+    /// Pids of the bridge processes (side A, side B).
+    pub fn bridge_pids(&self) -> Vec<u32> {
+        self.bridges.iter().map(|b| b.child.pid()).collect()
+    }
+
+    /// Restarts every bridge that exited (each at most once a second).
+    /// Called while the swarm starts, forms and runs.
+    pub fn supervise(&mut self) {
+        if let Err(e) = self.restart_dead() {
+            eprintln!("a bridge exited and could not be started again: {e}");
+        }
+    }
+
+    fn restart_dead(&mut self) -> Result<(), LaunchError> {
+        for i in 0..self.bridges.len() {
+            let b = &mut self.bridges[i];
+            if b.child.pid() != 0 && b.child.try_exited().is_none() {
+                continue;
+            }
+            if b.started.elapsed() < Duration::from_secs(1) {
+                continue;
+            }
+            let side = b.side;
+            let child = self.spawn_bridge(side)?;
+            let b = &mut self.bridges[i];
+            b.child = child;
+            b.started = Instant::now();
+            self.restarted.push(side);
+            eprintln!(
+                "bridge {side} exited; started it again (the remote agents hold still until the link is back)"
+            );
+        }
+        Ok(())
+    }
+
+    /// Stops both bridges (after the agents, so their last words cross).
+    pub fn shutdown(&mut self, grace: Duration) {
+        for b in &mut self.bridges {
+            b.child.stop(grace);
+        }
+    }
+}
+
+impl Session {
+    /// Restarts a dead bridge and records the fault; the remote agents hold
+    /// still meanwhile (no ticks) and go on when the link is back.
+    pub(super) fn handle_bridges(&mut self) {
+        let Some(host) = self.swarm.remote.as_mut() else {
+            return;
+        };
+        host.supervise();
+        let wall_s = self.started.elapsed().as_secs_f64();
+        for side in std::mem::take(&mut host.restarted) {
+            self.faults.push(FaultRecord {
+                process: format!("bridge-{side}"),
+                robot: None,
+                exited_wall_s: Some(wall_s),
+                detected_wall_s: wall_s,
+                detected_sim_s: self.last.status.time_s,
+                cleaned: false,
+                reconverged_sim_s: None,
+                reconverged_wall_s: None,
+                respawned: true,
+            });
+        }
+    }
+}
+
+/// Checks `--remote` against the swarm size.
+pub fn check_remote(remote: &[usize], robots: usize) -> Result<(), String> {
+    if let Some(k) = remote.iter().find(|&&k| k >= robots) {
+        return Err(format!(
+            "--remote {k}: the swarm has {robots} robots, ids 0 to {}; pick remote robots among them",
+            robots.saturating_sub(1)
+        ));
+    }
+    Ok(())
+}

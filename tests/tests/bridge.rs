@@ -1,0 +1,319 @@
+//! Beyond one host, end to end on loopback: `coordinator run --remote`
+//! puts some agents in a second iceoryx2 domain (a second "host") reached
+//! through two `bridge` processes talking Zenoh over 127.0.0.1. The swarm
+//! still forms; it survives the bridge being killed, the link being cut,
+//! and a remote agent being killed; and the remote agents never touch the
+//! first domain's shared memory.
+
+use e2e::{Guard, binary, read_json, repo_root, scratch, signal, swarm_process, wait_until};
+use iceoryx2::node::NodeView;
+use iceoryx2::prelude::*;
+use serde_json::Value;
+use std::process::{Command, Output, Stdio};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+use swarm_msgs::ipc::{self, Svc};
+
+/// The runs share two cores; one at a time.
+static SERIAL: Mutex<()> = Mutex::new(());
+
+const REMOTE: [usize; 3] = [1, 4, 5];
+
+struct Run {
+    guard: Guard,
+    report: std::path::PathBuf,
+    swarm: String,
+}
+
+/// Starts a 7-robot letter "a" with robots 1, 4, 5 on the second host.
+/// Seed 3 forms in about 3 s of simulated time, seed 2 in about 6 s (time
+/// for a fault to land while the robots move).
+fn start(swarm: &str, mode: &str, seed: &str, extra: &[&str]) -> Run {
+    let dir = scratch(swarm);
+    let report = dir.join("report.json");
+    let sketch = repo_root().join("examples/sketches/letter_a.png");
+    let guard = Guard::spawn(
+        Command::new(binary("coordinator"))
+            .args(["run", "--sketch", sketch.to_str().unwrap()])
+            .args(["--robots", "7", "--seed", seed, "--mode", mode])
+            .args(["--swarm", swarm, "--remote", "1,4,5"])
+            .args(["--report", report.to_str().unwrap()])
+            .args(extra)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped()),
+    );
+    Run {
+        guard,
+        report,
+        swarm: swarm.to_string(),
+    }
+}
+
+impl Run {
+    /// Waits until every remote agent echoes an assignment back across the
+    /// link (seen in the first domain): the formation is under way.
+    fn wait_moving(&self) {
+        let names = swarm_msgs::Names::new(&self.swarm).unwrap();
+        let node = ipc::create_node(&format!("{}-tool-e2e", self.swarm), None).unwrap();
+        let held: Vec<_> = REMOTE
+            .iter()
+            .map(|&k| {
+                ipc::held(&node, &names, k as u32)
+                    .unwrap()
+                    .subscriber_builder()
+                    .create()
+                    .unwrap()
+            })
+            .collect();
+        let mut echoed = [false; REMOTE.len()];
+        let up = wait_until(Duration::from_secs(30), || {
+            for (seen, sub) in echoed.iter_mut().zip(&held) {
+                while let Ok(Some(a)) = sub.receive() {
+                    *seen |= a.epoch >= 1;
+                }
+            }
+            echoed.iter().all(|&e| e)
+        });
+        assert!(up, "the remote agents never echoed an assignment");
+        assert!(self.bridge("a").is_some() && self.bridge("b").is_some());
+    }
+
+    fn bridge(&self, side: &str) -> Option<u32> {
+        e2e::processes_matching(&format!("--swarm {} --side {side}", self.swarm))
+            .into_iter()
+            .find(|&pid| {
+                std::fs::read_to_string(format!("/proc/{pid}/comm"))
+                    .is_ok_and(|c| c.trim() == "bridge")
+            })
+    }
+
+    fn finish(self) -> (Value, Output) {
+        let out = self.guard.wait_output(Duration::from_secs(90));
+        assert!(
+            self.report.exists(),
+            "no report; stderr:\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        (read_json(&self.report), out)
+    }
+}
+
+fn assert_formed(r: &Value, out: &Output) {
+    assert!(
+        out.status.success(),
+        "exit {:?}; stderr:\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(r["converged"], true, "report: {r:#}");
+    assert_eq!(r["reflected"], false, "mirrored: {r:#}");
+    assert_eq!(r["contacts"], 0, "robots touched: {r:#}");
+    assert_eq!(r["targets"], 7);
+}
+
+/// The names of the live nodes of `swarm` in the first (default) domain.
+fn nodes_in_first_domain(swarm: &str) -> Vec<String> {
+    let mut names = Vec::new();
+    let _ = Node::<Svc>::list(&ipc::config(None), |state| {
+        if let NodeState::Alive(view) = &state
+            && let Some(d) = view.details()
+            && d.name().as_str().starts_with(swarm)
+        {
+            names.push(d.name().as_str().to_string());
+        }
+        CallbackProgression::Continue
+    });
+    names
+}
+
+/// Files of `pid` (memory maps and open descriptors) that belong to the
+/// first domain: /dev/shm files with its prefix, or anything under its
+/// root directory.
+fn first_domain_files(pid: u32) -> (Vec<String>, usize) {
+    let first = format!("/dev/shm/{}", ipc::domain_prefix(None));
+    let mut paths: Vec<String> = std::fs::read_to_string(format!("/proc/{pid}/maps"))
+        .unwrap_or_default()
+        .lines()
+        .filter_map(|l| l.split_whitespace().nth(5).map(str::to_string))
+        .collect();
+    if let Ok(fds) = std::fs::read_dir(format!("/proc/{pid}/fd")) {
+        for fd in fds.flatten() {
+            if let Ok(target) = std::fs::read_link(fd.path()) {
+                paths.push(target.display().to_string());
+            }
+        }
+    }
+    let shm = paths.iter().filter(|p| p.starts_with("/dev/shm/")).count();
+    let foreign = paths
+        .into_iter()
+        .filter(|p| p.starts_with(&first) || p.starts_with("/tmp/iceoryx2/"))
+        .collect();
+    (foreign, shm)
+}
+
+#[test]
+fn letter_a_with_three_agents_on_a_second_host_converges_isolated() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let swarm = "bridge7";
+    let run = start(swarm, "lockstep", "3", &[]);
+    // Watch the first domain and the remote agents' files while it runs.
+    let done = AtomicBool::new(false);
+    let (seen, leaks, shm_seen) = std::thread::scope(|s| {
+        let watcher = s.spawn(|| {
+            let mut seen = std::collections::BTreeSet::new();
+            let mut leaks = Vec::new();
+            let mut shm_seen = 0;
+            let start = Instant::now();
+            while !done.load(Ordering::Relaxed) && start.elapsed() < Duration::from_secs(90) {
+                seen.extend(nodes_in_first_domain(swarm));
+                for k in REMOTE {
+                    if let Some(pid) = swarm_process("agent", swarm, Some(k)) {
+                        let (foreign, shm) = first_domain_files(pid);
+                        leaks.extend(foreign);
+                        shm_seen = shm_seen.max(shm);
+                    }
+                }
+                std::thread::sleep(Duration::from_millis(100));
+            }
+            (seen, leaks, shm_seen)
+        });
+        let finished = run.finish();
+        done.store(true, Ordering::Relaxed);
+        let w = watcher.join().unwrap();
+        let (r, out) = finished;
+        assert_formed(&r, &out);
+        w
+    });
+    for k in REMOTE {
+        let node = format!("{swarm}-agent-{k}");
+        assert!(
+            !seen.contains(&node),
+            "remote agent {k} has a node in the first domain: {seen:?}"
+        );
+    }
+    for k in [0, 2, 3, 6] {
+        assert!(
+            seen.contains(&format!("{swarm}-agent-{k}")),
+            "local agent {k} never seen in the first domain (the watch is blind): {seen:?}"
+        );
+    }
+    assert!(
+        seen.iter()
+            .any(|n| n.starts_with(&format!("{swarm}-tool-bridge-a"))),
+        "no side-A bridge node seen: {seen:?}"
+    );
+    assert!(
+        leaks.is_empty(),
+        "remote agents opened first-domain files: {leaks:?}"
+    );
+    assert!(
+        shm_seen > 0,
+        "no shared memory seen in the remote agents at all"
+    );
+}
+
+/// Kills one side's bridge (SIGKILL) while the robots move: the
+/// coordinator starts it again and the swarm still forms, losing no agent.
+fn bridge_killed_mid_run(side: &str) {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let run = start(
+        &format!("bridgekill{side}"),
+        "realtime",
+        "2",
+        &["--max-sim-time", "60"],
+    );
+    run.wait_moving();
+    let pid = run.bridge(side).expect("the bridge runs");
+    signal(pid, libc::SIGKILL);
+    assert!(
+        wait_until(Duration::from_secs(10), || run
+            .bridge(side)
+            .is_some_and(|p| p != pid)),
+        "bridge {side} was not started again"
+    );
+    let (r, out) = run.finish();
+    assert_formed(&r, &out);
+    let faults: Vec<&Value> = r["faults"].as_array().unwrap().iter().collect();
+    assert!(
+        faults
+            .iter()
+            .any(|f| f["process"] == format!("bridge-{side}") && f["respawned"] == true),
+        "{r:#}"
+    );
+    assert!(
+        !faults.iter().any(|f| f["process"] == "agent"),
+        "an agent died: {r:#}"
+    );
+}
+
+#[test]
+fn bridge_b_killed_mid_run_is_started_again_and_the_swarm_converges() {
+    bridge_killed_mid_run("b");
+}
+
+#[test]
+fn bridge_a_killed_mid_run_is_started_again_and_the_swarm_converges() {
+    bridge_killed_mid_run("a");
+}
+
+#[test]
+fn link_cut_for_three_seconds_the_robots_halt_and_the_formation_resumes() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let run = start("bridgecut", "realtime", "2", &["--max-sim-time", "60"]);
+    run.wait_moving();
+    let pid = run.bridge("a").expect("bridge A runs");
+    signal(pid, libc::SIGSTOP);
+    std::thread::sleep(Duration::from_secs(3));
+    signal(pid, libc::SIGCONT);
+    let (r, out) = run.finish();
+    assert_formed(&r, &out);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("heard again after"),
+        "the link never came back: {stderr}"
+    );
+    assert!(
+        !r["faults"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|f| f["process"] == "agent"),
+        "an agent died: {r:#}"
+    );
+}
+
+#[test]
+fn remote_agent_killed_the_survivors_reform() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let run = start("bridgeagent", "realtime", "2", &["--max-sim-time", "60"]);
+    run.wait_moving();
+    let pid = swarm_process("agent", &run.swarm, Some(4)).expect("remote agent 4 runs");
+    signal(pid, libc::SIGKILL);
+    let (r, out) = run.finish();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(r["converged"], true, "{r:#}");
+    assert_eq!(r["reflected"], false);
+    let faults: Vec<&Value> = r["faults"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|f| f["process"] == "agent")
+        .collect();
+    assert_eq!(faults.len(), 1, "{r:#}");
+    assert_eq!(faults[0]["robot"], 4);
+    let assignment: Vec<u64> = r["assignment"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    assert!(
+        !assignment.contains(&4),
+        "dead robot assigned: {assignment:?}"
+    );
+}
