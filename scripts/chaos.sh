@@ -62,7 +62,11 @@ PY
   case "$line" in
     converged*) converged=$((converged + 1))
       recover_times+=("$(echo "$line" | sed -n 's/.*kill_to_reconverged_s=\([0-9.]*\).*/\1/p')") ;;
-    *) failed=$((failed + 1)); sed 's/^/    /' "$out/$t.log" | tail -n 5 ;;
+    *) failed=$((failed + 1)); sed 's/^/    /' "$out/$t.log" | tail -n 5
+       # Keep what is needed to look into it: the report and the log.
+       mkdir -p target/chaos
+       cp "$out/$t.log" "target/chaos/trial-$t.log"; cp "$out/$t.json" "target/chaos/trial-$t.json" 2>/dev/null || true
+       echo "    (report and log kept in target/chaos/trial-$t.*)" ;;
   esac
 done
 if [ ${#recover_times[@]} -gt 0 ]; then

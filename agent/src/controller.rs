@@ -12,6 +12,7 @@
 //! command, in the `agent` process and in `coordinator trials` alike.
 
 use crate::barrier::{self, Arena, BarrierParams, Constraints, Status};
+use crate::deflect;
 use crate::law::{self, NeighbourTerm};
 use crate::unicycle::{self, RobotParams};
 use swarm_msgs::{Assignment, Law, Pose, Proximity, Role};
@@ -322,19 +323,23 @@ impl Controller {
             Some(Role::Park) => law::go_to(p, assignment.target, assignment.gain, cap),
             _ => return Ok(Step::STILL),
         };
-        let nominal = law::saturate(nominal, cap);
         let sensing2 = self.params.sensing_radius * self.params.sensing_radius;
-        let constraints = Constraints::for_robot(
-            &self.params.barrier,
-            &self.params.arena,
-            p,
+        let readings = || {
             proximity
                 .readings()
                 .iter()
                 .map(|r| [r.dx, r.dy])
-                .filter(|d| d[0] * d[0] + d[1] * d[1] <= sensing2),
-        );
-        let filtered = barrier::solve(nominal, &constraints, cap);
+                .filter(move |d| d[0] * d[0] + d[1] * d[1] <= sensing2)
+        };
+        let nominal = law::saturate(nominal, cap);
+        let constraints =
+            Constraints::for_robot(&self.params.barrier, &self.params.arena, p, readings());
+        let mut filtered = barrier::solve(nominal, &constraints, cap);
+        if deflect::blocked(nominal, filtered.u) {
+            // Held up by a robot in the way: slide round it on its right.
+            let side = deflect::deflect(nominal, readings(), self.params.barrier.safety_radius);
+            filtered = barrier::solve(law::saturate(side, cap), &constraints, cap);
+        }
         let robot = &self.params.robot;
         let (v, w) = unicycle::si_to_uni(filtered.u, own.theta, robot.projection_distance);
         let (v, w) = unicycle::limit_wheels(v, w, robot);

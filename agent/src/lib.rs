@@ -3,6 +3,7 @@
 
 pub mod barrier;
 pub mod controller;
+pub mod deflect;
 pub mod law;
 pub mod ports;
 pub mod runner;

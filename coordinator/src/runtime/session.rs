@@ -7,7 +7,7 @@ use super::launch::{LaunchConfig, LaunchError, Swarm};
 use super::ports::{Ports, PortsError, Snapshot};
 use crate::plan::Vec2;
 use crate::plan::formation::{Formation, FormationError, FormationParams, plan_formation};
-use crate::plan::obstacles::avoid_obstacles;
+use crate::plan::obstacles::{avoid_obstacles, is_clear};
 use std::ops::ControlFlow;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -157,18 +157,23 @@ impl Session {
         }
         let robots: Vec<Vec2> = ids.iter().map(|&k| all[k]).collect();
         let n = self.targets.len().min(ids.len());
-        let mut formation = plan_formation(&self.targets[..n], &robots, &self.params)?;
-        formation.robot_for_target = formation.robot_for_target.iter().map(|&i| ids[i]).collect();
-        formation.parking = formation
-            .parking
-            .iter()
-            .map(|&(i, p)| (ids[i], p))
-            .collect();
         let obstacles: Vec<Vec2> = (0..all.len())
             .filter(|&k| !self.alive[k])
             .map(|k| all[k])
             .collect();
-        if !obstacles.is_empty() {
+        let mut targets = self.targets[..n].to_vec();
+        let mut formation = loop {
+            let mut formation = plan_formation(&targets, &robots, &self.params)?;
+            formation.robot_for_target =
+                formation.robot_for_target.iter().map(|&i| ids[i]).collect();
+            formation.parking = formation
+                .parking
+                .iter()
+                .map(|&(i, p)| (ids[i], p))
+                .collect();
+            if obstacles.is_empty() {
+                break formation;
+            }
             let [w, h] = self.params.arena;
             let m = self.params.margin;
             let bounds = [-w / 2.0 + m, w / 2.0 - m, -h / 2.0 + m, h / 2.0 - m];
@@ -176,11 +181,31 @@ impl Session {
             let member_pos: Vec<Vec2> = members.iter().map(|&k| all[k]).collect();
             if avoid_obstacles(&mut formation, &member_pos, &members, &obstacles, bounds)
                 .map_err(FormationError::from)?
-                .is_none()
+                .is_some()
             {
-                tracing::warn!("the formation cannot be placed clear of the stopped robots");
+                break formation;
             }
-        }
+            // No turn or shift of the whole shape clears the stopped robots:
+            // leave out the targets they block (the rest of the shape still
+            // forms) rather than send robots where they cannot go.
+            let keep: Vec<Vec2> = targets
+                .iter()
+                .zip(&formation.placed)
+                .filter(|(_, q)| is_clear(Vec2::new(q[0], q[1]), &obstacles))
+                .map(|(t, _)| *t)
+                .collect();
+            if keep.len() == targets.len() || keep.len() < 3 {
+                tracing::warn!("the formation cannot be placed clear of the stopped robots");
+                break formation;
+            }
+            tracing::warn!(
+                "no turn or shift of the formation clears the stopped robots: leaving out {} of its {} targets",
+                targets.len() - keep.len(),
+                targets.len()
+            );
+            targets = keep;
+        };
+        tracing::debug!(?obstacles, placed = ?formation.placed, "re-formed");
         self.epoch += 1;
         formation.epoch = self.epoch;
         let assignments = formation.assignments(self.epoch, self.launch.robots);
