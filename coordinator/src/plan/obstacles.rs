@@ -58,6 +58,20 @@ pub const PATH_CLEARANCE_M: f64 = 0.2;
 /// clear paths before the first obstacle-free one is taken anyway.
 const PATH_CHECKS: usize = 400;
 
+/// Two stopped robots closer than this (centres, metres) leave a gap no
+/// robot gets through (the barrier wants 0.17 m on each side, and the
+/// graph's pull is rarely straight through the middle): a path must not
+/// cross the line between them.
+pub const GAP_M: f64 = 0.6;
+
+/// Whether the segments a-b and c-d cross.
+fn segments_cross(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
+    let side = |p: Vec2, q: Vec2, r: Vec2| (q - p).perp(&(r - p));
+    let (d1, d2) = (side(c, d, a), side(c, d, b));
+    let (d3, d4) = (side(a, b, c), side(a, b, d));
+    d1 * d2 < 0.0 && d3 * d4 < 0.0
+}
+
 /// Distance from `o` to the segment from `a` to `b`.
 fn segment_distance(a: Vec2, b: Vec2, o: Vec2) -> f64 {
     let ab = b - a;
@@ -76,7 +90,8 @@ fn segment_distance(a: Vec2, b: Vec2, o: Vec2) -> f64 {
 /// then re-assigns `robots` (positions of the robot ids in `robot_ids`) to
 /// the moved targets. Among such placements, in that order, the first in
 /// which every robot's straight path to its target keeps
-/// [`PATH_CLEARANCE_M`] from the obstacles wins (the first
+/// [`PATH_CLEARANCE_M`] from the obstacles and crosses no gap narrower than
+/// [`GAP_M`] between two of them wins (the first
 /// [`PATH_CHECKS`] are tried; failing that, the first obstacle-free one).
 /// Returns the motion applied; leaves the formation as it was (and returns
 /// `None`) if no motion clears the obstacles.
@@ -91,11 +106,19 @@ pub fn avoid_obstacles(
         pts.iter()
             .all(|&p| inside(p + shift, bounds) && is_clear(p + shift, obstacles))
     };
+    let gaps: Vec<(Vec2, Vec2)> = obstacles
+        .iter()
+        .enumerate()
+        .flat_map(|(i, &a)| obstacles[i + 1..].iter().map(move |&b| (a, b)))
+        .filter(|(a, b)| (a - b).norm() < GAP_M)
+        .collect();
     let paths_clear = |targets: &[Vec2], robot_for_target: &[usize]| {
         targets.iter().zip(robot_for_target).all(|(&t, &k)| {
+            let r = robots[k];
             obstacles
                 .iter()
-                .all(|&o| segment_distance(robots[k], t, o) >= PATH_CLEARANCE_M)
+                .all(|&o| segment_distance(r, t, o) >= PATH_CLEARANCE_M)
+                && gaps.iter().all(|&(a, b)| !segments_cross(r, t, a, b))
         })
     };
     let reach = ((bounds[1] - bounds[0]).max(bounds[3] - bounds[2]) / SHIFT_STEP_M) as i64;
@@ -288,5 +311,28 @@ mod tests {
                 f.robot_for_target[i]
             );
         }
+    }
+
+    #[test]
+    fn a_path_between_two_close_stopped_robots_counts_as_blocked() {
+        let (a, b) = (Vec2::new(0.0, -0.2), Vec2::new(0.0, 0.2));
+        assert!(segments_cross(
+            Vec2::new(-1.0, 0.0),
+            Vec2::new(1.0, 0.0),
+            a,
+            b
+        ));
+        assert!(!segments_cross(
+            Vec2::new(-1.0, 0.5),
+            Vec2::new(1.0, 0.5),
+            a,
+            b
+        ));
+        assert!(!segments_cross(
+            Vec2::new(-1.0, 0.0),
+            Vec2::new(-0.5, 0.0),
+            a,
+            b
+        ));
     }
 }
