@@ -4,5 +4,7 @@
 # are built first). Usage: scripts/test.sh [extra cargo test args]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --workspace --bins
+# Tests and examples too, so that this build and `cargo test` resolve the
+# same features and share every artifact (built once, not twice).
+cargo build --workspace --bins --tests --examples
 cargo test --workspace "$@"
