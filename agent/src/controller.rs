@@ -11,7 +11,7 @@
 //! No allocation, no randomness, no clock: the same inputs give the same
 //! command, in the `agent` process and in `coordinator trials` alike.
 
-use crate::barrier::{self, Arena, BarrierParams, Constraints, Status};
+use crate::barrier::{Arena, BarrierParams, Constraints, Status};
 use crate::deflect;
 use crate::law::{self, NeighbourTerm};
 use crate::unicycle::{self, RobotParams};
@@ -325,21 +325,15 @@ impl Controller {
         };
         let sensing2 = self.params.sensing_radius * self.params.sensing_radius;
         let readings = || {
-            proximity
-                .readings()
-                .iter()
+            (proximity.readings().iter())
                 .map(|r| [r.dx, r.dy])
                 .filter(move |d| d[0] * d[0] + d[1] * d[1] <= sensing2)
         };
+        let (barrier, arena) = (&self.params.barrier, &self.params.arena);
+        let constraints = Constraints::for_robot(barrier, arena, p, readings());
         let nominal = law::saturate(nominal, cap);
-        let constraints =
-            Constraints::for_robot(&self.params.barrier, &self.params.arena, p, readings());
-        let mut filtered = barrier::solve(nominal, &constraints, cap);
-        if deflect::blocked(nominal, filtered.u) {
-            // Held up by a robot in the way: slide round it on its right.
-            let side = deflect::deflect(nominal, readings(), self.params.barrier.safety_radius);
-            filtered = barrier::solve(law::saturate(side, cap), &constraints, cap);
-        }
+        let filtered =
+            deflect::solve_or_slide(nominal, &constraints, readings, barrier.safety_radius, cap);
         let robot = &self.params.robot;
         let (v, w) = unicycle::si_to_uni(filtered.u, own.theta, robot.projection_distance);
         let (v, w) = unicycle::limit_wheels(v, w, robot);

@@ -17,6 +17,28 @@
 /// from nothing there to its full size at the safety radius.
 pub const DEFLECTION_BAND_M: f64 = 0.15;
 
+use crate::barrier::{self, Constraints, Filtered};
+use crate::law;
+
+/// The barrier's filtered velocity for `nominal`, or, when that leaves the
+/// robot held up ([`blocked`]), the barrier's velocity for the nominal
+/// deflected round the robots at `offsets()` ([`deflect`]). `offsets` is
+/// called only then, so the common step reads the proximity once.
+pub fn solve_or_slide<I: IntoIterator<Item = [f64; 2]>>(
+    nominal: [f64; 2],
+    constraints: &Constraints,
+    offsets: impl FnOnce() -> I,
+    safety_radius: f64,
+    cap: f64,
+) -> Filtered {
+    let filtered = barrier::solve(nominal, constraints, cap);
+    if !blocked(nominal, filtered.u) {
+        return filtered;
+    }
+    let side = deflect(nominal, offsets(), safety_radius);
+    barrier::solve(law::saturate(side, cap), constraints, cap)
+}
+
 /// Below this fraction of the nominal speed left by the barrier, the robot
 /// counts as held up.
 pub const BLOCKED_FRACTION: f64 = 0.3;

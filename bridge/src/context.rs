@@ -205,3 +205,31 @@ pub fn wait_loop(
         }
     }
 }
+
+/// Runs one side's two directions: `inbound` (Zenoh -> iceoryx2) on a
+/// thread of its own named `thread`, `outbound` (iceoryx2 -> Zenoh, which
+/// owns the node and so stays on this thread) here. Whichever ends first
+/// sets `ctx.stop`, so the other ends too; the first error wins.
+pub fn run_both(
+    ctx: &Context,
+    thread: &str,
+    inbound: impl FnOnce(&Context) -> Result<(), BridgeError> + Send,
+    outbound: impl FnOnce() -> Result<(), BridgeError>,
+) -> Result<(), BridgeError> {
+    std::thread::scope(|scope| {
+        let inbound = std::thread::Builder::new()
+            .name(thread.into())
+            .spawn_scoped(scope, || {
+                let r = inbound(ctx);
+                ctx.stop.store(true, Ordering::Relaxed);
+                r
+            })
+            .map_err(|e| BridgeError::WaitSet(e.to_string()))?;
+        let out = outbound();
+        ctx.stop.store(true, Ordering::Relaxed);
+        let inbound = inbound
+            .join()
+            .unwrap_or_else(|_| Err(BridgeError::WaitSet("the in thread panicked".into())));
+        out.and(inbound)
+    })
+}

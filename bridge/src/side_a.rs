@@ -10,7 +10,7 @@
 //! iceoryx2) sleeps on the Zenoh subscriber.
 
 use crate::codec::{self, Message};
-use crate::context::{BridgeError, Context, Outbox, any_alive, port_err, reclaim_dead};
+use crate::context::{BridgeError, Context, Outbox, any_alive, port_err, reclaim_dead, run_both};
 use crate::link::{self, Kind};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::publisher::Publisher;
@@ -53,22 +53,7 @@ struct Out<'a> {
 /// Runs side A until a signal, or until it has nobody left to serve.
 pub fn run(ctx: &Context, node: Node<Svc>) -> Result<(), BridgeError> {
     reclaim_dead(&node, &ctx.names, false);
-    std::thread::scope(|scope| {
-        let inbound = std::thread::Builder::new()
-            .name("bridge-a-in".into())
-            .spawn_scoped(scope, || {
-                let r = run_in(ctx);
-                ctx.stop.store(true, std::sync::atomic::Ordering::Relaxed);
-                r
-            })
-            .map_err(|e| BridgeError::WaitSet(e.to_string()))?;
-        let out = run_out(ctx, node);
-        ctx.stop.store(true, std::sync::atomic::Ordering::Relaxed);
-        let inbound = inbound
-            .join()
-            .unwrap_or_else(|_| Err(BridgeError::WaitSet("the in thread panicked".into())));
-        out.and(inbound)
-    })
+    run_both(ctx, "bridge-a-in", run_in, || run_out(ctx, node))
 }
 
 fn run_out(ctx: &Context, node: Node<Svc>) -> Result<(), BridgeError> {

@@ -10,7 +10,7 @@
 //! It exits when side A has been silent for `--peer-timeout`.
 
 use crate::codec::{self, Message};
-use crate::context::{BridgeError, Context, Outbox, port_err, reclaim_dead};
+use crate::context::{BridgeError, Context, Outbox, port_err, reclaim_dead, run_both};
 use crate::link::{self, Kind};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
@@ -31,22 +31,7 @@ const RESEND: Duration = Duration::from_millis(500);
 /// Runs side B until a signal, or until side A has been silent too long.
 pub fn run(ctx: &Context, node: Node<Svc>) -> Result<(), BridgeError> {
     reclaim_dead(&node, &ctx.names, true);
-    std::thread::scope(|scope| {
-        let inbound = std::thread::Builder::new()
-            .name("bridge-b-in".into())
-            .spawn_scoped(scope, || {
-                let r = run_in(ctx);
-                ctx.stop.store(true, std::sync::atomic::Ordering::Relaxed);
-                r
-            })
-            .map_err(|e| BridgeError::WaitSet(e.to_string()))?;
-        let out = run_out(ctx, node);
-        ctx.stop.store(true, std::sync::atomic::Ordering::Relaxed);
-        let inbound = inbound
-            .join()
-            .unwrap_or_else(|_| Err(BridgeError::WaitSet("the in thread panicked".into())));
-        out.and(inbound)
-    })
+    run_both(ctx, "bridge-b-in", run_in, || run_out(ctx, node))
 }
 
 /// iceoryx2 -> Zenoh: the local agents' commands and echoes.
