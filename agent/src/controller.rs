@@ -11,123 +11,13 @@
 //! No allocation, no randomness, no clock: the same inputs give the same
 //! command, in the `agent` process and in `coordinator trials` alike.
 
-use crate::barrier::{Arena, BarrierParams, Constraints, Status};
+use crate::barrier::{Constraints, Status};
 use crate::deflect;
 use crate::law::{self, NeighbourTerm};
-use crate::unicycle::{self, RobotParams};
+pub use crate::params::{ControllerParams, ParamsError};
+use crate::route::{ROUTE_GAIN, RouteProgress};
+use crate::unicycle;
 use swarm_msgs::{Assignment, Law, Pose, Proximity, Role};
-
-/// Everything about the robot and its world the controller needs besides its
-/// messages.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ControllerParams {
-    /// The arena walls the barrier keeps the robot inside.
-    pub arena: Arena,
-    /// Drive geometry and wheel limits.
-    pub robot: RobotParams,
-    /// Collision-avoidance certificates.
-    pub barrier: BarrierParams,
-    /// Proximity readings farther than this are ignored, metres (default
-    /// 1.0). At the default barrier tuning a reading beyond about 0.45 m
-    /// cannot slow a 0.2 m/s robot anyway.
-    pub sensing_radius: f64,
-}
-
-impl Default for ControllerParams {
-    /// The Robotarium: a 3.2 x 2.0 m arena and the GRITSbot.
-    fn default() -> Self {
-        Self {
-            arena: Arena::default(),
-            robot: RobotParams::default(),
-            barrier: BarrierParams::default(),
-            sensing_radius: 1.0,
-        }
-    }
-}
-
-impl ControllerParams {
-    /// The defaults with an arena `width` x `height` metres centred at the
-    /// origin. Check the numbers with [`ControllerParams::validate`].
-    pub fn for_arena(width: f64, height: f64) -> Self {
-        Self {
-            arena: Arena {
-                x_min: -width / 2.0,
-                x_max: width / 2.0,
-                y_min: -height / 2.0,
-                y_max: height / 2.0,
-            },
-            ..Self::default()
-        }
-    }
-
-    /// Checks that every number is finite and positive where it must be, and
-    /// that the arena leaves room inside the wall margins.
-    pub fn validate(&self) -> Result<(), ParamsError> {
-        let positive = |v: &f64| v.is_finite() && *v > 0.0;
-        let b = &self.barrier;
-        let m = b.wall_margin;
-        let margin_ok = m.is_finite() && m >= 0.0;
-        if !(margin_ok
-            && [b.safety_radius, b.gamma, b.wall_gamma]
-                .iter()
-                .all(positive))
-        {
-            return Err(ParamsError::Barrier);
-        }
-        let r = &self.robot;
-        let drive = [
-            r.projection_distance,
-            r.wheel_radius,
-            r.base_length,
-            r.max_wheel_speed,
-        ];
-        if !drive.iter().all(positive) {
-            return Err(ParamsError::Robot);
-        }
-        let a = &self.arena;
-        let (width, height) = (a.x_max - a.x_min, a.y_max - a.y_min);
-        let finite = [a.x_min, a.x_max, a.y_min, a.y_max]
-            .iter()
-            .all(|v| v.is_finite());
-        if !(finite && width > 2.0 * m && height > 2.0 * m) {
-            return Err(ParamsError::Arena {
-                width,
-                height,
-                margin: m,
-            });
-        }
-        if self.sensing_radius.is_nan() || self.sensing_radius <= 0.0 {
-            return Err(ParamsError::Sensing(self.sensing_radius));
-        }
-        Ok(())
-    }
-}
-
-/// Why controller parameters were refused.
-#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
-pub enum ParamsError {
-    #[error(
-        "the arena is {width} x {height} m, which leaves no room inside the {margin} m wall \
-         margins: pass a finite arena larger than twice the margin (e.g. --arena 3.2 2.0)"
-    )]
-    Arena {
-        width: f64,
-        height: f64,
-        margin: f64,
-    },
-    #[error(
-        "a robot parameter (projection distance, wheel radius, base length, max wheel speed) \
-         is not a positive finite number: start from RobotParams::default()"
-    )]
-    Robot,
-    #[error(
-        "a barrier parameter is invalid: safety radius and gains must be positive and finite, \
-         the wall margin finite and not negative; start from BarrierParams::default()"
-    )]
-    Barrier,
-    #[error("the sensing radius {0} m must be positive (infinite is allowed)")]
-    Sensing(f64),
-}
 
 /// Why one step's inputs were refused (the command is then (0, 0)).
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
@@ -182,12 +72,14 @@ impl Step {
     };
 }
 
-/// One robot's controller. Holds its parameters and counters only; every
-/// message comes in with each [`Controller::command`].
+/// One robot's controller. Holds its parameters, counters and how far
+/// along its route it is; every message comes in with each
+/// [`Controller::command`].
 #[derive(Debug, Clone)]
 pub struct Controller {
     params: ControllerParams,
     params_error: Option<ParamsError>,
+    route: RouteProgress,
     rejected_inputs: u64,
     infeasible_steps: u64,
     last_rejection: Option<InputError>,
@@ -202,6 +94,7 @@ impl Controller {
         Self {
             params_error: params.validate().err(),
             params,
+            route: RouteProgress::default(),
             rejected_inputs: 0,
             infeasible_steps: 0,
             last_rejection: None,
@@ -233,7 +126,9 @@ impl Controller {
         self.infeasible_steps
     }
 
-    /// The unicycle command `(v, w)` for this step: Idle gives (0, 0); Park
+    /// The unicycle command `(v, w)` for this step: Idle gives (0, 0); a
+    /// robot with waypoints of its route still ahead ([`crate::route`])
+    /// drives straight at the next one through the barrier; then Park
     /// drives to `assignment.target` ([`law::go_to`], `assignment.gain` in
     /// 1/s) through the barrier; Formation runs the assignment's law, capped
     /// at `assignment.max_speed` (and the robot's top speed), through the
@@ -257,6 +152,9 @@ impl Controller {
         neighbour_poses: &[Option<Pose>],
         proximity: &Proximity,
     ) -> (f64, f64) {
+        if assignment.validate().is_ok() && own.robot == assignment.robot {
+            self.route.advance(assignment, [own.x, own.y]);
+        }
         match self.try_command(assignment, own, neighbour_poses, proximity) {
             Ok(step) => {
                 if step.barrier == Some(Status::Infeasible) {
@@ -286,8 +184,10 @@ impl Controller {
         let cap = assignment
             .max_speed
             .min(self.params.robot.max_linear_speed());
-        let nominal = match assignment.role() {
-            Some(Role::Formation) => {
+        let nominal = match (assignment.role(), self.route.waypoint(assignment)) {
+            // Round stopped robots first, straight at each waypoint.
+            (Some(Role::Formation | Role::Park), Some(w)) => law::go_to(p, w, ROUTE_GAIN, cap),
+            (Some(Role::Formation), None) => {
                 let terms =
                     assignment
                         .neighbours()
@@ -320,7 +220,7 @@ impl Controller {
                     _ => law::paper_velocity(p, terms, assignment.gain),
                 }
             }
-            Some(Role::Park) => law::go_to(p, assignment.target, assignment.gain, cap),
+            (Some(Role::Park), None) => law::go_to(p, assignment.target, assignment.gain, cap),
             _ => return Ok(Step::STILL),
         };
         let sensing2 = self.params.sensing_radius * self.params.sensing_radius;

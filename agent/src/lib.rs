@@ -5,6 +5,8 @@ pub mod barrier;
 pub mod controller;
 pub mod deflect;
 pub mod law;
+pub mod params;
 pub mod ports;
+pub mod route;
 pub mod runner;
 pub mod unicycle;

@@ -1,6 +1,6 @@
 //! Coordinator -> agent traffic: a robot's assignment.
 
-use crate::limits::MAX_NEIGHBOURS;
+use crate::limits::{MAX_NEIGHBOURS, MAX_ROUTE};
 use iceoryx2::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -62,10 +62,15 @@ pub struct Assignment {
     pub max_speed: f64,
     /// The target node this robot holds (index into the plan's targets).
     pub target_index: u32,
-    pub _reserved: u32,
+    /// Valid entries of `route`.
+    pub route_len: u32,
     /// The placed target (formation) or parking spot (park), metres.
     pub target: [f64; 2],
     pub neighbours: [Neighbour; MAX_NEIGHBOURS],
+    /// Waypoints round stopped robots, metres, to drive through in order
+    /// (straight at each, neighbours ignored) before the role's own law
+    /// takes over; empty when the straight way to `target` is clear.
+    pub route: [[f64; 2]; MAX_ROUTE],
 }
 
 impl Assignment {
@@ -81,9 +86,10 @@ impl Assignment {
             displacement_gain: 0.0,
             max_speed: 0.0,
             target_index: u32::MAX,
-            _reserved: 0,
+            route_len: 0,
             target: [0.0; 2],
             neighbours: [Neighbour::default(); MAX_NEIGHBOURS],
+            route: [[0.0; 2]; MAX_ROUTE],
         }
     }
 
@@ -109,8 +115,14 @@ impl Assignment {
         &self.neighbours[..(self.neighbour_count as usize).min(MAX_NEIGHBOURS)]
     }
 
+    /// The valid waypoints of the route.
+    pub fn route(&self) -> &[[f64; 2]] {
+        &self.route[..(self.route_len as usize).min(MAX_ROUTE)]
+    }
+
     /// Checks the assignment before an agent acts on it: known role and law,
-    /// finite numbers, a neighbour count within bounds, no self-loop.
+    /// finite numbers, neighbour and route counts within bounds, no
+    /// self-loop.
     pub fn validate(&self) -> Result<(), &'static str> {
         if self.role().is_none() {
             return Err("unknown role");
@@ -121,9 +133,13 @@ impl Assignment {
         if self.neighbour_count as usize > MAX_NEIGHBOURS {
             return Err("too many neighbours");
         }
+        if self.route_len as usize > MAX_ROUTE {
+            return Err("too many waypoints");
+        }
         let finite = [self.gain, self.displacement_gain, self.max_speed]
             .iter()
             .chain(self.target.iter())
+            .chain(self.route().iter().flatten())
             .all(|v| v.is_finite());
         if !finite {
             return Err("non-finite number");

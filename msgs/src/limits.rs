@@ -10,6 +10,10 @@ pub const MAX_ROBOTS: usize = 1024;
 /// denser graphs offered for small swarms.
 pub const MAX_NEIGHBOURS: usize = 16;
 
+/// Most waypoints one assignment's route round stopped robots carries (a
+/// longer way is cut; the coordinator re-plans a robot that stops short).
+pub const MAX_ROUTE: usize = 8;
+
 /// Most robots a proximity reading reports (the nearest first).
 pub const MAX_PROXIMITY: usize = 8;
 

@@ -44,6 +44,7 @@ pub fn run(
     outcome: &RunOutcome,
     final_poses: &[[f64; 3]],
     parked: &[[f64; 2]],
+    stopped: &[[f64; 2]],
     path: &Path,
 ) -> anyhow::Result<()> {
     let f = &outcome.formation;
@@ -80,6 +81,7 @@ pub fn run(
             robot_ids: &f.robot_for_target,
             paths: &outcome.paths,
             parked,
+            stopped,
             title,
         },
         path,

@@ -177,7 +177,12 @@ fn write_outputs(outcome: &RunOutcome, opts: &RunOptions) -> anyhow::Result<()> 
             .iter()
             .map(|&(r, _)| [outcome.last_poses[r].x, outcome.last_poses[r].y])
             .collect();
-        super::figures::run(outcome, &finals, &parked, path)?;
+        // Robots neither in the formation nor parked: their agent died.
+        let stopped: Vec<[f64; 2]> = (0..outcome.last_poses.len())
+            .filter(|r| !f.robot_for_target.contains(r) && !f.parking.iter().any(|(p, _)| p == r))
+            .map(|r| [outcome.last_poses[r].x, outcome.last_poses[r].y])
+            .collect();
+        super::figures::run(outcome, &finals, &parked, &stopped, path)?;
     }
     Ok(())
 }

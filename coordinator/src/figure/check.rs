@@ -137,6 +137,7 @@ fn render_check_figures() {
         robot_ids: &ids,
         paths: &paths,
         parked: &parked,
+        stopped: &[[0.35, -0.2], [0.62, -0.1]],
         title: "Formed in 14.2 s, turned 8.3°, max edge error 0.012 m".into(),
     };
     for name in ["run.png", "run.svg"] {

@@ -29,6 +29,8 @@ pub struct RunFigure<'a> {
     pub paths: &'a [Vec<[f64; 2]>],
     /// Final positions of the spare (unassigned) robots, drawn grey.
     pub parked: &'a [[f64; 2]],
+    /// Where the robots whose agent died stopped, drawn black with a cross.
+    pub stopped: &'a [[f64; 2]],
     /// Figure title, e.g. "Formed in 14.2 s, turned 8.3°, max edge error 0.012 m".
     pub title: String,
 }
@@ -55,6 +57,7 @@ const PALETTE: [RGBColor; 9] = [
     RGBColor(190, 60, 150),
 ];
 const SPARE: RGBColor = RGBColor(165, 165, 165);
+const STOPPED: RGBColor = RGBColor(40, 40, 40);
 const EDGE: RGBColor = RGBColor(150, 150, 150);
 
 /// Draw `fig` into `path` (`.png` or `.svg`); the file appears only once
@@ -83,6 +86,7 @@ fn validate(fig: &RunFigure) -> Result<(), String> {
     check_finite("target", fig.targets_aligned.iter().map(|q| &q[..]))?;
     check_finite("final pose", fig.final_poses.iter().map(|p| &p[..]))?;
     check_finite("spare robot", fig.parked.iter().map(|p| &p[..]))?;
+    check_finite("stopped robot", fig.stopped.iter().map(|p| &p[..]))?;
     for (i, path) in fig.paths.iter().enumerate() {
         check_finite(&format!("path {i}, point"), path.iter().map(|p| &p[..]))?;
     }
@@ -111,13 +115,14 @@ impl Figure for RunFigure<'_> {
             .copied()
             .chain(self.paths.iter().flatten().copied())
             .chain(self.parked.iter().copied())
+            .chain(self.stopped.iter().copied())
             .chain(self.final_poses.iter().map(|p| [p[0], p[1]]))
             .flat_map(|p| [[p[0] - reach, p[1] - reach], [p[0] + reach, p[1] + reach]]);
         let (mut chart, scale) = metre_chart(&body, self.arena, points, LABEL_SIZE)?;
         let r_px = ((r * scale).round() as i32).max(3);
         self.draw_shape(&mut chart, r_px)?;
         self.draw_robots(&mut chart, r_px)?;
-        draw_legend(&legend, r_px)
+        draw_legend(&legend, r_px, !self.stopped.is_empty())
     }
 }
 
@@ -166,8 +171,9 @@ impl RunFigure<'_> {
         Ok(())
     }
 
-    /// Spare robots as grey discs; assigned robots as coloured discs of the
-    /// real diameter with their id and a heading tick outside the disc.
+    /// Spare robots as grey discs, stopped ones as black discs with a white
+    /// cross; assigned robots as coloured discs of the real diameter with
+    /// their id and a heading tick outside the disc.
     fn draw_robots<DB: DrawingBackend>(
         &self,
         chart: &mut MetreChart<'_, DB>,
@@ -179,6 +185,15 @@ impl RunFigure<'_> {
                     .iter()
                     .map(|p| Circle::new((p[0], p[1]), r_px, SPARE.filled())),
             )
+            .map_err(draw_err)?;
+        chart
+            .draw_series(self.stopped.iter().map(|p| {
+                let [a, b] = cross_strokes(r_px);
+                EmptyElement::at((p[0], p[1]))
+                    + Circle::new((0, 0), r_px, STOPPED.filled())
+                    + PathElement::new(a, WHITE.stroke_width(2))
+                    + PathElement::new(b, WHITE.stroke_width(2))
+            }))
             .map_err(draw_err)?;
         let r = ROBOT_DIAMETER_M / 2.0;
         chart
@@ -211,29 +226,42 @@ impl RunFigure<'_> {
     }
 }
 
+/// The white cross on a stopped robot's disc of `r_px` pixels, as two
+/// strokes in pixels about the disc's centre.
+fn cross_strokes(r_px: i32) -> [Vec<(i32, i32)>; 2] {
+    let a = r_px * 3 / 5;
+    [vec![(-a, -a), (a, a)], vec![(-a, a), (a, -a)]]
+}
+
 /// Radius of a target ring around a robot disc of `r_px` pixels.
 fn ring_radius(r_px: i32) -> i32 {
     r_px + r_px / 3 + 2
 }
 
 /// A one-line key under the chart explaining the marks.
-fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r_px: i32) -> Result<(), String> {
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    r_px: i32,
+    with_stopped: bool,
+) -> Result<(), String> {
     let (w, h) = area.dim_in_pixel();
     let cy = h as i32 / 2;
     let style = text(LABEL_SIZE).pos(Pos::new(HPos::Left, VPos::Center));
-    let items = [
+    let all = [
         "target (aligned), grey lines: graph edges",
         "robot, 0.11 m, with id and heading",
         "path from start",
         "spare robot",
+        "stopped (agent died)",
     ];
+    let items = &all[..if with_stopped { 5 } else { 4 }];
     let gap = 36;
     // Legend marks at their size in the chart, as far as the strip allows.
     let ring = ring_radius(r_px).min(h as i32 / 2 - 2);
     let disc = r_px.min(h as i32 / 2 - 4);
     let glyph_w = 2 * ring + 10;
     let mut widths = Vec::with_capacity(items.len());
-    for item in items {
+    for &item in items {
         widths.push(area.estimate_text_size(item, &style).map_err(draw_err)?.0 as i32);
     }
     let total: i32 = widths.iter().sum::<i32>() + (glyph_w + gap) * items.len() as i32 - gap;
@@ -247,7 +275,16 @@ fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r_px: i32) -> 
                 vec![(x, cy), (x + glyph_w - 8, cy)],
                 PALETTE[0].mix(0.75).stroke_width(2),
             )),
-            _ => area.draw(&Circle::new((gx, cy), disc, SPARE.filled())),
+            3 => area.draw(&Circle::new((gx, cy), disc, SPARE.filled())),
+            _ => {
+                let [a, b] = cross_strokes(disc);
+                area.draw(
+                    &(EmptyElement::at((gx, cy))
+                        + Circle::new((0, 0), disc, STOPPED.filled())
+                        + PathElement::new(a, WHITE.stroke_width(2))
+                        + PathElement::new(b, WHITE.stroke_width(2))),
+                )
+            }
         }
         .map_err(draw_err)?;
         x += glyph_w;
@@ -270,6 +307,7 @@ mod tests {
         ids: Vec<usize>,
         paths: Vec<Vec<[f64; 2]>>,
         parked: Vec<[f64; 2]>,
+        stopped: Vec<[f64; 2]>,
     }
 
     fn data() -> Data {
@@ -296,6 +334,7 @@ mod tests {
             ids: vec![4, 0, 17],
             paths,
             parked: vec![[1.4, -0.85]],
+            stopped: vec![[0.3, 0.0]],
         }
     }
 
@@ -308,6 +347,7 @@ mod tests {
             robot_ids: &d.ids,
             paths: &d.paths,
             parked: &d.parked,
+            stopped: &d.stopped,
             title: "Formed in 14.2 s, turned 8.3°, max edge error 0.012 m".into(),
         }
     }

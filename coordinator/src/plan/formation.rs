@@ -12,7 +12,7 @@ use super::graph::{FormationGraph, GraphError, GraphKind, GraphParams, build};
 use super::placement::{PlacementParams, place};
 use parking::{assign_roles, parking_spots};
 use serde::Serialize;
-use swarm_msgs::limits::MAX_NEIGHBOURS;
+use swarm_msgs::limits::{MAX_NEIGHBOURS, MAX_ROUTE};
 use swarm_msgs::{Assignment, Law, Neighbour, Role};
 
 /// Which method moves the robots.
@@ -109,6 +109,9 @@ pub struct Formation {
     pub robot_for_target: Vec<usize>,
     /// (robot, parking spot) for the robots not needed.
     pub parking: Vec<(usize, [f64; 2])>,
+    /// (robot, waypoints) for the robots that must drive round stopped
+    /// robots first ([`crate::plan::route`]); empty without a fault.
+    pub routes: Vec<(usize, Vec<[f64; 2]>)>,
     pub rotation_deg: f64,
     /// Arena width and height, metres.
     pub arena: [f64; 2],
@@ -167,6 +170,7 @@ pub fn plan_formation(
             .collect(),
         robot_for_target,
         parking,
+        routes: Vec::new(),
         rotation_deg: theta.to_degrees(),
         arena: params.arena,
         gain: match params.law {
@@ -229,6 +233,12 @@ impl Formation {
             a.max_speed = self.max_speed;
             a.gain = 1.0;
             a.target = spot;
+        }
+        for (r, way) in &self.routes {
+            let a = &mut out[*r];
+            let len = way.len().min(MAX_ROUTE);
+            a.route[..len].copy_from_slice(&way[..len]);
+            a.route_len = len as u32;
         }
         out
     }

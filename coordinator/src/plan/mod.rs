@@ -15,6 +15,7 @@ pub mod graph;
 pub mod obstacles;
 pub mod placement;
 pub mod rigidity;
+pub mod route;
 pub mod sketch;
 pub mod targets;
 pub mod workspace;

@@ -72,8 +72,32 @@ fn segments_cross(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
     d1 * d2 < 0.0 && d3 * d4 < 0.0
 }
 
+/// Pairs of obstacles closer than [`GAP_M`]: gaps no path may cross.
+pub(crate) fn narrow_gaps(obstacles: &[Vec2]) -> Vec<(Vec2, Vec2)> {
+    obstacles
+        .iter()
+        .enumerate()
+        .flat_map(|(i, &a)| obstacles[i + 1..].iter().map(move |&b| (a, b)))
+        .filter(|(a, b)| (a - b).norm() < GAP_M)
+        .collect()
+}
+
+/// Whether the straight way from `r` to `t` keeps [`PATH_CLEARANCE_M`] from
+/// every obstacle and crosses none of the `gaps` ([`narrow_gaps`]).
+pub(crate) fn straight_path_clear(
+    r: Vec2,
+    t: Vec2,
+    obstacles: &[Vec2],
+    gaps: &[(Vec2, Vec2)],
+) -> bool {
+    obstacles
+        .iter()
+        .all(|&o| segment_distance(r, t, o) >= PATH_CLEARANCE_M)
+        && gaps.iter().all(|&(a, b)| !segments_cross(r, t, a, b))
+}
+
 /// Distance from `o` to the segment from `a` to `b`.
-fn segment_distance(a: Vec2, b: Vec2, o: Vec2) -> f64 {
+pub(crate) fn segment_distance(a: Vec2, b: Vec2, o: Vec2) -> f64 {
     let ab = b - a;
     let len2 = ab.norm_squared();
     let t = if len2 > 0.0 {
@@ -106,20 +130,10 @@ pub fn avoid_obstacles(
         pts.iter()
             .all(|&p| inside(p + shift, bounds) && is_clear(p + shift, obstacles))
     };
-    let gaps: Vec<(Vec2, Vec2)> = obstacles
-        .iter()
-        .enumerate()
-        .flat_map(|(i, &a)| obstacles[i + 1..].iter().map(move |&b| (a, b)))
-        .filter(|(a, b)| (a - b).norm() < GAP_M)
-        .collect();
+    let gaps = narrow_gaps(obstacles);
     let paths_clear = |targets: &[Vec2], robot_for_target: &[usize]| {
-        targets.iter().zip(robot_for_target).all(|(&t, &k)| {
-            let r = robots[k];
-            obstacles
-                .iter()
-                .all(|&o| segment_distance(r, t, o) >= PATH_CLEARANCE_M)
-                && gaps.iter().all(|&(a, b)| !segments_cross(r, t, a, b))
-        })
+        (targets.iter().zip(robot_for_target))
+            .all(|(&t, &k)| straight_path_clear(robots[k], t, obstacles, &gaps))
     };
     let reach = ((bounds[1] - bounds[0]).max(bounds[3] - bounds[2]) / SHIFT_STEP_M) as i64;
     let mut offsets: Vec<Vec2> = (-reach..=reach)

@@ -78,6 +78,11 @@ fn rebuild(held: &BTreeMap<u32, Assignment>, params: &FormationParams) -> Option
         edges,
         robot_for_target,
         parking,
+        routes: held
+            .values()
+            .filter(|a| a.route_len > 0)
+            .map(|a| (a.robot as usize, a.route().to_vec()))
+            .collect(),
         rotation_deg: 0.0,
         arena: params.arena,
         gain: first.gain,

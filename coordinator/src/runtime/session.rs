@@ -8,6 +8,7 @@ use super::ports::{Ports, PortsError, Snapshot};
 use crate::plan::Vec2;
 use crate::plan::formation::{Formation, FormationError, FormationParams, plan_formation};
 use crate::plan::obstacles::{avoid_obstacles, is_clear};
+use crate::plan::route::plan_routes;
 use std::ops::ControlFlow;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -205,7 +206,11 @@ impl Session {
             );
             targets = keep;
         };
-        tracing::debug!(?obstacles, placed = ?formation.placed, "re-formed");
+        let (routed, no_way) = plan_routes(&mut formation, &all, &obstacles, self.params.arena);
+        if no_way > 0 {
+            tracing::warn!("{no_way} robots have no way round the stopped robots");
+        }
+        tracing::debug!(?obstacles, placed = ?formation.placed, routes = ?formation.routes, routed, "re-formed");
         self.epoch += 1;
         formation.epoch = self.epoch;
         let assignments = formation.assignments(self.epoch, self.launch.robots);
