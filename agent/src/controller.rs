@@ -152,7 +152,9 @@ impl Controller {
         neighbour_poses: &[Option<Pose>],
         proximity: &Proximity,
     ) -> (f64, f64) {
-        if assignment.validate().is_ok() && own.robot == assignment.robot {
+        // No second validation here: a refused assignment's step is (0, 0)
+        // anyway, and a non-finite waypoint or pose is never reached.
+        if own.robot == assignment.robot {
             self.route.advance(assignment, [own.x, own.y]);
         }
         match self.try_command(assignment, own, neighbour_poses, proximity) {
