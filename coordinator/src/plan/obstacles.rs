@@ -65,7 +65,7 @@ const PATH_CHECKS: usize = 400;
 pub const GAP_M: f64 = 0.6;
 
 /// Whether the segments a-b and c-d cross.
-fn segments_cross(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
+pub(crate) fn segments_cross(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
     let side = |p: Vec2, q: Vec2, r: Vec2| (q - p).perp(&(r - p));
     let (d1, d2) = (side(c, d, a), side(c, d, b));
     let (d3, d4) = (side(a, b, c), side(a, b, d));

@@ -14,7 +14,7 @@
 
 use super::Vec2;
 use super::formation::Formation;
-use super::obstacles::{GAP_M, narrow_gaps, segment_distance, straight_path_clear};
+use super::obstacles::{narrow_gaps, segment_distance, segments_cross, straight_path_clear};
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
@@ -123,7 +123,7 @@ impl RoutePlanner {
             closest = closest.min(d);
         }
         for (g, &(p, q)) in self.gaps.iter().enumerate() {
-            if ga != Some(g) && gb != Some(g) && cross(a, b, p, q) {
+            if ga != Some(g) && gb != Some(g) && segments_cross(a, b, p, q) {
                 return None;
             }
         }
@@ -237,12 +237,6 @@ pub fn plan_routes(
     (formation.routes.len(), stuck)
 }
 
-/// Whether the segments a-b and c-d cross (touching does not count).
-fn cross(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
-    let side = |p: Vec2, q: Vec2, r: Vec2| (q - p).perp(&(r - p));
-    side(c, d, a) * side(c, d, b) < 0.0 && side(a, b, c) * side(a, b, d) < 0.0
-}
-
 /// A node on Dijkstra's open list, cheapest first.
 struct Open(f64, usize);
 
@@ -263,18 +257,18 @@ impl Ord for Open {
     }
 }
 
-/// Whether a gap between two stopped robots is one a route goes through
-/// square on (narrower than [`GAP_M`], wider than two clearances).
-pub fn is_squeeze(a: Vec2, b: Vec2) -> bool {
-    let d = (a - b).norm();
-    d < GAP_M && d > 2.0 * ROUTE_CLEARANCE_M
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     const ARENA: [f64; 4] = [-1.5, 1.5, -0.9, 0.9];
+
+    /// Whether a gap between two stopped robots is one a route goes through
+    /// square on (narrower than `GAP_M`, wider than two clearances).
+    fn is_squeeze(a: Vec2, b: Vec2) -> bool {
+        let d = (a - b).norm();
+        d < super::super::obstacles::GAP_M && d > 2.0 * ROUTE_CLEARANCE_M
+    }
 
     /// Every leg of `start -> way -> goal` keeps its clearance (the first
     /// leg may start closer, but never gets closer than its start).
