@@ -7,7 +7,11 @@ use serde::{Deserialize, Serialize};
 /// A unicycle command for one step, published on `robot/K/cmd`. After
 /// publishing, the agent notifies `sim/cmd_ready` with event id K.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("sketchswarm::Command")
+)]
 #[repr(C)]
 pub struct Command {
     /// The step whose pose this command answers.

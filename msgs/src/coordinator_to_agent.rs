@@ -52,7 +52,11 @@ impl std::fmt::Display for Law {
 
 /// One graph neighbour of the robot.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("sketchswarm::Neighbour")
+)]
 #[repr(C)]
 pub struct Neighbour {
     /// The neighbour's robot id (whose pose service to read).
@@ -68,7 +72,11 @@ pub struct Neighbour {
 /// A robot's assignment, published on `robot/K/assignment` (history 1, one
 /// publisher: only the coordinator).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("sketchswarm::Assignment")
+)]
 #[repr(C)]
 pub struct Assignment {
     /// Increases with every re-plan; commands echo it.

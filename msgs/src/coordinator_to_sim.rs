@@ -24,7 +24,11 @@ pub const RETIRED_WORDS: usize = MAX_ROBOTS.div_ceil(64);
 /// Published on `sim/control` (history 1). Each message carries the whole
 /// state, so the newest one is all the sim needs.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("sketchswarm::SimControl")
+)]
 #[repr(C)]
 pub struct SimControl {
     /// Increases with every control message.

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 /// One robot's pose at one step, as the simulator measured it (the
 /// Robotarium's tracking system). Published on `robot/K/pose`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("sketchswarm::Pose"))]
 #[repr(C)]
 pub struct Pose {
     /// Simulation step this pose belongs to.
@@ -45,7 +45,11 @@ impl Pose {
 
 /// One robot seen by another robot's range sensor.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("sketchswarm::ProximityReading")
+)]
 #[repr(C)]
 pub struct ProximityReading {
     /// Other robot's position minus this robot's position, metres.
@@ -56,7 +60,11 @@ pub struct ProximityReading {
 /// The robots within sensing range of one robot, nearest first. Published on
 /// `robot/K/proximity`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("sketchswarm::Proximity")
+)]
 #[repr(C)]
 pub struct Proximity {
     pub step: u64,

@@ -7,7 +7,11 @@ use iceoryx2::prelude::ZeroCopySend;
 /// The user header of a `sim/snapshot` sample, whose payload is a slice of
 /// [`crate::Pose`], one per robot in id order.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("sketchswarm::SimStatus")
+)]
 #[repr(C)]
 pub struct SimStatus {
     pub step: u64,
