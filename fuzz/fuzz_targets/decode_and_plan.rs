@@ -6,21 +6,7 @@
 
 #![no_main]
 
-use planner::graph::{GraphParams, build};
-use planner::sketch::DecodeLimits;
-use planner::targets::{TargetParams, sketch_to_targets};
-use libfuzzer_sys::fuzz_target;
+#[path = "../checks/decode_and_plan.rs"]
+mod checks;
 
-fuzz_target!(|data: &[u8]| {
-    // Small limits keep each run fast; the checks are the same.
-    let limits = DecodeLimits {
-        max_width: 2048,
-        max_height: 2048,
-        max_decoded_bytes: 8 << 20,
-        max_file_bytes: 4 << 20,
-    };
-    let Ok((_, extraction)) = sketch_to_targets(data, &limits, &TargetParams::default()) else {
-        return;
-    };
-    let _ = build(&extraction.targets, &GraphParams::default());
-});
+libfuzzer_sys::fuzz_target!(|data: &[u8]| checks::check(data));

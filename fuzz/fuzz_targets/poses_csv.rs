@@ -8,16 +8,7 @@
 
 #![no_main]
 
-use libfuzzer_sys::fuzz_target;
-use sim::initial::{read_poses_csv, validate_poses};
-use swarm_msgs::{Arena, RobotSpec};
+#[path = "../checks/poses_csv.rs"]
+mod checks;
 
-fuzz_target!(|data: &[u8]| {
-    let text = String::from_utf8_lossy(data);
-    let Ok(poses) = read_poses_csv(&text) else {
-        return;
-    };
-    assert!(!poses.is_empty());
-    assert!(poses.iter().flatten().all(|v| v.is_finite()));
-    let _ = validate_poses(&poses, &Arena::default(), RobotSpec::default().diameter);
-});
+libfuzzer_sys::fuzz_target!(|data: &[u8]| checks::check(data));
