@@ -13,11 +13,15 @@
 
 use crate::barrier::{Constraints, Status};
 use crate::deflect;
-use crate::law::{self, NeighbourTerm};
+use crate::formation_law::{FormationLaw, LawInput, LawOutput, NeighbourInput};
+use crate::law;
+use crate::laws::AssignedLaw;
 pub use crate::params::{ControllerParams, ParamsError};
 use crate::route::{ROUTE_GAIN, RouteProgress};
 use crate::unicycle;
-use swarm_msgs::{Assignment, Command, Law, Pose, Proximity, Role};
+use std::sync::Arc;
+use swarm_msgs::limits::MAX_NEIGHBOURS;
+use swarm_msgs::{Assignment, Command, Pose, Proximity, Role};
 
 /// Why one step's inputs were refused (the command is then (0, 0)).
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
@@ -48,6 +52,21 @@ pub enum InputError {
     },
     #[error("the proximity reading holds a non-finite number; check the simulator")]
     Proximity,
+    #[error(
+        "the formation law gave a non-finite velocity or command; the robot holds still this step"
+    )]
+    LawOutput,
+}
+
+/// The law a controller runs, shared between clones (a law is a pure
+/// function of its input, so sharing it changes nothing).
+#[derive(Clone)]
+struct LawSlot(Arc<dyn FormationLaw>);
+
+impl std::fmt::Debug for LawSlot {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "LawSlot({})", self.0.name())
+    }
 }
 
 /// One step's result in detail (see [`Controller::try_command`]).
@@ -78,6 +97,7 @@ impl Step {
 #[derive(Debug, Clone)]
 pub struct Controller {
     params: ControllerParams,
+    law: LawSlot,
     params_error: Option<ParamsError>,
     route: RouteProgress,
     rejected_inputs: u64,
@@ -91,8 +111,15 @@ impl Controller {
     /// [`Controller::params_error`] (or call [`ControllerParams::validate`]
     /// first).
     pub fn new(params: ControllerParams) -> Self {
+        Self::with_law(params, Arc::new(AssignedLaw))
+    }
+
+    /// A controller that runs `law` for a formation robot instead of the
+    /// one its assignment names (the rest of the step is the same).
+    pub fn with_law(params: ControllerParams, law: Arc<dyn FormationLaw>) -> Self {
         Self {
             params_error: params.validate().err(),
+            law: LawSlot(law),
             params,
             route: RouteProgress::default(),
             rejected_inputs: 0,
@@ -103,6 +130,11 @@ impl Controller {
 
     pub fn params(&self) -> &ControllerParams {
         &self.params
+    }
+
+    /// The name of the law a formation robot runs.
+    pub fn law_name(&self) -> &str {
+        self.law.0.name()
     }
 
     /// Why the parameters were refused, if they were.
@@ -210,36 +242,33 @@ impl Controller {
             // Round stopped robots first, straight at each waypoint.
             (Some(Role::Formation | Role::Park), Some(w)) => law::go_to(p, w, ROUTE_GAIN, cap),
             (Some(Role::Formation), None) => {
-                let terms =
-                    assignment
-                        .neighbours()
-                        .iter()
-                        .enumerate()
-                        .map(|(i, n)| NeighbourTerm {
-                            position: neighbour_poses
-                                .get(i)
-                                .copied()
-                                .flatten()
-                                .map(|q| [q.x, q.y]),
-                            desired_distance: n.desired_distance,
-                            offset: n.offset,
-                        });
-                // A robot that hears none of its listed neighbours holds
-                // still rather than drive on its own (a lost link).
-                let heard = assignment.neighbours().is_empty()
-                    || (0..assignment.neighbours().len())
-                        .any(|i| neighbour_poses.get(i).is_some_and(Option::is_some));
-                match assignment.law() {
-                    Some(Law::Guarded) if heard => law::guarded_velocity(
-                        p,
-                        assignment.target,
-                        terms,
-                        assignment.gain,
-                        assignment.displacement_gain,
-                        assignment.displacement_gain,
-                    ),
-                    Some(Law::Guarded) => [0.0; 2],
-                    _ => law::paper_velocity(p, terms, assignment.gain),
+                let listed = assignment.neighbours();
+                let mut neighbours = [NeighbourInput::default(); MAX_NEIGHBOURS];
+                for (i, (slot, n)) in neighbours.iter_mut().zip(listed).enumerate() {
+                    *slot = NeighbourInput {
+                        robot: n.robot,
+                        pose: neighbour_poses
+                            .get(i)
+                            .copied()
+                            .flatten()
+                            .map(|q| [q.x, q.y, q.theta]),
+                        desired_distance: n.desired_distance,
+                        offset: n.offset,
+                    };
+                }
+                let input = LawInput {
+                    own: [own.x, own.y, own.theta],
+                    time_s: own.time_s,
+                    neighbours: &neighbours[..listed.len()],
+                    proximity: proximity.readings(),
+                    assignment,
+                };
+                match self.law.0.output(&input) {
+                    LawOutput::Velocity(u) if u[0].is_finite() && u[1].is_finite() => u,
+                    LawOutput::Unicycle { v, w } if v.is_finite() && w.is_finite() => {
+                        return Ok(self.unicycle(own, proximity, v, w));
+                    }
+                    _ => return Err(InputError::LawOutput),
                 }
             }
             (Some(Role::Park), None) => law::go_to(p, assignment.target, assignment.gain, cap),
@@ -271,6 +300,28 @@ impl Controller {
             u: filtered.u,
             barrier: Some(filtered.status),
         })
+    }
+
+    /// A law's own (finite) unicycle command `(v, w)` through the wheel limits and the barrier's bound on forward speed (the
+    /// centre moves along the heading; [`Constraints::clamp_along`]). No
+    /// speed cap beyond the robot's own: the law asked for this command.
+    fn unicycle(&self, own: &Pose, proximity: &Proximity, v: f64, w: f64) -> Step {
+        let p = [own.x, own.y];
+        let sensing2 = self.params.sensing_radius * self.params.sensing_radius;
+        let readings = (proximity.readings().iter())
+            .map(|r| [r.dx, r.dy])
+            .filter(move |d| d[0] * d[0] + d[1] * d[1] <= sensing2);
+        let constraints =
+            Constraints::for_robot(&self.params.barrier, &self.params.arena, p, readings);
+        let (v, w) = unicycle::limit_wheels(v, w, &self.params.robot);
+        let (s, c) = own.theta.sin_cos();
+        let v = constraints.clamp_along([c, s], v);
+        Step {
+            v,
+            w,
+            u: [v * c, v * s],
+            barrier: None,
+        }
     }
 
     fn check(

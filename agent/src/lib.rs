@@ -4,7 +4,9 @@
 pub mod barrier;
 pub mod controller;
 pub mod deflect;
+pub mod formation_law;
 pub mod law;
+pub mod laws;
 pub mod params;
 pub mod ports;
 pub mod route;
