@@ -15,8 +15,9 @@
 //!
 //! A law is a pure function of its input (`&self`): the same input gives
 //! the same bits, which keeps lockstep runs and `coordinator trials`
-//! reproducible. Write one in a file of its own and run it with
-//! [`crate::cli::run`] (see `agent/examples/leader_follower.rs`).
+//! reproducible. The built-in ones are in [`crate::laws`], found by name
+//! with [`crate::laws::by_name`]; a controller runs any other through
+//! [`crate::controller::Controller::with_law`].
 
 use swarm_msgs::{Assignment, ProximityReading};
 
