@@ -39,6 +39,9 @@ pub struct FormationParams {
     /// The arena, and the margin kept free of targets at its walls, metres.
     pub arena: Arena,
     pub margin: f64,
+    /// Place the shape by shifting it only, never turning it (guarded law;
+    /// [`PlacementParams::upright`]).
+    pub upright: bool,
 }
 
 impl Default for FormationParams {
@@ -59,6 +62,7 @@ impl Default for FormationParams {
             max_speed: 0.15,
             arena: Arena::default(),
             margin: DEFAULT_MARGIN,
+            upright: false,
         }
     }
 }
@@ -224,11 +228,11 @@ fn form_shape(
             (targets.to_vec(), a.robot_for_target, a.parked, 0.0)
         }
         Law::Guarded => {
-            let p = place(
-                targets,
-                robots,
-                &PlacementParams::for_arena(&params.arena, params.margin),
-            )?;
+            let placement = PlacementParams {
+                upright: params.upright,
+                ..PlacementParams::for_arena(&params.arena, params.margin)
+            };
+            let p = place(targets, robots, &placement)?;
             (p.placed, p.robot_for_target, p.parked, p.theta_rad)
         }
     };

@@ -6,7 +6,8 @@
 //! 1. [`targets::extract_targets`]: sketch image -> targets `Q`.
 //!    [`sketch`] (decode PNG/JPEG bytes) -> [`edges`] (Laplacian of
 //!    Gaussian) -> [`corners`] (Shi-Tomasi) -> [`scaling`] (pixels to arena
-//!    metres) -> [`d_min`] (the paper's spacing filter, at most `N`).
+//!    metres) -> [`d_min`] (the paper's spacing filter, at most `N`); or
+//!    [`strokes`], the corners and then points along the strokes.
 //! 2. [`formation::plan_formation`]: targets + where the robots stand +
 //!    which robots stopped -> [`formation::Formation`]. [`graph`] (rigid
 //!    formation graph, checked by [`rigidity`]) -> [`placement`] and
@@ -31,4 +32,5 @@ pub mod rigidity;
 pub mod routes;
 pub mod scaling;
 pub mod sketch;
+pub mod strokes;
 pub mod targets;

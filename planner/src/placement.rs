@@ -5,6 +5,13 @@
 //! price for every robot left out inside the shape (module [`spares`]), with
 //! the placed shape kept inside the arena. Because only proper rotations are
 //! searched, the placed shape is never a mirror image of the drawing.
+//!
+//! **Upright** ([`PlacementParams::upright`]): the rotation is held at
+//! `theta = 0` and only the translation is searched, so the shape forms
+//! exactly as drawn (a star drawn upright forms upright). With `theta`
+//! fixed, the best `tau` for an assignment is the centroid difference
+//! `tau = mean_i(p_sigma(i)) - mean_i(q_i)` (the least-squares translation,
+//! docs/method.md#assignment with `R = I`).
 
 mod spares;
 
@@ -44,6 +51,8 @@ pub struct PlacementParams {
     pub area: Arena,
     /// What leaving out a robot inside the shape costs (see [`spares`]).
     pub spares: SparePrice,
+    /// Shifts only: the shape keeps the drawing's orientation (`theta = 0`).
+    pub upright: bool,
 }
 
 impl PlacementParams {
@@ -55,7 +64,40 @@ impl PlacementParams {
             iterations: 8,
             area: arena.inner(margin),
             spares: SparePrice::default(),
+            upright: false,
         }
+    }
+
+    /// The rotations the search starts from: `samples` of them evenly over
+    /// `[-max, max]`, or only 0 when upright.
+    fn start_rotations(&self) -> Vec<f64> {
+        let samples = self.rotation_samples.max(1);
+        if self.upright || samples == 1 {
+            return vec![0.0];
+        }
+        (0..samples)
+            .map(|s| {
+                -self.max_rotation_rad
+                    + 2.0 * self.max_rotation_rad * s as f64 / (samples - 1) as f64
+            })
+            .collect()
+    }
+
+    /// The best proper placement of `targets` onto the robots `chosen` for
+    /// them (target order): the rigid alignment's `theta` clamped to the
+    /// allowed tilt, and its `tau`; upright, `theta = 0` and the
+    /// least-squares translation `mean(chosen) - mean(targets)`.
+    fn fit(&self, targets: &[Vec2], chosen: &[Vec2]) -> Option<(f64, Vec2)> {
+        if self.upright {
+            let n = targets.len().max(1) as f64;
+            let tau = chosen.iter().sum::<Vec2>() / n - targets.iter().sum::<Vec2>() / n;
+            return Some((0.0, tau));
+        }
+        let fit = align(targets, chosen).ok()?;
+        let theta = fit
+            .theta_rad
+            .clamp(-self.max_rotation_rad, self.max_rotation_rad);
+        Some((theta, fit.tau))
     }
 }
 
@@ -86,9 +128,10 @@ fn fit_inside(targets: &[Vec2], theta: f64, tau: Vec2, area: &Arena) -> Option<V
     Some(t)
 }
 
-/// Searches rotations in `[-max, max]`; from each, alternates the optimal
-/// squared-cost assignment with the best proper rigid alignment until the
-/// assignment stops changing, then keeps the cheapest placement that fits.
+/// Searches rotations in `[-max, max]` (only 0 when upright); from each,
+/// alternates the optimal squared-cost assignment with the best proper rigid
+/// alignment (the best translation when upright) until the assignment stops
+/// changing, then keeps the cheapest placement that fits.
 pub fn place(
     targets: &[Vec2],
     robots: &[Vec2],
@@ -96,20 +139,13 @@ pub fn place(
 ) -> Result<Placement, AssignError> {
     let centroid = targets.iter().sum::<Vec2>() / targets.len().max(1) as f64;
     let robot_centroid = robots.iter().sum::<Vec2>() / robots.len().max(1) as f64;
-    let samples = params.rotation_samples.max(1);
     // Side lengths do not change under a rotation and a shift, so the traps
     // of the drawing are the traps of every placement.
     let triangles = delaunay_triangles(targets).unwrap_or_default();
     let traps = traps(targets, &triangles, &params.spares);
     let assign = |placed: &[Vec2]| assign_with_spares(placed, robots, &traps, &params.spares);
     let mut best: Option<Placement> = None;
-    for s in 0..samples {
-        let theta0 = if samples == 1 {
-            0.0
-        } else {
-            -params.max_rotation_rad
-                + 2.0 * params.max_rotation_rad * s as f64 / (samples - 1) as f64
-        };
+    for theta0 in params.start_rotations() {
         // Start: the shape rotated about its centroid, centred on the robots.
         let r0 = Rotation2::new(theta0);
         let mut theta = theta0;
@@ -133,13 +169,10 @@ pub fn place(
                 .as_ref()
                 .map(|v| v.iter().map(|&j| robots[j]).collect())
                 .unwrap_or_default();
-            let Ok(fit) = align(targets, &chosen) else {
+            let Some((new_theta, new_tau)) = params.fit(targets, &chosen) else {
                 break;
             };
-            let new_theta = fit
-                .theta_rad
-                .clamp(-params.max_rotation_rad, params.max_rotation_rad);
-            match fit_inside(targets, new_theta, fit.tau, &params.area) {
+            match fit_inside(targets, new_theta, new_tau, &params.area) {
                 Some(t) => {
                     theta = new_theta;
                     tau = t;
@@ -221,5 +254,33 @@ mod tests {
             assert!(q.x >= a.x_min - 1e-9 && q.x <= a.x_max + 1e-9);
             assert!(q.y >= a.y_min - 1e-9 && q.y <= a.y_max + 1e-9);
         }
+    }
+
+    #[test]
+    fn upright_only_shifts_the_shape() {
+        // The robots stand on the drawn triangle turned by 20 degrees: the
+        // free search turns the shape with them, upright keeps theta = 0 and
+        // moves the centroid onto the assigned robots' centroid.
+        let targets = vec![
+            Vec2::new(-0.4, -0.3),
+            Vec2::new(0.4, -0.3),
+            Vec2::new(0.0, 0.4),
+        ];
+        let r = Rotation2::new(20f64.to_radians());
+        let shift = Vec2::new(0.2, -0.1);
+        let robots: Vec<Vec2> = targets.iter().map(|q| r * q + shift).collect();
+        let mut params = PlacementParams::for_arena(&Arena::default(), 0.2);
+        let free = place(&targets, &robots, &params).unwrap();
+        assert!((free.theta_rad - 20f64.to_radians()).abs() < 1e-6);
+        params.upright = true;
+        let up = place(&targets, &robots, &params).unwrap();
+        assert_eq!(up.theta_rad, 0.0);
+        assert_eq!(up.robot_for_target, vec![0, 1, 2]);
+        let centroid = |p: &[Vec2]| p.iter().sum::<Vec2>() / p.len() as f64;
+        assert!((centroid(&up.placed) - centroid(&robots)).norm() < 1e-9);
+        for (q, p) in targets.iter().zip(&up.placed) {
+            assert!((p - q - up.tau).norm() < 1e-12, "a pure shift");
+        }
+        assert!(up.cost > free.cost, "{} vs {}", up.cost, free.cost);
     }
 }

@@ -1,12 +1,16 @@
 //! The image half of the planner in one call: sketch `I` -> LoG edges ->
 //! Shi-Tomasi corners -> workspace metres -> `d_min` filter -> at most `N`
-//! targets `Q` (docs/method.md#pipeline).
+//! targets `Q` (docs/method.md#pipeline); or, in the stroke mode
+//! ([`TargetMode::Strokes`], [`crate::strokes`]), the corners and then
+//! points along the strokes.
 
 use super::corners::{Corner, CornerError, CornerParams, DetectError, log_corners};
 use super::d_min::{DEFAULT_D_MIN, SeparationError, min_separation};
 use super::edges::{DEFAULT_SIGMA, EdgeError, Grid};
 use super::scaling::{DEFAULT_MARGIN, PixelToWorkspace, ScalingError};
 use super::sketch::{DecodeError, DecodeLimits, decode};
+pub use super::strokes::TargetMode;
+use super::strokes::{fill_along_strokes, ink_points, stroke_corners};
 use image::GrayImage;
 use swarm_msgs::Arena;
 use swarm_msgs::Vec2;
@@ -34,6 +38,8 @@ pub struct TargetParams {
     pub arena: Arena,
     /// Clearance kept free of targets along every wall, metres.
     pub margin: f64,
+    /// Corners only (the paper's), or corners and points along the strokes.
+    pub mode: TargetMode,
 }
 
 impl Default for TargetParams {
@@ -45,6 +51,7 @@ impl Default for TargetParams {
             max_targets: DEFAULT_MAX_TARGETS,
             arena: Arena::default(),
             margin: DEFAULT_MARGIN,
+            mode: TargetMode::Corners,
         }
     }
 }
@@ -59,7 +66,9 @@ pub struct Extraction {
     /// The targets `Q`, metres, strongest first; `1 <= n <= N`, pairwise at
     /// least `d_min` apart.
     pub targets: Vec<Vec2>,
-    /// For each target, the index of its corner in [`Extraction::corners`].
+    /// For each corner target (the first `target_corner.len()` targets),
+    /// the index of its corner in [`Extraction::corners`]; the targets
+    /// after them are points along the strokes ([`TargetMode::Strokes`]).
     pub target_corner: Vec<usize>,
     /// The pixel-to-metre scaling used.
     pub transform: PixelToWorkspace,
@@ -129,6 +138,10 @@ pub fn sketch_to_targets(
 /// `corners.max_corners`, so a dense scribble is fine); scale to metres ([`PixelToWorkspace::fit`]); greedy `d_min` filter
 /// in corner-strength order; at most `max_targets`.
 ///
+/// In the stroke mode ([`TargetMode::Strokes`]) the corners are kept
+/// closer ([`crate::strokes::CORNER_SPACING`] `* d_min`) and the ink is then
+/// filled by farthest-point sampling, `d_min` apart, up to `max_targets`.
+///
 /// A single dot gives one target (a point's blob has one strongest corner
 /// and everything else lies within `d_min` of it at normal scales); deciding
 /// what to do with `n = 1` is the graph stage's job.
@@ -157,14 +170,29 @@ pub fn extract_targets(
         .iter()
         .map(|c| transform.apply(c.x as f64, c.y as f64))
         .collect();
-    let target_corner =
-        min_separation(&points, params.d_min, params.max_targets).map_err(|e| match e {
-            SeparationError::InvalidDMin(d) => ExtractError::InvalidDMin(d),
-            SeparationError::ZeroMaxPoints => ExtractError::ZeroMaxTargets,
-            // Pixel positions scaled by a finite factor are finite.
-            SeparationError::NonFinitePoint { .. } => ExtractError::NoCorners,
-        })?;
-    let targets = target_corner.iter().map(|&i| points[i]).collect();
+    let separation_error = |e| match e {
+        SeparationError::InvalidDMin(d) => ExtractError::InvalidDMin(d),
+        SeparationError::ZeroMaxPoints => ExtractError::ZeroMaxTargets,
+        // Pixel positions scaled by a finite factor are finite.
+        SeparationError::NonFinitePoint { .. } => ExtractError::NoCorners,
+    };
+    let (target_corner, targets) = match params.mode {
+        TargetMode::Corners => {
+            let kept = min_separation(&points, params.d_min, params.max_targets)
+                .map_err(separation_error)?;
+            let targets = kept.iter().map(|&i| points[i]).collect();
+            (kept, targets)
+        }
+        TargetMode::Strokes => {
+            let kept = stroke_corners(&points, params.d_min, params.max_targets)
+                .map_err(separation_error)?;
+            let mut targets: Vec<Vec2> = kept.iter().map(|&i| points[i]).collect();
+            let ink = ink_points(gray, &transform);
+            let fill = fill_along_strokes(&ink, &targets, params.d_min, params.max_targets);
+            targets.extend(fill);
+            (kept, targets)
+        }
+    };
     Ok(Extraction {
         log,
         corners,
@@ -283,5 +311,49 @@ mod tests {
             }
         }
         assert!(ex.target_corner.windows(2).all(|w| w[0] < w[1]));
+    }
+
+    #[test]
+    fn the_stroke_mode_keeps_the_corners_and_fills_the_lines() {
+        // An "L" with 1.2 m and 0.8 m arms (200 px per metre at this size).
+        let mut img = GrayImage::from_pixel(640, 400, Luma([255]));
+        for d in -3i32..=3 {
+            for x in 150..=390 {
+                img.put_pixel(x, (330 + d) as u32, Luma([0]));
+            }
+            for y in 170..=330 {
+                img.put_pixel((150 + d) as u32, y, Luma([0]));
+            }
+        }
+        let corners = extract_targets(&img, &TargetParams::default()).unwrap();
+        let p = TargetParams {
+            mode: TargetMode::Strokes,
+            ..TargetParams::default()
+        };
+        let strokes = extract_targets(&img, &p).unwrap();
+        let k = strokes.target_corner.len();
+        assert!(k >= corners.targets.len(), "{k} corners");
+        assert!(
+            strokes.targets.len() > k,
+            "nothing filled: {:?}",
+            strokes.targets
+        );
+        // Every target on the ink (the pen is 7 px, 0.035 m at this scale).
+        let ink = crate::strokes::ink_points(&img, &strokes.transform);
+        for t in &strokes.targets {
+            let near = ink
+                .iter()
+                .map(|c| (c - t).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(near < 0.03, "{t:?} is {near} m from the ink");
+        }
+        // Filled points keep d_min from every other target.
+        for (i, a) in strokes.targets.iter().enumerate().skip(k) {
+            for (j, b) in strokes.targets.iter().enumerate() {
+                if i != j {
+                    assert!((a - b).norm() >= p.d_min - 1e-9, "{a:?} {b:?}");
+                }
+            }
+        }
     }
 }

@@ -56,6 +56,7 @@ pub fn run(args: &AttachArgs) -> anyhow::Result<Ending> {
         record: None,
         graph_name: "as held by the agents".into(),
         respawn: false,
+        experiment: Default::default(),
     };
     let outcome = supervise_to_end(session, &cfg, wall)?;
     if let Some(path) = &args.report {

@@ -141,6 +141,7 @@ pub fn run_sketch(
         record: opts.record.clone(),
         graph_name: sketch.graph.to_string(),
         respawn: opts.respawn,
+        experiment: Default::default(),
     };
     let outcome = run(&extraction, &cfg)?;
     write_outputs(&outcome, opts)?;
@@ -242,6 +243,8 @@ pub fn demo(args: &DemoArgs) -> anyhow::Result<Ending> {
         graph: GraphKind::BoundedDegree,
         law: Law::Guarded,
         sigma: None,
+        upright: false,
+        targets: planner::targets::TargetMode::Corners,
     };
     run_sketch(&sketch, &args.run, Some(LETTER_A_PNG))
 }

@@ -8,7 +8,7 @@ use planner::formation::FormationParams;
 use planner::graph::{GraphKind, GraphParams};
 use planner::scaling::DEFAULT_MARGIN;
 use planner::sketch::DecodeLimits;
-use planner::targets::{Extraction, TargetParams, sketch_to_targets};
+use planner::targets::{Extraction, TargetMode, TargetParams, sketch_to_targets};
 use std::path::PathBuf;
 use swarm_msgs::cli::ArenaArg;
 use swarm_msgs::input::read_bounded;
@@ -38,6 +38,14 @@ pub struct SketchArgs {
     /// Gaussian scale of the edge detector, pixels.
     #[arg(long)]
     pub sigma: Option<f32>,
+    /// Place the shape by shifting it only (rotation 0): it forms with the
+    /// orientation it was drawn in (guarded law).
+    #[arg(long)]
+    pub upright: bool,
+    /// Targets: corners (the paper's) or strokes (the corners, then points
+    /// along the strokes, d_min apart, up to N).
+    #[arg(long, value_enum, default_value_t = TargetMode::Corners)]
+    pub targets: TargetMode,
 }
 
 impl SketchArgs {
@@ -72,6 +80,7 @@ impl SketchArgs {
             max_targets: self.robots,
             arena: self.arena()?,
             margin: DEFAULT_MARGIN,
+            mode: self.targets,
             ..TargetParams::default()
         };
         if let Some(s) = self.sigma {
@@ -85,6 +94,7 @@ impl SketchArgs {
             law: self.law,
             graph: GraphParams::with_kind(self.graph),
             arena: self.arena()?,
+            upright: self.upright,
             ..FormationParams::default()
         })
     }

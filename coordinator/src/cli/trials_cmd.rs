@@ -14,7 +14,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use planner::formation::FormationParams;
 use planner::graph::GraphKind;
 use planner::scaling::DEFAULT_MARGIN;
-use planner::targets::TargetParams;
+use planner::targets::{TargetMode, TargetParams};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -96,6 +96,13 @@ pub struct TrialsArgs {
     /// Which trial `--record` writes.
     #[arg(long, default_value_t = 0)]
     pub record_trial: usize,
+    /// Place every shape by shifting it only (rotation 0; guarded law).
+    #[arg(long)]
+    pub upright: bool,
+    /// Targets: corners (the paper's) or strokes (corners, then points along
+    /// the strokes).
+    #[arg(long, value_enum, default_value_t = TargetMode::Corners)]
+    pub targets: TargetMode,
 }
 
 /// The `--json` output.
@@ -108,6 +115,8 @@ struct TrialsJson<'a> {
     arena: [f64; 2],
     max_sim_time_s: f64,
     hold_s: f64,
+    upright: bool,
+    targets: TargetMode,
     sketches: Vec<String>,
     wall_time_s: f64,
     summaries: &'a [Summary],
@@ -177,6 +186,7 @@ fn validate(args: &TrialsArgs) -> anyhow::Result<()> {
 fn base_params(args: &TrialsArgs, arena: Arena) -> anyhow::Result<FormationParams> {
     let mut p = FormationParams {
         arena,
+        upright: args.upright,
         ..FormationParams::default()
     };
     for (flag, value, slot) in [
@@ -212,6 +222,7 @@ pub fn run(args: &TrialsArgs) -> anyhow::Result<bool> {
         max_targets: args.robots,
         arena,
         margin: DEFAULT_MARGIN,
+        mode: args.targets,
         ..TargetParams::default()
     };
     let files = sketch_files(args.sketches.as_deref())?;
@@ -287,6 +298,8 @@ pub fn run(args: &TrialsArgs) -> anyhow::Result<bool> {
             arena: [arena.width(), arena.height()],
             max_sim_time_s: args.max_sim_time,
             hold_s: args.hold,
+            upright: args.upright,
+            targets: args.targets,
             sketches: cases.iter().map(|c| c.name.clone()).collect(),
             wall_time_s: wall_s,
             summaries: &summaries,

@@ -5,8 +5,10 @@ use super::convergence::{
 };
 use super::cost::CostMeter;
 use super::launch::LaunchConfig;
+use super::mcap_recorder::{Event, RecordingHeader};
 use super::ports::Snapshot;
-use super::report::{Recorder, RunReport};
+use super::recording::Recording;
+use super::report::RunReport;
 use super::session::{Ended, Session};
 use crate::stats::percentile_u64;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -35,6 +37,18 @@ pub struct RunConfig {
     pub graph_name: String,
     /// Restart dead agents and a dead sim.
     pub respawn: bool,
+    /// What fixes the experiment beyond the above (a scenario's extras).
+    pub experiment: Experiment,
+}
+
+/// The parts of a run a scenario file adds: what the recording and the
+/// report carry about the experiment.
+#[derive(Debug, Clone, Default)]
+pub struct Experiment {
+    /// The recording's header: scenario, version, sketch and its hash.
+    pub header: RecordingHeader,
+    /// The resolved scenario, for the report (null without one).
+    pub scenario: Option<serde_json::Value>,
 }
 
 /// What a run produced.
@@ -67,8 +81,37 @@ pub fn run(extraction: &Extraction, cfg: &RunConfig) -> anyhow::Result<RunOutcom
     supervise(session, cfg, wall, recorder)
 }
 
-fn open_recorder(cfg: &RunConfig) -> anyhow::Result<Option<Recorder>> {
-    Ok(cfg.record.as_deref().map(Recorder::create).transpose()?)
+fn open_recorder(cfg: &RunConfig) -> anyhow::Result<Option<Recording>> {
+    let header = RecordingHeader {
+        robots: cfg.launch.robots,
+        diameter: swarm_msgs::RobotSpec::default().diameter,
+        ..cfg.experiment.header.clone()
+    };
+    Ok(cfg
+        .record
+        .as_deref()
+        .map(|p| Recording::create(p, &header))
+        .transpose()?)
+}
+
+/// The robots neither holding a target nor parked: their agent is gone.
+fn stopped_in(f: &Formation, robots: usize) -> Vec<usize> {
+    (0..robots)
+        .filter(|r| !f.robot_for_target.contains(r) && !f.parking.iter().any(|(p, _)| p == r))
+        .collect()
+}
+
+/// An event of the coordinator's own at simulated time `time_s`.
+fn coordinator_event(kind: &str, time_s: f64, text: String) -> Event {
+    Event {
+        time_s,
+        step: 0,
+        kind: kind.into(),
+        process: "coordinator".into(),
+        robot: None,
+        epoch: 0,
+        text,
+    }
 }
 
 /// Supervises a formed session until it converges or runs out of time,
@@ -86,12 +129,29 @@ fn supervise(
     mut session: Session,
     cfg: &RunConfig,
     wall: Instant,
-    mut recorder: Option<Recorder>,
+    mut recorder: Option<Recording>,
 ) -> anyhow::Result<RunOutcome> {
     let formation = session
         .formation()
         .cloned()
         .expect("form() leaves a formation in force");
+    let robots = cfg.launch.robots;
+    if let Some(rec) = recorder.as_ref() {
+        let t = session.last().status.time_s;
+        rec.event(coordinator_event(
+            "start",
+            t,
+            format!("swarm {} of {robots} robots started", cfg.launch.swarm),
+        ));
+        rec.formation(t, &formation, &stopped_in(&formation, robots));
+        if let Some(mcap) = rec.mcap() {
+            session.on_fault(move |f| {
+                for e in Event::of_fault(f, 0, 0) {
+                    mcap.event(e);
+                }
+            });
+        }
+    }
 
     let bar = progress_bar();
     let mut watch = ConvergenceWatch::new(EDGE_TOLERANCE_M, cfg.hold_s);
@@ -116,6 +176,9 @@ fn supervise(
             epoch_since = snap.status.time_s;
             watch.reset();
             paths = vec![Vec::new(); f.robot_for_target.len()];
+            if let Some(rec) = recorder.as_ref() {
+                rec.formation(snap.status.time_s, f, &stopped_in(f, robots));
+            }
         }
         // After a fault the survivors can wedge behind a stopped robot:
         // if they have not formed within STUCK_S, plan again from here.
@@ -125,7 +188,7 @@ fn supervise(
         let positions = positions_of(snap, &f.robot_for_target);
         let err = max_edge_error(&positions, &f.edges);
         if let Some(rec) = recorder.as_mut() {
-            rec.record(&snap.poses);
+            rec.step(&snap.poses);
         }
         if snap.status.step % 3 == 0 {
             for (path, p) in paths.iter_mut().zip(&positions) {
@@ -138,6 +201,13 @@ fn supervise(
         last = snap.clone();
         if let Some(t) = watch.update(time_s, err) {
             converged_at = Some(t);
+            if let Some(rec) = recorder.as_ref() {
+                rec.event(coordinator_event(
+                    "converged",
+                    time_s,
+                    format!("every edge within {EDGE_TOLERANCE_M} m for {} s", cfg.hold_s),
+                ));
+            }
             return ControlFlow::Break(Some(format!("formed in {t:.1} s of simulated time")));
         }
         if time_s >= cfg.max_sim_time_s {
@@ -160,6 +230,13 @@ fn supervise(
             Ok(None) => {
                 tracing::warn!("the re-formed swarm is stuck; planning again from where it stands");
                 epoch_since = session.last().status.time_s;
+                if let Some(rec) = recorder.as_ref() {
+                    rec.event(coordinator_event(
+                        "replan",
+                        epoch_since,
+                        format!("not formed within {STUCK_S} s after a fault: planning again"),
+                    ));
+                }
                 if let Err(e) = session.reform() {
                     break Err(Ended::Replan(e.to_string()));
                 }
@@ -204,7 +281,18 @@ fn supervise(
     report.epoch = formation.epoch;
     report.startup_s = startup_s;
     report.cost = cost;
-    report.recording_error = recorder.and_then(|r| r.finish().err());
+    report.scenario = cfg.experiment.scenario.clone();
+    report.version = crate::cli::VERSION.to_string();
+    report.sketch_sha256 = cfg.experiment.header.sketch_sha256.clone();
+    if let Some(rec) = recorder {
+        rec.event(coordinator_event(
+            "end",
+            report.sim_time_s,
+            report.outcome.clone(),
+        ));
+        let json = serde_json::to_vec_pretty(&report).expect("a report always serializes");
+        report.recording_error = rec.finish(Some(&json)).err();
+    }
     Ok(RunOutcome {
         report,
         formation,

@@ -60,6 +60,9 @@ pub enum Ended {
     Replan(String),
 }
 
+/// What [`Session::on_fault`] calls with every fault as it is recorded.
+type FaultHook = Box<dyn FnMut(&FaultRecord) + Send>;
+
 /// The coordinator's side of a running swarm.
 pub struct Session {
     ports: Ports,
@@ -82,6 +85,10 @@ pub struct Session {
     started: Instant,
     /// How long the processes took to start and answer a first step.
     startup: Duration,
+    /// Told of every fault as it is recorded (the MCAP recording's events).
+    fault_hook: Option<FaultHook>,
+    /// Faults already told to the hook.
+    faults_told: usize,
 }
 
 impl Session {
@@ -184,6 +191,8 @@ impl Session {
             stop,
             started,
             startup: started.elapsed(),
+            fault_hook: None,
+            faults_told: 0,
         })
     }
 
@@ -367,7 +376,25 @@ impl Session {
                 self.ports.retire(d.robot, true);
             }
         }
+        self.tell_faults();
         Ok(())
+    }
+
+    /// Calls `hook` with every fault recorded so far and every later one
+    /// as it is recorded (after its respawn, if any).
+    pub fn on_fault(&mut self, hook: impl FnMut(&FaultRecord) + Send + 'static) {
+        self.fault_hook = Some(Box::new(hook));
+        self.faults_told = 0;
+        self.tell_faults();
+    }
+
+    fn tell_faults(&mut self) {
+        if let Some(hook) = self.fault_hook.as_mut() {
+            for f in &self.faults[self.faults_told..] {
+                hook(f);
+            }
+            self.faults_told = self.faults.len();
+        }
     }
 
     /// A dead sim: restart it from the last poses (`--respawn`) or wait for
@@ -395,6 +422,7 @@ impl Session {
                         sim_s,
                     )
                 });
+                self.tell_faults();
                 self.recovery
                     .restart_sim(&mut self.swarm, &self.launch, &self.last, &status)?;
                 Ok(())
@@ -423,6 +451,7 @@ impl Session {
                 )
             });
         }
+        self.tell_faults();
     }
 
     /// Marks every fault not yet re-converged as re-converged now.
@@ -465,6 +494,12 @@ impl Session {
     /// Drops the formation in force (the page waits for a new drawing).
     pub fn clear_formation(&mut self) {
         self.formation = None;
+    }
+
+    /// The formation parameters of the next [`Session::form`] (the page's
+    /// upright option, per drawing).
+    pub fn set_formation_params(&mut self, params: FormationParams) {
+        self.params = params;
     }
 
     /// Restart dead agents (and a dead sim) instead of forming without them.

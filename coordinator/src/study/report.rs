@@ -29,7 +29,7 @@ pub enum StudyReportError {
     #[error("{0}")]
     Input(#[from] swarm_msgs::input::ReadError),
     #[error(
-        "{0} holds no participant directories (P01, P02, ...) yet: run a study with `coordinator serve --study` first"
+        "{0} holds no participant who drew or answered (folders P01, P02, ...) yet: run a study with `coordinator serve --study` first"
     )]
     NoParticipants(PathBuf),
 }
@@ -222,8 +222,16 @@ pub fn read_study(dir: &Path) -> Result<StudyReport, StudyReportError> {
     let mut reflected = 0;
     for (_, name) in found {
         let (row, r) = read_participant(name.clone(), &dir.join(&name))?;
+        // A folder with no drawing and no answers (an older server made one
+        // at Start) is nobody's participation: not counted.
+        if row.formations == 0 && row.answers.is_none() {
+            continue;
+        }
         reflected += r;
         participants.push(row);
+    }
+    if participants.is_empty() {
+        return Err(StudyReportError::NoParticipants(dir.into()));
     }
     let answered: Vec<&Vec<u8>> = participants
         .iter()
@@ -378,8 +386,15 @@ mod tests {
         );
         write(d.join("P02/drawing-01-plan.json"), serde_json::json!({}));
         std::fs::create_dir_all(d.join("notes")).unwrap();
+        // Started and left without drawing: not a participant.
+        std::fs::create_dir_all(d.join("P03")).unwrap();
         let r = read_study(&d).unwrap();
         assert_eq!(r.participants.len(), 2);
+        assert!(
+            r.to_text().contains(": 2 participants, 2 answered"),
+            "{}",
+            r.to_text()
+        );
         // The stored score (0) is ignored: recomputed from the answers.
         assert_eq!(r.scores(), vec![100.0, 50.0]);
         let m = r.sus.unwrap();

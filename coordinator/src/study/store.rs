@@ -9,6 +9,10 @@
 //! DIR/P01/sus.json              the ten answers and the SUS score
 //! ```
 //!
+//! A participant's directory is made at their first drawing (or answers),
+//! not when Start is pressed: someone who starts and leaves without drawing
+//! leaves nothing behind for `study report` to count.
+//!
 //! No personal data: no names, addresses or wall-clock times are stored.
 //! The page only ever holds an opaque random token; the server maps it to
 //! the participant, so nothing a client sends becomes part of a path.
@@ -17,7 +21,7 @@ use super::sus::sus_score;
 use crate::output::{self, WriteError};
 use rand::Rng;
 use serde::Serialize;
-use std::collections::HashMap;
+use std::collections::{BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -52,6 +56,12 @@ pub struct Participant {
     pub drawings: u32,
     pub answered: bool,
     started: Instant,
+    /// Whether `dir` was made yet (at the first drawing or the answers).
+    made: bool,
+    /// The study's root and the ids this server has handed out (to pick a
+    /// free number if another server took this one meanwhile).
+    root: PathBuf,
+    taken: Arc<Mutex<BTreeSet<u32>>>,
 }
 
 /// The files of one drawing.
@@ -64,6 +74,45 @@ pub struct DrawingFiles {
 }
 
 impl Participant {
+    /// Makes the participant's directory if it is not made yet. If another
+    /// server (or a hand-made folder) took the name meanwhile, the next free
+    /// number is used and the participant renamed.
+    fn make_dir(&mut self) -> Result<(), StudyError> {
+        if self.made {
+            return Ok(());
+        }
+        let dir_err = |source| StudyError::Dir {
+            path: self.root.display().to_string(),
+            source,
+        };
+        let mut number = participant_number(&self.id).unwrap_or(1);
+        loop {
+            let id = format!("P{number:02}");
+            let dir = self.root.join(&id);
+            match std::fs::create_dir(&dir) {
+                Ok(()) => {
+                    if id != self.id {
+                        let mut taken = self.taken.lock().unwrap_or_else(|e| e.into_inner());
+                        taken.insert(number);
+                    }
+                    self.id = id;
+                    self.dir = dir;
+                    self.made = true;
+                    return Ok(());
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    number = next_free(
+                        &self.root,
+                        &self.taken.lock().unwrap_or_else(|e| e.into_inner()),
+                    )
+                    .map_err(dir_err)?
+                    .max(number + 1);
+                }
+                Err(e) => return Err(dir_err(e)),
+            }
+        }
+    }
+
     /// Where the next drawing goes.
     pub fn next_files(&self) -> DrawingFiles {
         let n = self.drawings + 1;
@@ -81,6 +130,7 @@ impl Participant {
         sketch: &[u8],
         plan: &impl Serialize,
     ) -> Result<DrawingFiles, StudyError> {
+        self.make_dir()?;
         let files = self.next_files();
         output::write(&files.sketch, "the drawing", sketch)?;
         let json = serde_json::json!({
@@ -108,6 +158,7 @@ impl Participant {
             return Err(StudyError::AlreadyAnswered);
         }
         let score = sus_score(answers)?;
+        self.make_dir()?;
         let json = serde_json::json!({
             "participant": self.id,
             "answers": answers,
@@ -128,6 +179,18 @@ impl Participant {
 pub struct Study {
     pub root: PathBuf,
     by_token: Mutex<HashMap<String, Arc<tokio::sync::Mutex<Participant>>>>,
+    /// Participant numbers handed out by this server (made or not yet).
+    taken: Arc<Mutex<BTreeSet<u32>>>,
+}
+
+/// One past the highest participant number in `root` or in `taken`.
+fn next_free(root: &Path, taken: &BTreeSet<u32>) -> std::io::Result<u32> {
+    let on_disk = std::fs::read_dir(root)?
+        .flatten()
+        .filter_map(|e| participant_number(&e.file_name().to_string_lossy()))
+        .max()
+        .unwrap_or(0);
+    Ok(on_disk.max(taken.last().copied().unwrap_or(0)) + 1)
 }
 
 /// A participant directory name: `P` and digits (what [`Study`] creates).
@@ -159,33 +222,24 @@ impl Study {
         Ok(Self {
             root,
             by_token: Mutex::new(HashMap::new()),
+            taken: Arc::new(Mutex::new(BTreeSet::new())),
         })
     }
 
-    /// Creates the next participant's directory (one past the highest
-    /// `P<n>` already there) and returns `(token, participant id)`.
+    /// Names the next participant (one past the highest `P<n>` already
+    /// there or handed out) and returns `(token, participant id)`. Their
+    /// directory is made at their first drawing or answers.
     pub fn start_participant(&self) -> Result<(String, String), StudyError> {
         let dir_err = |source| StudyError::Dir {
             path: self.root.display().to_string(),
             source,
         };
-        let mut next = std::fs::read_dir(&self.root)
-            .map_err(dir_err)?
-            .flatten()
-            .filter_map(|e| participant_number(&e.file_name().to_string_lossy()))
-            .max()
-            .unwrap_or(0)
-            + 1;
-        let (id, dir) = loop {
-            let id = format!("P{next:02}");
-            let dir = self.root.join(&id);
-            match std::fs::create_dir(&dir) {
-                Ok(()) => break (id, dir),
-                // Another server (or a hand-made folder) took it: next one.
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => next += 1,
-                Err(e) => return Err(dir_err(e)),
-            }
-        };
+        let mut taken = self.taken.lock().unwrap_or_else(|e| e.into_inner());
+        let next = next_free(&self.root, &taken).map_err(dir_err)?;
+        taken.insert(next);
+        drop(taken);
+        let id = format!("P{next:02}");
+        let dir = self.root.join(&id);
         let token = format!("{:032x}", rand::rng().random::<u128>());
         let participant = Participant {
             id: id.clone(),
@@ -193,6 +247,9 @@ impl Study {
             drawings: 0,
             answered: false,
             started: Instant::now(),
+            made: false,
+            root: self.root.clone(),
+            taken: Arc::clone(&self.taken),
         };
         self.by_token
             .lock()
@@ -237,6 +294,8 @@ mod tests {
         let (t1, id1) = study.start_participant().unwrap();
         let (t2, id2) = study.start_participant().unwrap();
         assert_eq!((id1.as_str(), id2.as_str()), ("P08", "P09"));
+        // Nothing is made until a participant draws.
+        assert!(!root.join("P08").exists() && !root.join("P09").exists());
         assert_ne!(t1, t2);
         assert!(study.participant(&t1).is_some());
         for bad in ["../P08", "P08", "", &t1.to_uppercase(), &"0".repeat(32)] {
@@ -301,7 +360,11 @@ mod tests {
             "{e}"
         );
         assert!(!p.answered);
-        let left: Vec<_> = std::fs::read_dir(disk.path().join(&id)).unwrap().collect();
+        // The directory may or may not have been made on the full disk;
+        // nothing is left in it either way.
+        let left: Vec<_> = std::fs::read_dir(disk.path().join(&id))
+            .map(|d| d.collect())
+            .unwrap_or_default();
         assert!(left.is_empty(), "left behind: {left:?}");
     }
 
@@ -312,5 +375,32 @@ mod tests {
         for bad in ["P", "p01", "P0x", "P-1", "Q01", "P01/.."] {
             assert_eq!(participant_number(bad), None, "{bad}");
         }
+    }
+
+    #[test]
+    fn the_folder_is_made_at_the_first_drawing_under_a_free_name() {
+        let root = temp("lazy");
+        let study = Study::open(&root).unwrap();
+        let (_, empty) = study.start_participant().unwrap();
+        let (token, id) = study.start_participant().unwrap();
+        assert_eq!((empty.as_str(), id.as_str()), ("P01", "P02"));
+        // Another server made P02 meanwhile: the drawing goes to P03.
+        std::fs::create_dir(root.join("P02")).unwrap();
+        let p = study.participant(&token).unwrap();
+        let mut p = p.blocking_lock();
+        let files = p.save_drawing(b"png", &serde_json::json!({})).unwrap();
+        assert_eq!(p.id, "P03");
+        assert!(files.sketch.ends_with("P03/drawing-01.png"), "{files:?}");
+        assert!(!root.join("P01").exists(), "the participant who never drew");
+        assert!(
+            std::fs::read_dir(root.join("P02"))
+                .unwrap()
+                .next()
+                .is_none()
+        );
+        // The next participant skips every number handed out.
+        drop(p);
+        assert_eq!(study.start_participant().unwrap().1, "P04");
+        let _ = std::fs::remove_dir_all(&root);
     }
 }

@@ -7,6 +7,7 @@ use axum::response::{IntoResponse, Response};
 const INDEX_HTML: &str = include_str!("../../assets/web/index.html");
 const APP_JS: &str = include_str!("../../assets/web/app.js");
 const STYLE_CSS: &str = include_str!("../../assets/web/style.css");
+const FAVICON_PNG: &[u8] = include_bytes!("../../assets/web/favicon.png");
 
 fn asset(body: &'static str, content_type: &'static str) -> Response {
     (
@@ -33,4 +34,18 @@ pub async fn app_js() -> Response {
 /// The page's style sheet.
 pub async fn style_css() -> Response {
     asset(STYLE_CSS, "text/css; charset=utf-8")
+}
+
+/// The page's icon (32 x 32 PNG: three robots in a triangle), also at
+/// `/favicon.ico`, where browsers look for one without being told.
+pub async fn favicon() -> Response {
+    (
+        [
+            (header::CONTENT_TYPE, "image/png"),
+            (header::CACHE_CONTROL, "no-cache"),
+            (header::X_CONTENT_TYPE_OPTIONS, "nosniff"),
+        ],
+        FAVICON_PNG,
+    )
+        .into_response()
 }

@@ -50,7 +50,8 @@ pub fn idle_text(robot_count: usize) -> String {
     )
 }
 
-/// While a formation forms: "12 robots moving, 5 of 7 in place".
+/// While a formation forms: "5 robots moving, 3 of 7 in place", where
+/// `moving` counts only the robots of the shape (not the spares parking).
 pub fn moving_text(moving: usize, in_place: usize, targets: usize) -> String {
     let head = if moving == 0 {
         "Robots turning and starting".to_string()
@@ -60,12 +61,20 @@ pub fn moving_text(moving: usize, in_place: usize, targets: usize) -> String {
     format!("{head}, {in_place} of {targets} in place")
 }
 
-/// Once formed: "Formed in 14.2 s, turned 8.3 degrees".
+/// A turn smaller than this is not mentioned, degrees.
+pub const UNTURNED_DEG: f64 = 0.5;
+
+/// Once formed: "Formed in 14.2 s" and, when the shape stands turned
+/// against the drawing, ", turned 8.3 degrees".
 pub fn formed_text(seconds: f64, rotation_deg: f64) -> String {
-    format!(
-        "Formed in {seconds:.1} s, turned {:.1} degrees",
-        rotation_deg.abs()
-    )
+    if rotation_deg.abs() < UNTURNED_DEG {
+        format!("Formed in {seconds:.1} s")
+    } else {
+        format!(
+            "Formed in {seconds:.1} s, turned {:.1} degrees",
+            rotation_deg.abs()
+        )
+    }
 }
 
 /// Out of time.
@@ -121,6 +130,16 @@ impl Frame {
         }
     }
 
+    /// Whether `other` shows the page the same thing: the same formation,
+    /// state, text and poses (only the step and the time differ).
+    pub fn same_view(&self, other: &Frame) -> bool {
+        self.epoch == other.epoch
+            && self.state == other.state
+            && self.text == other.text
+            && self.poses == other.poses
+            && self.worst_edge_m == other.worst_edge_m
+    }
+
     /// The frame as one line of JSON.
     pub fn to_json(&self) -> String {
         serde_json::to_string(self).expect("a frame always serializes")
@@ -139,6 +158,7 @@ mod tests {
             formed_text(14.24, -8.29),
             "Formed in 14.2 s, turned 8.3 degrees"
         );
+        assert_eq!(formed_text(9.96, 0.2), "Formed in 10.0 s");
         assert_eq!(
             idle_text(12),
             "12 robots ready: draw a shape, then press Done"
@@ -161,6 +181,12 @@ mod tests {
         assert_eq!(f.step, 7);
         assert_eq!(f.poses[0][0], 0.1235);
         assert_eq!(f.t, 0.2333);
+        let mut later = f.clone();
+        later.step = 8;
+        later.t = 0.27;
+        assert!(f.same_view(&later), "only the clock moved");
+        later.poses[1][0] = 0.5;
+        assert!(!f.same_view(&later));
         let json = f.to_json();
         assert!(json.contains("\"state\":\"moving\""), "{json}");
         assert!(json.contains("\"epoch\":2"), "{json}");

@@ -2,12 +2,12 @@
 //!
 //! | route | what |
 //! |---|---|
-//! | `GET /`, `/app.js`, `/style.css` | the page (embedded) |
+//! | `GET /`, `/app.js`, `/style.css`, `/favicon.png` (`.ico`) | the page (embedded) |
 //! | `GET /api/config` | robots, arena, margin, study mode |
-//! | `POST /api/preview` | drawing (PNG) -> targets and graph, nothing moves |
-//! | `POST /api/form` | drawing (PNG) -> the swarm re-forms from where it stands |
+//! | `POST /api/preview?targets=corners\|strokes` | drawing (PNG) -> targets and graph, nothing moves |
+//! | `POST /api/form?upright=true&targets=...` | drawing (PNG) -> the swarm re-forms from where it stands |
 //! | `GET /api/formation` | the formation in force |
-//! | `GET /api/stream` | server-sent events: one `frame` per simulation step |
+//! | `GET /api/stream` | server-sent events: a `frame` per simulation step that changes what the page shows |
 //! | `POST /api/study/start`, `/api/study/answers` | study mode (see `study_routes`) |
 //!
 //! Every `POST` must come from the page itself and carry its content type
@@ -18,12 +18,12 @@
 use super::api_error::ApiError;
 use super::state::AppState;
 use super::swarm::SwarmCommand;
-use super::upload::{Plan, plan_upload};
+use super::upload::{DrawOptions, Plan, plan_upload};
 use super::{MAX_BODY_BYTES, MAX_CONCURRENT_PLANS, assets, study_routes};
 use axum::Router;
 use axum::body::Bytes;
-use axum::extract::rejection::BytesRejection;
-use axum::extract::{DefaultBodyLimit, Request, State};
+use axum::extract::rejection::{BytesRejection, QueryRejection};
+use axum::extract::{DefaultBodyLimit, Query, Request, State};
 use axum::http::{HeaderMap, HeaderName, StatusCode, header};
 use axum::middleware::{self, Next};
 use axum::response::sse::{Event, KeepAlive, Sse};
@@ -67,6 +67,8 @@ pub fn router(app: AppState) -> Router {
         .route("/", get(assets::index))
         .route("/app.js", get(assets::app_js))
         .route("/style.css", get(assets::style_css))
+        .route("/favicon.png", get(assets::favicon))
+        .route("/favicon.ico", get(assets::favicon))
         .route("/api/config", get(config))
         .route("/api/preview", post(preview))
         .route("/api/form", post(form))
@@ -216,13 +218,17 @@ async fn config(State(app): State<AppState>) -> axum::Json<serde_json::Value> {
 /// is 503 ([`BUSY`]) at once, not a place in an unbounded queue. The
 /// permit goes with the blocking work, so a client that hangs up does not
 /// free it before the decode ends.
-pub async fn plan_blocking(app: &AppState, bytes: Bytes) -> Result<Plan, ApiError> {
+pub async fn plan_blocking(
+    app: &AppState,
+    bytes: Bytes,
+    options: &DrawOptions,
+) -> Result<Plan, ApiError> {
     let permit = Arc::clone(&app.planning).try_acquire_owned().map_err(|_| {
         ApiError::unavailable(BUSY).with_detail(format!(
             "all {MAX_CONCURRENT_PLANS} planning slots are in use"
         ))
     })?;
-    let planner = app.planner;
+    let planner = options.apply(&app.planner)?;
     tokio::task::spawn_blocking(move || {
         let plan = plan_upload(&bytes, &planner);
         drop(permit);
@@ -237,21 +243,35 @@ pub async fn plan_blocking(app: &AppState, bytes: Bytes) -> Result<Plan, ApiErro
     })?
 }
 
+/// The drawing's options from the query string, or why they cannot be read.
+fn draw_options(
+    query: Result<Query<DrawOptions>, QueryRejection>,
+) -> Result<DrawOptions, ApiError> {
+    query.map(|Query(q)| q).map_err(|e| {
+        ApiError::bad_request("The drawing's options could not be read: reload the page")
+            .with_detail(e.body_text())
+    })
+}
+
 async fn preview(
     State(app): State<AppState>,
+    query: Result<Query<DrawOptions>, QueryRejection>,
     headers: HeaderMap,
     body: Result<Bytes, BytesRejection>,
 ) -> Result<axum::Json<Plan>, ApiError> {
+    let options = draw_options(query)?;
     let bytes = body?;
     require_content_type(&headers, DRAWING_TYPES, NOT_A_DRAWING)?;
-    Ok(axum::Json(plan_blocking(&app, bytes).await?))
+    Ok(axum::Json(plan_blocking(&app, bytes, &options).await?))
 }
 
 async fn form(
     State(app): State<AppState>,
+    query: Result<Query<DrawOptions>, QueryRejection>,
     headers: HeaderMap,
     body: Result<Bytes, BytesRejection>,
 ) -> Result<axum::Json<serde_json::Value>, ApiError> {
+    let options = draw_options(query)?;
     let bytes = body?;
     // In study mode every drawing belongs to a participant; the lock keeps
     // one participant's drawings in order.
@@ -270,12 +290,13 @@ async fn form(
             "This participant already answered the questionnaire: press Next participant",
         ));
     }
-    let plan = plan_blocking(&app, bytes.clone()).await?;
+    let plan = plan_blocking(&app, bytes.clone(), &options).await?;
     let files = guard.as_ref().map(|p| p.next_files());
     let (reply, answer) = oneshot::channel();
     app.commands
         .send(SwarmCommand::Form {
             targets: plan.targets.clone(),
+            upright: options.upright,
             report: files.as_ref().map(|f| f.run.clone()),
             reply,
         })
@@ -288,6 +309,7 @@ async fn form(
         .map_err(|_| ApiError::unavailable("The robots are shutting down: restart the server"))??;
     let mut out = serde_json::json!({
         "epoch": formed.epoch,
+        "upright": options.upright,
         "plan": plan,
         "formation": formed.formation,
     });

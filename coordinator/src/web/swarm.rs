@@ -51,6 +51,8 @@ pub enum SwarmCommand {
     /// report to `report` if given.
     Form {
         targets: Vec<Vec2>,
+        /// Shift the shape only, never turn it.
+        upright: bool,
         report: Option<PathBuf>,
         reply: oneshot::Sender<Result<Formed, ApiError>>,
     },
@@ -61,6 +63,9 @@ pub enum SwarmCommand {
 pub struct Live {
     /// The newest frame, as JSON.
     pub frame: String,
+    /// The newest frame itself (a new one is sent only when it shows
+    /// something else: [`Frame::same_view`]).
+    pub view: Frame,
     pub state: LiveState,
     pub epoch: u64,
     /// `{"epoch": E, "formation": {...} | null}`, as JSON.
@@ -101,15 +106,16 @@ pub fn start(cfg: SwarmConfig, stop: Arc<AtomicBool>) -> Result<SwarmHandle, Ses
                 }
             };
             let robots = cfg.launch.robots;
+            let view = Frame::new(
+                0,
+                &session.last().poses,
+                LiveState::Idle,
+                idle_text(robots),
+                0.0,
+            );
             let first = Live {
-                frame: Frame::new(
-                    0,
-                    &session.last().poses,
-                    LiveState::Idle,
-                    idle_text(robots),
-                    0.0,
-                )
-                .to_json(),
+                frame: view.to_json(),
+                view,
                 state: LiveState::Idle,
                 epoch: 0,
                 formation: formation_json(0, None),
@@ -274,9 +280,14 @@ impl SwarmLoop {
     fn handle(&mut self, cmd: SwarmCommand) {
         let SwarmCommand::Form {
             targets,
+            upright,
             report,
             reply,
         } = cmd;
+        self.session.set_formation_params(FormationParams {
+            upright,
+            ..self.cfg.formation
+        });
         let result = self.session.form(&targets).cloned();
         let answer = match result {
             Ok(formation) => {
@@ -341,16 +352,21 @@ impl SwarmLoop {
     }
 }
 
+/// Publishes `frame`, unless it shows what the last one showed (robots
+/// standing still): the page is sent a frame only on a change.
 fn send(live: &watch::Sender<Arc<Live>>, frame: Frame) {
-    let state = frame.state;
-    let json = frame.to_json();
-    live.send_modify(|l| {
+    live.send_if_modified(|l| {
+        if l.view.same_view(&frame) {
+            return false;
+        }
         *l = Arc::new(Live {
-            frame: json,
-            state,
+            frame: frame.to_json(),
+            state: frame.state,
+            view: frame,
             epoch: l.epoch,
             formation: Arc::clone(&l.formation),
         });
+        true
     });
 }
 

@@ -2,6 +2,11 @@
 //! paper's convergence criterion (every edge within 0.025 m, held), the
 //! rotation of the realized shape against the drawing, and the report
 //! written when the formation ends.
+//!
+//! A shape with no edge (a single dot) has no edge to hold: it counts as
+//! formed when its robot stands within the same 0.025 m of its placed
+//! point, `max_i |p_sigma(i) - placed_i|` in place of the edge error (it
+//! formed "in 0.0 s" before, wherever the robot stood).
 
 use super::live::{LiveState, formed_text, moving_robots, moving_text, stuck_text};
 use crate::runtime::convergence::{
@@ -12,7 +17,7 @@ use planner::align::align;
 use planner::formation::Formation;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
-use swarm_msgs::{Edge, Vec2};
+use swarm_msgs::{Edge, Pose, Vec2};
 
 /// What became of one formation (a study's "run report").
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -112,7 +117,15 @@ impl Tracker {
             .iter()
             .map(|&r| (snap.poses.get(r)).map_or(Vec2::repeat(f64::NAN), |p| Vec2::new(p.x, p.y)))
             .collect();
-        self.last_err = max_edge_error(&self.last_positions, &self.formation.edges);
+        self.last_err = if self.formation.edges.is_empty() {
+            self.last_positions
+                .iter()
+                .zip(&self.formation.placed)
+                .map(|(p, q)| (p - q).norm())
+                .fold(0.0, f64::max)
+        } else {
+            max_edge_error(&self.last_positions, &self.formation.edges)
+        };
         self.last_t = snap.status.time_s;
         self.last_contacts = snap.status.contacts;
         self.last_err
@@ -155,14 +168,22 @@ impl Tracker {
                 worst_edge_m: err,
             },
             (None, false) => {
-                let in_place = targets_within_tolerance(
-                    &self.last_positions,
-                    &self.formation.edges,
-                    EDGE_TOLERANCE_M,
-                );
+                let in_place = if self.formation.edges.is_empty() {
+                    usize::from(err <= EDGE_TOLERANCE_M)
+                } else {
+                    targets_within_tolerance(
+                        &self.last_positions,
+                        &self.formation.edges,
+                        EDGE_TOLERANCE_M,
+                    )
+                };
+                // Only the shape's robots: the spares parking are not news.
+                let members: Vec<Pose> = (self.formation.robot_for_target.iter())
+                    .filter_map(|&r| snap.poses.get(r).copied())
+                    .collect();
                 Verdict {
                     state: LiveState::Moving,
-                    text: moving_text(moving_robots(&snap.poses), in_place, n),
+                    text: moving_text(moving_robots(&members), in_place, n),
                     worst_edge_m: err,
                 }
             }
@@ -215,7 +236,7 @@ impl Tracker {
 mod tests {
     use super::*;
     use planner::formation::{FormationParams, plan_formation};
-    use swarm_msgs::{Pose, SimStatus};
+    use swarm_msgs::SimStatus;
 
     fn snapshot(step: u64, t: f64, positions: &[Vec2]) -> Snapshot {
         Snapshot {
@@ -277,7 +298,7 @@ mod tests {
         let (v, r) = tr.step(&snapshot(3, 15.0, &done));
         assert_eq!(v.state, LiveState::Formed);
         // Formed at 14.0, four seconds after Done at 10.0.
-        assert!(v.text.starts_with("Formed in 4.0 s, turned"), "{}", v.text);
+        assert!(v.text.starts_with("Formed in 4.0 s"), "{}", v.text);
         let r = r.expect("the first formed step reports");
         assert!(r.converged);
         assert_eq!(r.outcome, "formed");
@@ -305,5 +326,48 @@ mod tests {
         assert_eq!(r.outcome, "superseded by a new drawing");
         assert_eq!(r.targets, 3);
         assert!((r.sim_time_s - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn spares_are_not_counted_as_moving_and_a_dot_forms_when_its_robot_arrives() {
+        // Three targets for five robots: two spares, all five moving.
+        let (f, _) = triangle();
+        let robots = [
+            Vec2::new(-1.2, -0.8),
+            Vec2::new(1.2, -0.8),
+            Vec2::new(0.0, 0.8),
+            Vec2::new(1.3, 0.8),
+            Vec2::new(-1.3, 0.8),
+        ];
+        let f5 = plan_formation(&f.targets, &robots, &[], &FormationParams::default()).unwrap();
+        let mut tr = Tracker::new(1, &f5, &snapshot(0, 0.0, &robots), 1.0, 120.0);
+        let (v, _) = tr.step(&snapshot(1, 0.1, &robots));
+        assert!(v.text.starts_with("3 robots moving"), "{}", v.text);
+
+        // One dot: not formed where the robot stands, formed once it is on
+        // its placed point.
+        let start = [Vec2::new(-1.0, -0.5), Vec2::new(1.0, 0.5)];
+        let dot = plan_formation(
+            &[Vec2::new(0.5, 0.3)],
+            &start,
+            &[],
+            &FormationParams::default(),
+        )
+        .unwrap();
+        assert!(dot.edges.is_empty());
+        // Its robot 0.6 m off the placed point (pushed there, say).
+        let mut away = start;
+        away[dot.robot_for_target[0]] = dot.placed[0] + Vec2::new(0.6, 0.0);
+        let mut tr = Tracker::new(2, &dot, &snapshot(0, 0.0, &away), 1.0, 120.0);
+        for k in 1..30 {
+            let (v, _) = tr.step(&snapshot(k, k as f64 * 0.1, &away));
+            assert_eq!(v.state, LiveState::Moving, "{}", v.text);
+        }
+        let mut there = away;
+        there[dot.robot_for_target[0]] = dot.placed[0];
+        tr.step(&snapshot(30, 3.0, &there));
+        let (v, r) = tr.step(&snapshot(31, 4.1, &there));
+        assert_eq!(v.state, LiveState::Formed, "{}", v.text);
+        assert_eq!(r.unwrap().convergence_time_s, Some(3.0));
     }
 }

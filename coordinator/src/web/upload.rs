@@ -9,8 +9,8 @@ use super::api_error::ApiError;
 use planner::formation::FormationParams;
 use planner::graph::{GraphError, build};
 use planner::sketch::{DecodeError, DecodeLimits};
-use planner::targets::{ExtractError, SketchError, TargetParams, sketch_to_targets};
-use serde::Serialize;
+use planner::targets::{ExtractError, SketchError, TargetMode, TargetParams, sketch_to_targets};
+use serde::{Deserialize, Serialize};
 use swarm_msgs::{Edge, Vec2};
 
 /// How uploads become targets.
@@ -31,6 +31,33 @@ impl Planner {
             max_decoded_bytes: 64 * 1024 * 1024,
             max_file_bytes: super::MAX_BODY_BYTES as u64,
         }
+    }
+}
+
+/// The page's choices for one drawing, from the query string
+/// (`/api/preview?targets=strokes`, `/api/form?upright=true&targets=corners`).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DrawOptions {
+    /// Place the shape by shifting it only (rotation 0).
+    #[serde(default)]
+    pub upright: bool,
+    /// `corners` or `strokes`; the server's own setting when absent.
+    #[serde(default)]
+    pub targets: Option<String>,
+}
+
+impl DrawOptions {
+    /// `planner` with these options' target mode.
+    pub fn apply(&self, planner: &Planner) -> Result<Planner, ApiError> {
+        let mut p = *planner;
+        if let Some(name) = &self.targets {
+            p.targets.mode = name.parse::<TargetMode>().map_err(|e| {
+                ApiError::bad_request("The drawing's options could not be read: reload the page")
+                    .with_detail(e)
+            })?;
+        }
+        Ok(p)
     }
 }
 
@@ -173,6 +200,33 @@ mod tests {
             "{}",
             e.error
         );
+    }
+
+    #[test]
+    fn the_stroke_mode_fills_the_lines_and_bad_modes_are_named() {
+        let mut img = GrayImage::from_pixel(700, 400, Luma([255]));
+        line(&mut img, (100.0, 350.0), (350.0, 50.0));
+        line(&mut img, (350.0, 50.0), (600.0, 350.0));
+        line(&mut img, (600.0, 350.0), (100.0, 350.0));
+        let corners = plan_upload(&png(&img), &planner()).unwrap();
+        let opts = DrawOptions {
+            targets: Some("strokes".into()),
+            ..DrawOptions::default()
+        };
+        let strokes = plan_upload(&png(&img), &opts.apply(&planner()).unwrap()).unwrap();
+        assert!(
+            strokes.targets.len() > corners.targets.len(),
+            "{} vs {}",
+            strokes.targets.len(),
+            corners.targets.len()
+        );
+        let bad = DrawOptions {
+            targets: Some("dots".into()),
+            ..DrawOptions::default()
+        };
+        let e = bad.apply(&planner()).unwrap_err();
+        assert_eq!(e.status, StatusCode::BAD_REQUEST);
+        assert!(e.detail.contains("corners or strokes"), "{}", e.detail);
     }
 
     #[test]

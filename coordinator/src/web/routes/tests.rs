@@ -60,6 +60,7 @@ async fn serve(study: Option<&Path>) -> Server {
     fake_swarm(rx, Arc::clone(&formed));
     let (_, live) = watch::channel(Arc::new(Live {
         frame: "{}".into(),
+        view: super::super::live::Frame::new(0, &[], LiveState::Idle, String::new(), 0.0),
         state: LiveState::Idle,
         epoch: 0,
         formation: Arc::new("null".into()),
@@ -271,7 +272,10 @@ async fn the_page_and_curl_still_work() {
         .post("/api/study/start", &page("application/json"), b"")
         .await;
     assert_eq!(status, 200, "{body}");
-    assert_eq!(participants(&dir), ["P01"]);
+    assert!(
+        participants(&dir).is_empty(),
+        "a participant's folder is made at the first drawing"
+    );
     let token = serde_json::from_str::<serde_json::Value>(&body).unwrap()["token"]
         .as_str()
         .unwrap()
@@ -290,6 +294,7 @@ async fn the_page_and_curl_still_work() {
         .await;
     assert_eq!(status, 200, "{body}");
     assert!(body.contains("\"drawing\":1"), "{body}");
+    assert_eq!(participants(&dir), ["P01"]);
     assert_eq!(s.formed.load(Ordering::SeqCst), 1);
     let (status, body) = s
         .post(
@@ -320,7 +325,11 @@ async fn the_page_and_curl_still_work() {
         )
         .await;
     assert_eq!(status, 200, "{body}");
-    assert_eq!(participants(&dir), ["P01", "P02"]);
+    assert_eq!(
+        participants(&dir),
+        ["P01"],
+        "P02 has started but not drawn yet"
+    );
     drop(s);
     let _ = std::fs::remove_dir_all(&dir);
 }
