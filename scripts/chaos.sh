@@ -5,6 +5,8 @@
 # Exit 0 only if every trial's survivors converged.
 #
 # Usage: scripts/chaos.sh [--robots N] [--trials T] [--seed S]
+# SKETCHSWARM_BIN_DIR=DIR uses the binaries in DIR (examples in DIR/examples)
+# instead of building release ones (the test suite runs it on its debug build).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 robots=20 trials=10 seed=1
@@ -16,8 +18,12 @@ while [ $# -gt 0 ]; do
     *) echo "usage: scripts/chaos.sh [--robots N] [--trials T] [--seed S]" >&2; exit 2 ;;
   esac
 done
-cargo build --release --workspace --bins >/dev/null 2>&1 || cargo build --release --workspace --bins
-bin=target/release
+if [ -n "${SKETCHSWARM_BIN_DIR:-}" ]; then
+  bin=$SKETCHSWARM_BIN_DIR
+else
+  cargo build --release --workspace --bins >/dev/null 2>&1 || cargo build --release --workspace --bins
+  bin=${CARGO_TARGET_DIR:-target}/release
+fi
 pin=""
 command -v taskset >/dev/null && pin="taskset -c 0,1"
 out=$(mktemp -d)

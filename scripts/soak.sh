@@ -11,6 +11,8 @@
 # before. Exit 0 only if F and Y are 0.
 #
 # Usage: scripts/soak.sh [--minutes M] [--robots N] [--seed S]
+# SKETCHSWARM_BIN_DIR=DIR uses the binaries in DIR (examples in DIR/examples)
+# instead of building release ones (the test suite runs it on its debug build).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 minutes=30 robots=50 seed=1
@@ -22,9 +24,13 @@ while [ $# -gt 0 ]; do
     *) echo "usage: scripts/soak.sh [--minutes M] [--robots N] [--seed S]" >&2; exit 2 ;;
   esac
 done
-cargo build --release --bin coordinator --bin sim --bin agent >/dev/null 2>&1 ||
-  cargo build --release --bin coordinator --bin sim --bin agent
-bin=target/release
+if [ -n "${SKETCHSWARM_BIN_DIR:-}" ]; then
+  bin=$SKETCHSWARM_BIN_DIR
+else
+  cargo build --release --bin coordinator --bin sim --bin agent >/dev/null 2>&1 ||
+    cargo build --release --bin coordinator --bin sim --bin agent
+  bin=${CARGO_TARGET_DIR:-target}/release
+fi
 pin=""
 command -v taskset >/dev/null && pin="taskset -c 0,1"
 ulimit -n "$(ulimit -Hn)" 2>/dev/null || true

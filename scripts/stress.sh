@@ -3,6 +3,8 @@
 # lockstep, for each N, plus a realtime run for the 30 Hz period's jitter.
 #
 # Usage: scripts/stress.sh [--robots 20,100,200,500] [--realtime N] [--out DIR]
+# SKETCHSWARM_BIN_DIR=DIR uses the binaries in DIR (examples in DIR/examples)
+# instead of building release ones (the test suite runs it on its debug build).
 #
 # One line per N on stdout:
 #   stress: N=100 steps_per_s=X p50_us=A p99_us=B agent_private_mib=M startup_s=S converged=yes|no
@@ -51,11 +53,15 @@ if [ "$hard" != unlimited ] && [ "$hard" -lt "$need" ]; then
 fi
 ulimit -n "$hard"
 
-echo "stress: building (release)..." >&2
-cargo build --release --workspace --bins >/dev/null 2>&1 || cargo build --release --workspace --bins
-cargo build --release -p sim --example wakeup_chain >/dev/null 2>&1 || cargo build --release -p sim --example wakeup_chain
-cargo build --release -p coordinator --example stress_figure >/dev/null 2>&1 || cargo build --release -p coordinator --example stress_figure
-bin=target/release
+if [ -n "${SKETCHSWARM_BIN_DIR:-}" ]; then
+  bin=$SKETCHSWARM_BIN_DIR
+else
+  echo "stress: building (release)..." >&2
+  cargo build --release --workspace --bins >/dev/null 2>&1 || cargo build --release --workspace --bins
+  cargo build --release -p sim --example wakeup_chain >/dev/null 2>&1 || cargo build --release -p sim --example wakeup_chain
+  cargo build --release -p coordinator --example stress_figure >/dev/null 2>&1 || cargo build --release -p coordinator --example stress_figure
+  bin=${CARGO_TARGET_DIR:-target}/release
+fi
 pin=""
 if command -v taskset >/dev/null; then pin="taskset -c 0,1"; else echo "stress: taskset not found; not pinned" >&2; fi
 trap 'pkill -KILL -f -- "--swarm stress$$-" 2>/dev/null || true' EXIT
