@@ -5,7 +5,8 @@ use super::sketch_args::SketchArgs;
 use super::values;
 use crate::output;
 use crate::runtime::launch::LaunchConfig;
-use crate::runtime::run::{RunConfig, RunOutcome, run};
+use crate::runtime::mcap_recorder::RecordingHeader;
+use crate::runtime::run::{Experiment, RunConfig, RunOutcome, run};
 use clap::{Args, ValueEnum};
 use planner::graph::GraphKind;
 use std::path::PathBuf;
@@ -89,10 +90,15 @@ pub fn run_sketch(
     opts: &RunOptions,
     bytes: Option<&[u8]>,
 ) -> anyhow::Result<Ending> {
-    let (_, extraction) = match bytes {
-        Some(b) => sketch.extract_from(b)?,
-        None => sketch.extract()?,
+    let read;
+    let bytes = match bytes {
+        Some(b) => b,
+        None => {
+            read = sketch.read()?;
+            &read
+        }
     };
+    let (_, extraction) = sketch.extract_from(bytes)?;
     anyhow::ensure!(
         opts.hold < opts.max_sim_time,
         "--hold {} s can never be met within --max-sim-time {} s: give a hold shorter than the time limit",
@@ -141,7 +147,15 @@ pub fn run_sketch(
         record: opts.record.clone(),
         graph_name: sketch.graph.to_string(),
         respawn: opts.respawn,
-        experiment: Default::default(),
+        experiment: Experiment {
+            header: RecordingHeader {
+                version: crate::cli::VERSION.to_string(),
+                sketch_sha256: sha256_hex(bytes),
+                sketch: bytes.to_vec(),
+                ..RecordingHeader::default()
+            },
+            scenario: None,
+        },
     };
     let outcome = run(&extraction, &cfg)?;
     write_outputs(&outcome, opts)?;
@@ -247,4 +261,13 @@ pub fn demo(args: &DemoArgs) -> anyhow::Result<Ending> {
         targets: planner::targets::TargetMode::Corners,
     };
     run_sketch(&sketch, &args.run, Some(LETTER_A_PNG))
+}
+
+/// SHA-256 of `bytes`, lowercase hex (the report's `sketch_sha256`).
+fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::{Digest, Sha256};
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }

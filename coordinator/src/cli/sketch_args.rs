@@ -102,10 +102,18 @@ impl SketchArgs {
     /// Reads the sketch file (bounded: a device, a FIFO or a file above the
     /// decode limit is refused) and extracts its targets.
     pub fn extract(&self) -> anyhow::Result<(GrayImage, Extraction)> {
+        self.extract_from(&self.read()?)
+    }
+
+    /// The sketch file's bytes, read within the decoder's file-size limit.
+    pub fn read(&self) -> anyhow::Result<Vec<u8>> {
         self.validate()?;
         let limits = DecodeLimits::default();
-        let bytes = read_bounded(&self.sketch, limits.max_file_bytes, "the sketch")?;
-        self.extract_from(&bytes)
+        Ok(read_bounded(
+            &self.sketch,
+            limits.max_file_bytes,
+            "the sketch",
+        )?)
     }
 
     /// Extracts the targets of a sketch given as PNG or JPEG bytes.
