@@ -26,7 +26,7 @@ pub use report::{
     read_json,
 };
 pub use run::{Run, coordinator, run_report};
-pub use watch::Snapshots;
+pub use watch::{Assignments, Snapshots};
 
 use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant, SystemTime};

@@ -38,10 +38,23 @@ impl Run {
     /// Starts `coordinator ARGS --report DIR/report.json`, DIR being the
     /// scratch directory `name`.
     pub fn start(name: &str, args: &[&str]) -> Self {
+        Self::spawn(name, Command::new(binary("coordinator")), args)
+    }
+
+    /// [`Run::start`] pinned to CPUs 0 and 1 (`taskset -c 0,1` execs the
+    /// coordinator, whose sim and agents inherit the mask): a stress run
+    /// as the 2-core machines of the house see it.
+    pub fn start_pinned(name: &str, args: &[&str]) -> Self {
+        let mut taskset = Command::new("taskset");
+        taskset.args(["-c", "0,1"]).arg(binary("coordinator"));
+        Self::spawn(name, taskset, args)
+    }
+
+    fn spawn(name: &str, mut command: Command, args: &[&str]) -> Self {
         let dir = scratch(name);
         let report = dir.join("report.json");
         let guard = Guard::spawn(
-            Command::new(binary("coordinator"))
+            command
                 .args(args)
                 .args(["--report", report.to_str().unwrap()])
                 .stdout(Stdio::null())

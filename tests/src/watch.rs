@@ -6,7 +6,7 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
 use swarm_msgs::ipc::{self, Svc};
-use swarm_msgs::{Names, Pose, SimStatus};
+use swarm_msgs::{Assignment, Names, Pose, SimStatus};
 
 /// One snapshot: the step's status and every robot's pose.
 #[derive(Debug, Clone)]
@@ -126,5 +126,61 @@ impl Snapshots {
                 self.newest.as_ref().map(|s| s.status)
             )
         })
+    }
+}
+
+/// A subscriber to one robot's assignment service (what the coordinator
+/// sends its agent, re-sent every second), so a test sees the epochs, roles
+/// and routes the real coordinator hands out.
+pub struct Assignments {
+    sub: Subscriber<Svc, Assignment, ()>,
+    _node: Node<Svc>,
+}
+
+impl Assignments {
+    /// Subscribes to robot `robot`'s assignments in `swarm`, waiting up to
+    /// `limit` for the service to exist (the coordinator creates it).
+    pub fn open(swarm: &str, robot: u32, limit: Duration) -> Self {
+        let names = Names::new(swarm).expect("a valid swarm name");
+        let node = ipc::create_node(
+            &format!("{swarm}-tool-e2e-a{robot}-{}", std::process::id()),
+            None,
+        )
+        .expect("a tool node");
+        let start = Instant::now();
+        let sub = loop {
+            if let Ok(service) = ipc::assignment(&node, &names, robot)
+                && let Ok(sub) = service.subscriber_builder().create()
+            {
+                break sub;
+            }
+            assert!(
+                start.elapsed() < limit,
+                "no assignment service for robot {robot} of {swarm} within {limit:?}"
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        };
+        Self { sub, _node: node }
+    }
+
+    /// Waits up to `limit` for an assignment for which `cond` holds; it,
+    /// or None on time-out.
+    pub fn wait_for(
+        &mut self,
+        limit: Duration,
+        mut cond: impl FnMut(&Assignment) -> bool,
+    ) -> Option<Assignment> {
+        let start = Instant::now();
+        loop {
+            while let Ok(Some(a)) = self.sub.receive() {
+                if cond(&a) {
+                    return Some(*a);
+                }
+            }
+            if start.elapsed() >= limit {
+                return None;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
     }
 }

@@ -3,7 +3,7 @@
 //! another terminal, and a run stopped that way exits 130 (not 1) with a
 //! report that says so.
 
-use e2e::{Run, coordinator, letter_a, serial, wait_until};
+use e2e::{Run, assert_formed_by, coordinator, letter_a, serial, wait_until};
 use serde_json::Value;
 use std::time::Duration;
 
@@ -97,4 +97,52 @@ fn a_listed_swarm_is_stopped_from_another_terminal_and_its_run_exits_130() {
     let out = coordinator(&["stop", "--swarm", &swarm], Duration::from_secs(10));
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("coordinator list"));
+}
+
+/// `coordinator demo` needs no file: it forms the bundled letter "a"
+/// (the same drawing as `examples/sketches/letter_a.png`, the same targets
+/// as `plan` finds there) with 20 robots, each its own agent process, and
+/// parks the 13 robots the shape does not need.
+#[test]
+fn demo_forms_the_bundled_letter_a_with_twenty_robot_processes() {
+    let _serial = serial();
+    let (r, out) = Run::start("demo", &["demo"]).finish(Duration::from_secs(240));
+    assert_eq!(out.status.code(), Some(0), "{r:#}");
+    assert_formed_by(&r, 20);
+    let plan = coordinator(
+        &[
+            "plan",
+            "--sketch",
+            &letter_a(),
+            "--robots",
+            "20",
+            "--d-min",
+            "0.35",
+            "--json",
+            "-",
+        ],
+        Duration::from_secs(30),
+    );
+    assert!(
+        plan.status.success(),
+        "{}",
+        String::from_utf8_lossy(&plan.stderr)
+    );
+    let plan: Value = serde_json::from_slice(&plan.stdout).expect("plan --json - is JSON");
+    assert_eq!(r["targets"], plan["n"], "demo: {r:#}\nplan: {plan:#}");
+    assert_eq!(r["target_positions"], plan["targets"]);
+    assert_eq!(
+        r["edges"].as_array().map(Vec::len),
+        plan["edges"].as_array().map(Vec::len)
+    );
+    let assigned = r["assignment"].as_array().unwrap();
+    assert_eq!(assigned.len() as u64, plan["n"].as_u64().unwrap());
+    let mut distinct: Vec<u64> = assigned.iter().map(|a| a.as_u64().unwrap()).collect();
+    distinct.sort_unstable();
+    distinct.dedup();
+    assert_eq!(
+        distinct.len(),
+        assigned.len(),
+        "one robot per target: {assigned:?}"
+    );
 }

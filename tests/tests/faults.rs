@@ -241,3 +241,89 @@ fn an_agent_stopped_and_continued_lives_on() {
     assert_eq!(r["converged"], true, "{r:#}");
     assert!(faults(&r, "agent").is_empty(), "{r:#}");
 }
+
+/// Robot 3 starts behind robots 0, 1 and 2, which stand 0.3 m apart across
+/// its way to everything else (no gap the planner lets a robot through),
+/// so close to the left wall that no target fits behind them (the shape
+/// keeps 0.2 m from the walls, and its targets clear of stopped robots);
+/// the others start clear, on the right.
+const WALLED_IN: &str =
+    "-1.25,-0.3,0\n-1.25,0.0,0\n-1.25,0.3,0\n-1.5,0.0,0\n0.6,-0.6,0\n0.9,0.0,0\n0.6,0.6,0\n";
+
+/// Routing round stopped robots across real processes: the three agents of
+/// the wall are killed as soon as the robots move, so robots 0 to 2 stop
+/// where they stand; the coordinator re-forms without them and hands robot
+/// 3 a route round the wall (seen on its real assignment service), its
+/// agent drives it, and the survivors form with no contact.
+#[test]
+fn a_robot_walled_in_by_stopped_robots_is_routed_round_them() {
+    let _g = serial();
+    let dir = e2e::scratch("routed");
+    let initial = dir.join("initial.csv");
+    std::fs::write(&initial, WALLED_IN).unwrap();
+    let sketch = letter_a();
+    let args = [
+        "run",
+        "--sketch",
+        &sketch,
+        "--robots",
+        "7",
+        "--seed",
+        "4",
+        "--mode",
+        "realtime",
+        "--max-sim-time",
+        "120",
+        "--swarm",
+        "routed",
+        "--initial",
+        initial.to_str().unwrap(),
+    ];
+    let run = Run::start("routed-run", &args);
+    assert!(
+        wait_until(Duration::from_secs(30), || swarm_process(
+            "agent",
+            "routed",
+            Some(6)
+        )
+        .is_some()),
+        "the swarm did not start"
+    );
+    let mut robot3 = e2e::Assignments::open("routed", 3, Duration::from_secs(30));
+    Snapshots::open("routed", Duration::from_secs(30)).wait_moving(0.01, Duration::from_secs(30));
+    for k in 0..3 {
+        run.kill_agent(k);
+    }
+    let routed = robot3.wait_for(Duration::from_secs(30), |a| a.epoch >= 2 && a.route_len > 0);
+    let (r, out) = run.finish(RUN_LIMIT);
+    assert_success(&out);
+    let routed = routed.unwrap_or_else(|| {
+        panic!(
+            "robot 3 was never given a route round the stopped robots; stderr:\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    });
+    // Every waypoint keeps clear of the wall (the planner keeps 0.19 m).
+    for w in &routed.route[..routed.route_len as usize] {
+        for stopped in WALLED_IN.lines().take(3) {
+            let p: Vec<f64> = stopped.split(',').map(|v| v.parse().unwrap()).collect();
+            assert!(
+                (w[0] - p[0]).hypot(w[1] - p[1]) > 0.15,
+                "waypoint {w:?} is on a stopped robot at {p:?}"
+            );
+        }
+    }
+    assert_eq!(r["converged"], true, "{r:#}");
+    assert_eq!(r["reflected"], false);
+    let dead: Vec<u64> = faults(&r, "agent")
+        .iter()
+        .map(|f| f["robot"].as_u64().unwrap())
+        .collect();
+    assert_eq!(dead, [0, 1, 2], "{r:#}");
+    let held = assignment(&r);
+    assert!(
+        dead.iter().all(|k| !held.contains(k)),
+        "a stopped robot is assigned: {held:?}"
+    );
+    assert_eq!(r["contacts"], 0);
+}

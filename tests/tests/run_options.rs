@@ -282,3 +282,92 @@ fn a_run_that_does_not_form_exits_1_and_errors_exit_2() {
     assert_eq!(code, Some(2), "{e}");
     assert!(e.contains("--robots"), "{e}");
 }
+
+/// `--record run.mcap` writes an MCAP file that the `mcap` crate's reader
+/// opens: one pose message per robot per recorded step, each robot's last
+/// pose where the report says it ended, the formation of epoch 1, the
+/// sketch, a "converged" log line, and the report attached.
+#[test]
+fn a_run_recorded_as_mcap_reads_back_with_the_mcap_crate() {
+    let _serial = serial();
+    let dir = e2e::scratch("run-options-mcap");
+    let mcap_path = dir.join("run.mcap");
+    let args = [
+        "--sketch",
+        &letter_a(),
+        "--robots",
+        "7",
+        "--seed",
+        "3",
+        "--record",
+        mcap_path.to_str().unwrap(),
+    ];
+    let (r, out) = run_report("run-options-mcap-run", &args, Duration::from_secs(120));
+    assert_formed(&r);
+    assert_success(&out);
+    let bytes = std::fs::read(&mcap_path).expect("the recording was written");
+    let mut count = std::collections::BTreeMap::<String, usize>::new();
+    let mut last = std::collections::BTreeMap::<usize, (f64, f64)>::new();
+    let mut logs = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).expect("an MCAP file") {
+        let m = m.expect("every record reads");
+        let topic = m.channel.topic.clone();
+        *count.entry(topic.clone()).or_default() += 1;
+        let v: Value = serde_json::from_slice(&m.data).expect("JSON messages");
+        if let Some(k) = topic
+            .strip_prefix("/robot/")
+            .and_then(|t| t.strip_suffix("/pose"))
+        {
+            let p = &v["pose"]["position"];
+            last.insert(
+                k.parse().unwrap(),
+                (p["x"].as_f64().unwrap(), p["y"].as_f64().unwrap()),
+            );
+        }
+        if topic == "/log" {
+            logs.push(v["message"].as_str().unwrap_or_default().to_string());
+        }
+    }
+    let steps = count["/robot/0/pose"];
+    assert!(steps > 10, "{count:?}");
+    for k in 0..7 {
+        assert_eq!(count[&format!("/robot/{k}/pose")], steps, "{count:?}");
+    }
+    assert_eq!(count["/formation/assignment"], 1, "one epoch: {count:?}");
+    assert_eq!(count["/sketch"], 1, "{count:?}");
+    assert!(
+        logs.iter().any(|l| l.contains("every edge within")),
+        "no convergence line in {logs:?}"
+    );
+    let finals = points(&r["final_positions"]);
+    for (i, robot) in r["assignment"].as_array().unwrap().iter().enumerate() {
+        let at = last[&(robot.as_u64().unwrap() as usize)];
+        assert!(
+            dist(at, finals[i]) < 0.01,
+            "robot {robot}: recorded {at:?}, report {:?}",
+            finals[i]
+        );
+    }
+    let summary = mcap::Summary::read(&bytes)
+        .expect("a summary section")
+        .expect("the run ended cleanly, so the file has its summary");
+    let attached: Vec<&str> = summary
+        .attachment_indexes
+        .iter()
+        .map(|a| a.name.as_str())
+        .collect();
+    assert!(attached.contains(&"report.json"), "{attached:?}");
+    // The report names what made the run: the program and the sketch.
+    let sha = r["sketch_sha256"].as_str().unwrap();
+    assert!(
+        sha.len() == 64 && sha.chars().all(|c| c.is_ascii_hexdigit()),
+        "{sha}"
+    );
+    assert!(
+        r["version"]
+            .as_str()
+            .unwrap()
+            .starts_with(env!("CARGO_PKG_VERSION")),
+        "{r:#}"
+    );
+}

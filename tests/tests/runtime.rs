@@ -230,3 +230,158 @@ fn no_process_is_left_behind_and_the_next_run_starts_cleanly() {
         assert!(processes_matching("--swarm cleanrun").is_empty());
     }
 }
+
+/// The cap on waiting for a live agent: agent 3 stopped (SIGSTOP) and not
+/// continued. For the first 3 s the sim waits (no step); after the 5 s cap
+/// it steps on without it, the others still answering; continued, agent 3
+/// answers again and the run forms with all seven.
+#[test]
+fn a_hung_agent_is_waited_for_five_seconds_then_stepped_without() {
+    let _g = serial();
+    let sketch = letter_a();
+    let args = [
+        "run",
+        "--sketch",
+        &sketch,
+        "--robots",
+        "7",
+        "--seed",
+        "11",
+        "--swarm",
+        "hung",
+        "--max-sim-time",
+        "90",
+    ];
+    let run = Run::start("hung", &args);
+    let mut watch = Snapshots::open("hung", Duration::from_secs(30));
+    watch
+        .wait_for(Duration::from_secs(60), |s| {
+            s.status.paused == 0 && s.status.step >= 10
+        })
+        .expect("the run does not step");
+    let agent = swarm_process("agent", "hung", Some(3)).expect("agent 3 runs");
+    signal(agent, libc::SIGSTOP);
+    let stopped_at = std::time::Instant::now();
+    std::thread::sleep(Duration::from_millis(300));
+    watch.poll();
+    let frozen = watch.newest().expect("a snapshot").status.step;
+    std::thread::sleep(Duration::from_millis(2700));
+    watch.poll();
+    let still = watch.newest().expect("a snapshot").status.step;
+    let on = watch.wait_for(Duration::from_secs(15), |s| {
+        s.status.step >= frozen + 5 && s.status.responsive == 6
+    });
+    let waited = stopped_at.elapsed();
+    signal(agent, libc::SIGCONT);
+    let back = watch.wait_for(Duration::from_secs(15), |s| s.status.responsive == 7);
+    drop(watch);
+    let (r, out) = run.finish(RUN_LIMIT);
+    assert_success(&out);
+    assert_eq!(
+        frozen, still,
+        "the sim stepped on within 3 s of agent 3 stopping"
+    );
+    let on = on.expect("the sim never stepped on without the hung agent");
+    assert!(
+        waited >= Duration::from_secs(5),
+        "stepped on after {waited:?}, before the 5 s cap (at step {})",
+        on.status.step
+    );
+    back.expect("agent 3, continued, never answered again");
+    assert!(e2e::faults(&r, "agent").is_empty(), "{r:#}");
+    assert_formed_by(&r, 7);
+}
+
+/// Realtime mode steps at 30 Hz of wall-clock time (never faster; simulated
+/// time is steps x 0.033 s), where lockstep steps as fast as the agents
+/// answer; and the report's cost fields agree with each other.
+#[test]
+fn realtime_steps_at_thirty_hertz_and_the_cost_fields_add_up() {
+    let _g = serial();
+    let sketch = letter_a();
+    let base = ["--sketch", &sketch, "--robots", "7", "--seed", "3"];
+    let (rt, out) = run_report(
+        "rt30",
+        &[&base[..], &["--mode", "realtime"]].concat(),
+        RUN_LIMIT,
+    );
+    assert_success(&out);
+    let (ls, out) = run_report("ls30", &base, RUN_LIMIT);
+    assert_success(&out);
+    let f = |r: &serde_json::Value, k: &str| {
+        r[k].as_f64()
+            .unwrap_or_else(|| panic!("{k} missing or not a number: {r:#}"))
+    };
+    for r in [&rt, &ls] {
+        assert_formed_by(r, 7);
+        let steps = f(r, "steps");
+        assert!((f(r, "sim_time_s") - steps * 0.033).abs() < 1e-6, "{r:#}");
+        // The cost fields: start-up before stepping, the rate from the
+        // stepping phase, latencies and periods ordered, memory plausible.
+        assert!(f(r, "startup_s") > 0.0 && f(r, "startup_s") < f(r, "wall_time_s"));
+        assert!(f(r, "stepping_wall_s") > 0.0 && f(r, "stepping_wall_s") <= f(r, "wall_time_s"));
+        assert!(f(r, "stepping_steps") <= steps);
+        let rate = f(r, "stepping_steps") / f(r, "stepping_wall_s");
+        assert!((f(r, "steps_per_s") - rate).abs() < 1e-6 * rate, "{r:#}");
+        assert!(f(r, "cpu_s_per_step") > 0.0, "{r:#}");
+        assert!(f(r, "step_latency_p50_us") <= f(r, "step_latency_p99_us"));
+        assert!(f(r, "step_period_p50_us") <= f(r, "step_period_p99_us"));
+        let (mean, max) = (
+            f(r, "agent_private_mib_mean"),
+            f(r, "agent_private_mib_max"),
+        );
+        assert!(mean > 0.5 && mean <= max && max < 200.0, "{r:#}");
+    }
+    assert_eq!(rt["mode"], "realtime");
+    // 30 Hz: never faster (1.5% slack for the clock), and the median period
+    // at least the 33.3 ms of the rate.
+    assert!(f(&rt, "steps_per_s") <= 30.5, "{rt:#}");
+    assert!(f(&rt, "step_period_p50_us") >= 33_000.0, "{rt:#}");
+    // Lockstep is not held to the clock.
+    assert!(
+        f(&ls, "steps_per_s") > 2.0 * f(&rt, "steps_per_s"),
+        "lockstep {} steps/s, realtime {}",
+        f(&ls, "steps_per_s"),
+        f(&rt, "steps_per_s")
+    );
+}
+
+/// The largest run of the suite: 200 robots, 201 processes (the sim and
+/// an agent each; the coordinator makes 202), pinned to two cores, form
+/// the dense grid within their bounds. The suite's debug build, not a
+/// release one: a release build of the three binaries would add a second
+/// cold build of every dependency to the suite (BENCHMARKS "The test
+/// suite"); `scripts/stress.sh` measures the release build at this size.
+#[test]
+fn two_hundred_robot_processes_on_two_cores_form_the_dense_grid() {
+    let _g = serial();
+    let grid = sketch("grid_dense.png");
+    let args = [
+        "run",
+        "--sketch",
+        &grid,
+        "--robots",
+        "200",
+        "--arena",
+        "9.6",
+        "6",
+        "--d-min",
+        "0.3",
+        "--seed",
+        "1",
+        "--max-sim-time",
+        "120",
+    ];
+    let (r, out) = Run::start_pinned("n200", &args).finish(Duration::from_secs(420));
+    assert_success(&out);
+    assert_formed_by(&r, 200);
+    assert_eq!(
+        r["targets"], 200,
+        "grid_dense gives 303 targets here: all 200 robots hold one"
+    );
+    let pids = r["agent_pids"].as_array().unwrap();
+    let mut distinct: Vec<u64> = pids.iter().map(|p| p.as_u64().unwrap()).collect();
+    distinct.sort_unstable();
+    distinct.dedup();
+    assert_eq!(distinct.len(), 200, "one process per robot");
+}

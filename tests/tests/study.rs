@@ -1,12 +1,14 @@
 //! Study mode end to end: `coordinator serve --study DIR` in headless
-//! Chromium (instructions, one drawing formed by the real swarm, the ten
-//! SUS items), then `coordinator study report DIR` on what it stored.
+//! Chromium (instructions, two drawings formed one after the other by the
+//! real swarm, the ten SUS items), then `coordinator study report DIR` on
+//! what it stored.
 
 mod page;
 
 use e2e::{coordinator, read_json, scratch};
 use page::{
-    Server, browser, click, draw_letter_a, eval, eval_async, open, preview, wait_for, wait_state,
+    Pointer, Server, browser, click, draw_letter_a, eval, eval_async, open, preview, stroke,
+    wait_for, wait_state,
 };
 use std::time::Duration;
 
@@ -70,6 +72,17 @@ fn a_participant_draws_answers_and_the_report_adds_it_up() {
         false
     );
 
+    // A second drawing by the same participant: a triangle, formed from
+    // where the letter's robots stand (epoch 2).
+    click(&tab, "#clear");
+    stroke(&tab, Pointer::Mouse, &[(0.25, 0.75), (0.75, 0.75)]);
+    stroke(&tab, Pointer::Mouse, &[(0.75, 0.75), (0.5, 0.3)]);
+    stroke(&tab, Pointer::Mouse, &[(0.5, 0.3), (0.25, 0.75)]);
+    let (triangle_targets, _) = preview(&tab);
+    click(&tab, "#done");
+    let formed = wait_state(&tab, "formed", 2, 90);
+    assert!(formed.starts_with("Formed in "), "{formed}");
+
     click(&tab, "#finish");
     wait_for(&tab, "!document.getElementById('survey').hidden", 10);
     assert_eq!(
@@ -104,14 +117,35 @@ fn a_participant_draws_answers_and_the_report_adds_it_up() {
         .collect();
     assert_eq!(entries, vec!["P01".to_string()]);
     let p = study_dir.join("P01");
-    for f in [
-        "drawing-01.png",
-        "drawing-01-plan.json",
-        "drawing-01-run.json",
-        "sus.json",
-    ] {
-        assert!(p.join(f).is_file(), "{f} missing");
-    }
+    let mut files: Vec<String> = std::fs::read_dir(&p)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    assert_eq!(
+        files,
+        [
+            "drawing-01-plan.json",
+            "drawing-01-run.json",
+            "drawing-01.png",
+            "drawing-02-plan.json",
+            "drawing-02-run.json",
+            "drawing-02.png",
+            "sus.json",
+        ],
+        "one image, plan and run report per drawing"
+    );
+    let second = read_json(&p.join("drawing-02-run.json"));
+    assert_eq!(second["converged"], true, "{second:#}");
+    assert_eq!(
+        second["targets"].as_u64().unwrap(),
+        triangle_targets,
+        "the second report is the triangle's"
+    );
+    assert_ne!(
+        std::fs::read(p.join("drawing-01.png")).unwrap(),
+        std::fs::read(p.join("drawing-02.png")).unwrap()
+    );
     let png = std::fs::read(p.join("drawing-01.png")).unwrap();
     assert!(png.starts_with(b"\x89PNG"));
     let run = read_json(&p.join("drawing-01-run.json"));
@@ -156,14 +190,14 @@ fn a_participant_draws_answers_and_the_report_adds_it_up() {
     assert!(text.contains("every formation converged"), "{text}");
     assert!(
         text.lines()
-            .any(|l| l.starts_with("P01") && l.contains("82.5") && l.ends_with("1 of 1")),
+            .any(|l| l.starts_with("P01") && l.contains("82.5") && l.ends_with("2 of 2")),
         "{text}"
     );
     let r = read_json(&json);
     assert_eq!(r["participants"][0]["id"], "P01");
     assert_eq!(r["participants"][0]["sus"], SUS);
-    assert_eq!(r["participants"][0]["formations"], 1);
-    assert_eq!(r["formations"], 1);
+    assert_eq!(r["participants"][0]["formations"], 2);
+    assert_eq!(r["formations"], 2);
     assert_eq!(r["all_converged"], true);
     for (k, a) in ANSWERS.iter().enumerate() {
         assert_eq!(r["items"][k]["mean"], f64::from(*a), "item {}", k + 1);
