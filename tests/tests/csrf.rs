@@ -183,7 +183,8 @@ fn another_sites_page_cannot_add_study_participants() {
     assert_eq!(status, 200, "{body}");
     let started: Value = serde_json::from_str(&body).unwrap();
     assert_eq!(started["participant"], "P01");
-    assert_eq!(stored(), ["P01"]);
+    // The folder is made at the participant's first drawing or answers.
+    assert_eq!(stored(), Vec::<String>::new());
     let token = started["token"].as_str().unwrap();
     let answers = br#"{"answers": [4, 2, 4, 1, 5, 2, 4, 2, 4, 1]}"#;
     let (status, body) = request(
@@ -198,6 +199,11 @@ fn another_sites_page_cannot_add_study_participants() {
         answers,
     );
     assert_eq!(status, 403, "{body}");
+    assert_eq!(
+        stored(),
+        Vec::<String>::new(),
+        "refused answers stored something"
+    );
     let (status, body) = request(
         url,
         "POST",
@@ -210,6 +216,7 @@ fn another_sites_page_cannot_add_study_participants() {
         answers,
     );
     assert_eq!(status, 200, "{body}");
+    assert_eq!(stored(), ["P01"]);
     drop(server);
     let sus = read_json(&study.join("P01").join("sus.json"));
     assert_eq!(sus["sus"], 82.5, "{sus}");

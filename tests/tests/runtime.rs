@@ -10,6 +10,34 @@ use std::time::Duration;
 /// How long a run may take.
 const RUN_LIMIT: Duration = Duration::from_secs(240);
 
+/// `coordinator run` of the letter a by 7 robots (seed 11, lockstep) as
+/// swarm `swarm`, once it steps (10 steps, not paused), with a watch on its
+/// snapshots.
+fn stepping_letter_a(swarm: &str, max_sim_time: &str) -> (Run, Snapshots) {
+    let sketch = letter_a();
+    let args = [
+        "run",
+        "--sketch",
+        &sketch,
+        "--robots",
+        "7",
+        "--seed",
+        "11",
+        "--swarm",
+        swarm,
+        "--max-sim-time",
+        max_sim_time,
+    ];
+    let run = Run::start(swarm, &args);
+    let mut watch = Snapshots::open(swarm, Duration::from_secs(30));
+    watch
+        .wait_for(Duration::from_secs(60), |s| {
+            s.status.paused == 0 && s.status.step >= 10
+        })
+        .expect("the run does not step");
+    (run, watch)
+}
+
 #[test]
 fn letter_a_with_7_robots_forms_unmirrored_without_contact() {
     let _g = serial();
@@ -134,27 +162,7 @@ fn a_lockstep_run_with_a_stalled_agent_ends_as_an_undisturbed_one() {
 #[test]
 fn a_lockstep_run_steps_on_without_an_agent_that_died() {
     let _g = serial();
-    let sketch = letter_a();
-    let args = [
-        "run",
-        "--sketch",
-        &sketch,
-        "--robots",
-        "7",
-        "--seed",
-        "11",
-        "--swarm",
-        "lockdead",
-        "--max-sim-time",
-        "60",
-    ];
-    let run = Run::start("lockdead", &args);
-    let mut watch = Snapshots::open("lockdead", Duration::from_secs(30));
-    watch
-        .wait_for(Duration::from_secs(60), |s| {
-            s.status.paused == 0 && s.status.step >= 10
-        })
-        .expect("the run does not step");
+    let (run, mut watch) = stepping_letter_a("lockdead", "60");
     run.kill_agent(3);
     let killed = watch.poll().map_or(0, |s| s.status.step);
     let on = watch.wait_for(Duration::from_secs(1), |s| {
@@ -238,27 +246,7 @@ fn no_process_is_left_behind_and_the_next_run_starts_cleanly() {
 #[test]
 fn a_hung_agent_is_waited_for_five_seconds_then_stepped_without() {
     let _g = serial();
-    let sketch = letter_a();
-    let args = [
-        "run",
-        "--sketch",
-        &sketch,
-        "--robots",
-        "7",
-        "--seed",
-        "11",
-        "--swarm",
-        "hung",
-        "--max-sim-time",
-        "90",
-    ];
-    let run = Run::start("hung", &args);
-    let mut watch = Snapshots::open("hung", Duration::from_secs(30));
-    watch
-        .wait_for(Duration::from_secs(60), |s| {
-            s.status.paused == 0 && s.status.step >= 10
-        })
-        .expect("the run does not step");
+    let (run, mut watch) = stepping_letter_a("hung", "90");
     let agent = swarm_process("agent", "hung", Some(3)).expect("agent 3 runs");
     signal(agent, libc::SIGSTOP);
     let stopped_at = std::time::Instant::now();
