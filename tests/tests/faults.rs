@@ -315,10 +315,12 @@ fn a_robot_walled_in_by_stopped_robots_is_routed_round_them() {
     }
     assert_eq!(r["converged"], true, "{r:#}");
     assert_eq!(r["reflected"], false);
-    let dead: Vec<u64> = faults(&r, "agent")
+    let mut dead: Vec<u64> = faults(&r, "agent")
         .iter()
         .map(|f| f["robot"].as_u64().unwrap())
         .collect();
+    // Killed within a few milliseconds: detected in any order.
+    dead.sort_unstable();
     assert_eq!(dead, [0, 1, 2], "{r:#}");
     let held = assignment(&r);
     assert!(
