@@ -22,6 +22,7 @@
 //! says what happened, as the CSV recorder does.
 
 use super::faults::FaultRecord;
+use super::flush_ticker::FlushTicker;
 use super::mcap_schemas as fx;
 use crate::output::{Stream, WriteError};
 use mcap::records::{MessageHeader, Metadata};
@@ -33,8 +34,7 @@ use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::io::{self, Write};
 use std::path::Path;
-use std::sync::{Arc, Condvar, Mutex, MutexGuard};
-use std::thread::JoinHandle;
+use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
 use swarm_msgs::Pose;
 
@@ -111,14 +111,8 @@ impl Event {
 /// file (the session's fault hook holds one).
 #[derive(Clone)]
 pub struct McapRecorder {
-    shared: Arc<Shared>,
-    flusher: Arc<Mutex<Option<JoinHandle<()>>>>,
-}
-
-struct Shared {
-    state: Mutex<State>,
-    stop: Mutex<bool>,
-    wake: Condvar,
+    state: Arc<Mutex<State>>,
+    flusher: Arc<Mutex<FlushTicker>>,
 }
 
 struct Channels {
@@ -265,42 +259,28 @@ impl McapRecorder {
                 error: io::Error::other(e),
             });
         }
-        let shared = Arc::new(Shared {
-            state: Mutex::new(state),
-            stop: Mutex::new(false),
-            wake: Condvar::new(),
-        });
+        let state = Arc::new(Mutex::new(state));
         let flusher = {
-            let shared = Arc::clone(&shared);
-            std::thread::Builder::new()
-                .name("mcap-recorder".into())
-                .spawn(move || {
-                    let mut stop = shared.stop.lock().unwrap_or_else(|e| e.into_inner());
-                    while !*stop {
-                        stop = shared
-                            .wake
-                            .wait_timeout(stop, MCAP_FLUSH_EVERY)
-                            .unwrap_or_else(|e| e.into_inner())
-                            .0;
-                        lock(&shared.state).flush();
-                    }
-                })
-                .map_err(|e| WriteError {
-                    what: "the recording",
-                    path: path.display().to_string(),
-                    error: e,
-                })?
+            let state = Arc::clone(&state);
+            FlushTicker::spawn("mcap-recorder", MCAP_FLUSH_EVERY, move || {
+                lock(&state).flush()
+            })
+            .map_err(|e| WriteError {
+                what: "the recording",
+                path: path.display().to_string(),
+                error: e,
+            })?
         };
         Ok(Self {
-            shared,
-            flusher: Arc::new(Mutex::new(Some(flusher))),
+            state,
+            flusher: Arc::new(Mutex::new(flusher)),
         })
     }
 
     /// One step: every robot's pose (`/robot/K/pose`), applied command
     /// (`/robot/K/cmd`) and the swarm as a scene (`/robots`).
     pub fn record(&self, poses: &[Pose]) {
-        let mut st = lock(&self.shared.state);
+        let mut st = lock(&self.state);
         if st.writer.is_none() {
             return;
         }
@@ -328,7 +308,7 @@ impl McapRecorder {
     /// drawn targets, placed targets, graph, assignment; `stopped` are the
     /// robots whose agent is gone.
     pub fn formation(&self, t_s: f64, f: &Formation, stopped: &[usize]) {
-        let mut st = lock(&self.shared.state);
+        let mut st = lock(&self.state);
         if st.writer.is_none() {
             return;
         }
@@ -396,7 +376,7 @@ impl McapRecorder {
     /// An event on `/events` and, as a line, on `/log`. A step of 0 is
     /// taken as the last step recorded.
     pub fn event(&self, mut e: Event) {
-        let mut st = lock(&self.shared.state);
+        let mut st = lock(&self.state);
         if st.writer.is_none() {
             return;
         }
@@ -423,7 +403,7 @@ impl McapRecorder {
 
     /// Why the recording stopped early, if it did.
     pub fn error(&self) -> Option<String> {
-        lock(&self.shared.state).error.clone()
+        lock(&self.state).error.clone()
     }
 
     /// Writes the report (attachment `report.json`, metadata `report`), the
@@ -431,7 +411,7 @@ impl McapRecorder {
     /// error that stopped the recording, if one did.
     pub fn finish(self, report_json: Option<&[u8]>) -> Result<(), String> {
         self.stop_flusher();
-        let mut st = lock(&self.shared.state);
+        let mut st = lock(&self.state);
         if let Some(json) = report_json {
             st.write_report(json);
         }
@@ -457,21 +437,15 @@ impl McapRecorder {
     }
 
     fn stop_flusher(&self) {
-        let handle = self
-            .flusher
+        self.flusher
             .lock()
             .unwrap_or_else(|e| e.into_inner())
-            .take();
-        if let Some(h) = handle {
-            *self.shared.stop.lock().unwrap_or_else(|e| e.into_inner()) = true;
-            self.shared.wake.notify_all();
-            let _ = h.join();
-        }
+            .stop();
     }
 
     /// Closes the open chunk now (tests; the background thread does it).
     pub fn flush(&self) {
-        lock(&self.shared.state).flush();
+        lock(&self.state).flush();
     }
 }
 
@@ -618,7 +592,7 @@ impl Drop for McapRecorder {
         // stop the thread; the writer's own drop then writes the summary.
         if Arc::strong_count(&self.flusher) == 1 {
             self.stop_flusher();
-            lock(&self.shared.state).flush();
+            lock(&self.state).flush();
         }
     }
 }

@@ -7,6 +7,7 @@ pub mod convergence;
 pub mod cost;
 pub mod faults;
 pub mod fd_limit;
+pub mod flush_ticker;
 pub mod inspect;
 pub mod launch;
 pub mod mcap_recorder;

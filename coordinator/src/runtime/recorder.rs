@@ -1,11 +1,11 @@
 //! The trajectory CSV (`--record x.csv`): `step,time_s,robot,x,y,theta,v,w`
 //! rows streamed to the file as the run goes, through [`crate::output`].
 
+use super::flush_ticker::FlushTicker;
 use crate::output::{Stream, WriteError};
 use std::io::Write;
 use std::path::Path;
-use std::sync::{Arc, Condvar, Mutex, MutexGuard};
-use std::thread::JoinHandle;
+use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
 use swarm_msgs::Pose;
 
@@ -29,14 +29,8 @@ pub const RECORD_FLUSH_EVERY: Duration = Duration::from_millis(500);
 /// and [`Recorder::finish`] (and the run report's `recording_error`) says
 /// what happened.
 pub struct Recorder {
-    shared: Arc<Shared>,
-    flusher: Option<JoinHandle<()>>,
-}
-
-struct Shared {
-    state: Mutex<RecordState>,
-    stop: Mutex<bool>,
-    wake: Condvar,
+    state: Arc<Mutex<RecordState>>,
+    flusher: FlushTicker,
 }
 
 struct RecordState {
@@ -86,43 +80,24 @@ impl Recorder {
         let mut out = Stream::create(path, "the recording")?;
         out.write_all(RECORD_HEADER.as_bytes())
             .map_err(|e| out.error(e))?;
-        let shared = Arc::new(Shared {
-            state: Mutex::new(RecordState {
-                out: Some(out),
-                buf: Vec::with_capacity(1 << 16),
-                last_step: None,
-                written_step: None,
-                error: None,
-            }),
-            stop: Mutex::new(false),
-            wake: Condvar::new(),
-        });
+        let state = Arc::new(Mutex::new(RecordState {
+            out: Some(out),
+            buf: Vec::with_capacity(1 << 16),
+            last_step: None,
+            written_step: None,
+            error: None,
+        }));
         let flusher = {
-            let shared = Arc::clone(&shared);
-            std::thread::Builder::new()
-                .name("recorder".into())
-                .spawn(move || {
-                    let mut stop = shared.stop.lock().unwrap_or_else(|e| e.into_inner());
-                    while !*stop {
-                        stop = shared
-                            .wake
-                            .wait_timeout(stop, RECORD_FLUSH_EVERY)
-                            .unwrap_or_else(|e| e.into_inner())
-                            .0;
-                        lock(&shared.state).flush();
-                    }
-                })
+            let state = Arc::clone(&state);
+            FlushTicker::spawn("recorder", RECORD_FLUSH_EVERY, move || lock(&state).flush())
                 .map_err(|e| out_error(path, e))?
         };
-        Ok(Self {
-            shared,
-            flusher: Some(flusher),
-        })
+        Ok(Self { state, flusher })
     }
 
     /// Appends one step: every robot's pose.
     pub fn record(&mut self, poses: &[Pose]) {
-        let mut st = lock(&self.shared.state);
+        let mut st = lock(&self.state);
         if st.out.is_none() {
             return;
         }
@@ -143,14 +118,14 @@ impl Recorder {
 
     /// Why the recording stopped early, if it did.
     pub fn error(&self) -> Option<String> {
-        lock(&self.shared.state).error.clone()
+        lock(&self.state).error.clone()
     }
 
     /// Writes what is left and flushes the file to disk; the error that
     /// stopped the recording, if one did.
     pub fn finish(mut self) -> Result<(), String> {
-        self.stop_flusher();
-        let mut st = lock(&self.shared.state);
+        self.flusher.stop();
+        let mut st = lock(&self.state);
         st.flush();
         if let Some(out) = st.out.as_mut()
             && let Err(e) = out.sync()
@@ -164,20 +139,12 @@ impl Recorder {
             None => Ok(()),
         }
     }
-
-    fn stop_flusher(&mut self) {
-        if let Some(h) = self.flusher.take() {
-            *self.shared.stop.lock().unwrap_or_else(|e| e.into_inner()) = true;
-            self.shared.wake.notify_all();
-            let _ = h.join();
-        }
-    }
 }
 
 impl Drop for Recorder {
     fn drop(&mut self) {
-        self.stop_flusher();
-        lock(&self.shared.state).flush();
+        self.flusher.stop();
+        lock(&self.state).flush();
     }
 }
 
@@ -256,7 +223,7 @@ mod tests {
             rec.record(&poses);
             if step % 10 == 0 {
                 // As the background thread would, but deterministically.
-                lock(&rec.shared.state).flush();
+                lock(&rec.state).flush();
             }
         }
         let e = rec.error().expect("the disk filled up");
