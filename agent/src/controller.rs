@@ -132,11 +132,6 @@ impl Controller {
         &self.params
     }
 
-    /// The name of the law a formation robot runs.
-    pub fn law_name(&self) -> &str {
-        self.law.0.name()
-    }
-
     /// Why the parameters were refused, if they were.
     pub fn params_error(&self) -> Option<ParamsError> {
         self.params_error

@@ -442,11 +442,6 @@ impl McapRecorder {
             .unwrap_or_else(|e| e.into_inner())
             .stop();
     }
-
-    /// Closes the open chunk now (tests; the background thread does it).
-    pub fn flush(&self) {
-        lock(&self.state).flush();
-    }
 }
 
 impl State {
