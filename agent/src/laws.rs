@@ -1,11 +1,18 @@
 //! The built-in laws as [`FormationLaw`]s: the paper's distance law, the
 //! guarded law, and "assigned", which runs the one the assignment names
-//! (the default). The equations are in [`crate::law`].
+//! (the default); and the registry of every law `agent --law NAME` knows,
+//! with the example written from scratch ([`rendezvous`], a tutorial in
+//! `examples/laws/rendezvous.rs`). The equations are in [`crate::law`].
 
 use crate::formation_law::{FormationLaw, LawInput, LawOutput, NeighbourInput};
 use crate::law::{self, NeighbourTerm};
 use std::sync::Arc;
 use swarm_msgs::Law;
+
+// The example law, kept with the examples so it reads as one; a law of your
+// own goes the same way (a `mod` line, its name in NAMES, an arm in by_name).
+#[path = "../../examples/laws/rendezvous.rs"]
+pub mod rendezvous;
 
 fn terms(neighbours: &[NeighbourInput]) -> impl Iterator<Item = NeighbourTerm> + '_ {
     neighbours.iter().map(|n| NeighbourTerm {
@@ -79,8 +86,8 @@ impl FormationLaw for AssignedLaw {
     }
 }
 
-/// The names [`by_name`] knows.
-pub const NAMES: [&str; 3] = ["assigned", "paper", "guarded"];
+/// The names [`by_name`] knows (`agent --law NAME`).
+pub const NAMES: [&str; 4] = ["assigned", "paper", "guarded", "rendezvous"];
 
 /// The built-in law called `name`.
 pub fn by_name(name: &str) -> Option<Arc<dyn FormationLaw>> {
@@ -88,7 +95,23 @@ pub fn by_name(name: &str) -> Option<Arc<dyn FormationLaw>> {
         "assigned" => Some(Arc::new(AssignedLaw)),
         "paper" => Some(Arc::new(PaperLaw)),
         "guarded" => Some(Arc::new(GuardedLaw)),
+        "rendezvous" => Some(Arc::new(rendezvous::RendezvousLaw::default())),
         _ => None,
+    }
+}
+
+/// `name` if [`by_name`] knows it; otherwise a message listing the names
+/// it knows (a command-line value parser: `agent --law`,
+/// `coordinator run --agent-law`).
+pub fn known_name(name: &str) -> Result<String, String> {
+    if by_name(name).is_some() {
+        Ok(name.to_string())
+    } else {
+        Err(format!(
+            "no law is called {name:?}; the laws are: {} (a law of your own: see \
+             examples/laws/rendezvous.rs)",
+            NAMES.join(", ")
+        ))
     }
 }
 
@@ -194,6 +217,10 @@ mod tests {
                 Some(name.into())
             );
         }
-        assert!(by_name("rendezvous").is_none());
+        assert!(by_name("nope").is_none());
+        let refused = known_name("nope").unwrap_err();
+        for name in NAMES {
+            assert!(refused.contains(name), "{refused}");
+        }
     }
 }

@@ -24,6 +24,11 @@ struct Args {
     /// iceoryx2 domain (a separate shared-memory namespace).
     #[arg(long)]
     domain: Option<String>,
+    /// The formation law: "assigned" (the one each assignment names, set by
+    /// `coordinator run --law paper|guarded`), "paper", "guarded", or
+    /// "rendezvous" (the example of examples/laws/rendezvous.rs).
+    #[arg(long, default_value = "assigned", value_parser = agent::laws::known_name)]
+    law: String,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -38,7 +43,10 @@ fn main() -> anyhow::Result<()> {
     );
     let params = ControllerParams::for_arena(args.arena.arena()?);
     let ports = Ports::open(&names, args.id, args.domain.as_deref())?;
-    let mut agent = Agent::new(ports, Controller::new(params), RunnerConfig::default());
+    let law = agent::laws::by_name(&args.law)
+        .ok_or_else(|| anyhow::anyhow!(agent::laws::known_name(&args.law).unwrap_err()))?;
+    let controller = Controller::with_law(params, law);
+    let mut agent = Agent::new(ports, controller, RunnerConfig::default());
     match agent.run()? {
         Exit::Signal => tracing::info!("agent {}: stopped by a signal", args.id),
         Exit::Orphaned => {

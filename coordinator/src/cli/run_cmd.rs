@@ -4,7 +4,7 @@ use super::Ending;
 use super::sketch_args::SketchArgs;
 use super::values;
 use crate::output;
-use crate::runtime::launch::LaunchConfig;
+use crate::runtime::launch::{AgentPrograms, LaunchConfig};
 use crate::runtime::mcap_recorder::RecordingHeader;
 use crate::runtime::run::{Experiment, RunConfig, RunOutcome, run};
 use clap::{Args, ValueEnum};
@@ -61,11 +61,17 @@ pub struct RunOptions {
     /// iceoryx2 domain, reached through a Zenoh bridge on 127.0.0.1.
     #[arg(long, value_delimiter = ',')]
     pub remote: Vec<usize>,
+    /// Every Rust agent runs this formation law (`agent --law NAME`)
+    /// instead of the one each assignment names (`--law paper|guarded`
+    /// still picks the planner's method): paper, guarded, rendezvous (the
+    /// example law, examples/laws/rendezvous.rs) or assigned (the default).
+    #[arg(long, value_name = "NAME", value_parser = agent::laws::known_name)]
+    pub agent_law: Option<String>,
 }
 
 #[derive(Debug, Clone, Args)]
 #[command(
-    after_help = "Examples:\n  coordinator run --sketch examples/sketches/letter_a.png --robots 7\n  coordinator run --sketch house.png --mode realtime --figure run.png --report run.json\n  coordinator run --sketch house.png --respawn --record run.csv"
+    after_help = "Examples:\n  coordinator run --sketch examples/sketches/letter_a.png --robots 7\n  coordinator run --sketch house.png --mode realtime --figure run.png --report run.json\n  coordinator run --sketch house.png --respawn --record run.csv\n  coordinator run --sketch examples/sketches/letter_a.png --robots 7 --agent-law rendezvous --max-sim-time 20"
 )]
 pub struct RunArgs {
     #[command(flatten)]
@@ -140,6 +146,9 @@ pub fn run_sketch(
             .to_string(),
             domain: None,
             remote: opts.remote.clone(),
+            agents: AgentPrograms {
+                law: opts.agent_law.clone(),
+            },
         },
         formation: sketch.formation_params()?,
         max_sim_time_s: opts.max_sim_time,

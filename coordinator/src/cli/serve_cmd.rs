@@ -95,6 +95,7 @@ impl ServeArgs {
                     mode: "realtime".into(),
                     domain: None,
                     remote: Vec::new(),
+                    agents: Default::default(),
                 },
                 formation,
                 hold_s: 1.0,

@@ -20,6 +20,17 @@ pub struct LaunchConfig {
     pub domain: Option<String>,
     /// Robots whose agents run on a second host (`--remote`, see remote.rs).
     pub remote: Vec<usize>,
+    /// What drives each robot: the Rust agent (with which law) or a
+    /// command of the user's (`--agent-law`, `--agent-cmd`).
+    pub agents: AgentPrograms,
+}
+
+/// Which program each robot's process runs.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct AgentPrograms {
+    /// `agent --law NAME` for every Rust agent (`None`: the agent's
+    /// default, "assigned": the law each assignment names).
+    pub law: Option<String>,
 }
 
 /// Why the swarm did not come up.
@@ -89,11 +100,16 @@ impl Swarm {
 
     /// Starts the agent process of robot `k`.
     pub fn spawn_agent(cfg: &LaunchConfig, k: usize) -> Result<ChildProcess, LaunchError> {
+        let law = match &cfg.agents.law {
+            Some(law) => vec!["--law".to_string(), law.clone()],
+            None => Vec::new(),
+        };
         if cfg.remote.contains(&k) {
-            return Ok(RemoteHost::spawn_agent(&cfg.swarm, &cfg.arena, k)?);
+            return Ok(RemoteHost::spawn_agent(&cfg.swarm, &cfg.arena, k, &law)?);
         }
         let mut args = Self::common_args(cfg);
         args.extend(["--id".into(), k.to_string()]);
+        args.extend(law);
         Ok(ChildProcess::spawn(
             format!("agent {k}"),
             &program("agent")?,

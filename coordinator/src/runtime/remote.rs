@@ -116,8 +116,15 @@ impl RemoteHost {
 
     /// Starts robot `k`'s agent of swarm `swarm` in the second host's
     /// domain, holding no file of this host's domain.
-    pub fn spawn_agent(swarm: &str, arena: &Arena, k: usize) -> Result<ChildProcess, SpawnError> {
-        let args = [
+    /// Starts robot `k`'s agent on side B; `extra` is appended to its
+    /// arguments (e.g. `--law NAME`).
+    pub fn spawn_agent(
+        swarm: &str,
+        arena: &Arena,
+        k: usize,
+        extra: &[String],
+    ) -> Result<ChildProcess, SpawnError> {
+        let mut args = vec![
             "--swarm".to_string(),
             swarm.to_string(),
             "--domain".into(),
@@ -128,6 +135,7 @@ impl RemoteHost {
             "--id".into(),
             k.to_string(),
         ];
+        args.extend_from_slice(extra);
         ChildProcess::spawn_isolated(format!("agent {k}"), &program("agent")?, &args)
     }
 
