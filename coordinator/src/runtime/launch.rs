@@ -31,6 +31,31 @@ pub struct AgentPrograms {
     /// `agent --law NAME` for every Rust agent (`None`: the agent's
     /// default, "assigned": the law each assignment names).
     pub law: Option<String>,
+    /// A command of the user's (`--agent-cmd`), run in place of the Rust
+    /// agent for [`AgentPrograms::robots`]: `sh -c 'exec CMD'` with
+    /// `SKETCHSWARM_SWARM`, `SKETCHSWARM_ROBOT`, `SKETCHSWARM_ARENA` and
+    /// `PYTHONPATH` (the repository's `python/` first) set.
+    pub command: Option<String>,
+    /// The robots `command` drives (`--agent-robots`); empty: every robot.
+    pub robots: Vec<usize>,
+}
+
+impl AgentPrograms {
+    /// Whether robot `k` runs the user's command.
+    pub fn runs_command(&self, k: usize) -> bool {
+        self.command.is_some() && (self.robots.is_empty() || self.robots.contains(&k))
+    }
+}
+
+/// The directory of the `sketchswarm` Python package (`python/` of the
+/// repository this coordinator was built from), unless
+/// `SKETCHSWARM_PYTHON_DIR` says otherwise.
+pub fn python_package_dir() -> std::path::PathBuf {
+    if let Some(dir) = std::env::var_os("SKETCHSWARM_PYTHON_DIR") {
+        return dir.into();
+    }
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../python");
+    dir.canonicalize().unwrap_or(dir)
 }
 
 /// Why the swarm did not come up.
@@ -100,6 +125,11 @@ impl Swarm {
 
     /// Starts the agent process of robot `k`.
     pub fn spawn_agent(cfg: &LaunchConfig, k: usize) -> Result<ChildProcess, LaunchError> {
+        if let Some(command) = &cfg.agents.command
+            && cfg.agents.runs_command(k)
+        {
+            return Self::spawn_command(cfg, k, command);
+        }
         let law = match &cfg.agents.law {
             Some(law) => vec!["--law".to_string(), law.clone()],
             None => Vec::new(),
@@ -113,6 +143,42 @@ impl Swarm {
         Ok(ChildProcess::spawn(
             format!("agent {k}"),
             &program("agent")?,
+            &args,
+        )?)
+    }
+
+    /// Starts the user's `command` as robot `k`'s process: through
+    /// `env` (which sets the variables and execs) and `sh -c 'exec
+    /// CMD'`, so the process the coordinator supervises, signals and
+    /// times is the command itself, not a shell above it.
+    fn spawn_command(
+        cfg: &LaunchConfig,
+        k: usize,
+        command: &str,
+    ) -> Result<ChildProcess, LaunchError> {
+        let package = python_package_dir();
+        let pythonpath = match std::env::var_os("PYTHONPATH") {
+            Some(old) if !old.is_empty() => {
+                format!("{}:{}", package.display(), old.to_string_lossy())
+            }
+            _ => package.display().to_string(),
+        };
+        let args = vec![
+            format!("SKETCHSWARM_SWARM={}", cfg.swarm),
+            format!("SKETCHSWARM_ROBOT={k}"),
+            format!(
+                "SKETCHSWARM_ARENA={} {}",
+                cfg.arena.width(),
+                cfg.arena.height()
+            ),
+            format!("PYTHONPATH={pythonpath}"),
+            "/bin/sh".into(),
+            "-c".into(),
+            format!("exec {command}"),
+        ];
+        Ok(ChildProcess::spawn(
+            format!("agent {k}"),
+            std::path::Path::new("/usr/bin/env"),
             &args,
         )?)
     }

@@ -1,0 +1,436 @@
+"""One robot's process in Python: the ports of docs/protocol.md over
+iceoryx2's own Python bindings, and a Robotarium-like loop.
+
+    from sketchswarm import Agent
+    agent = Agent.from_env()
+    for tick in agent.ticks():
+        x, y, theta = tick.me
+        ...
+        agent.set_velocity(vx, vy)
+
+The package answers everything a robot's process must answer by itself,
+as the Rust agent does: the assignment and its echo on ``held``, an idle
+robot's (0, 0), a parked robot's drive to its spot, a route round
+stopped robots, the 1 s heartbeat, SIGTERM and SIGINT (``ticks()`` ends),
+and a swarm that is gone (``ticks()`` ends). Your loop body runs only for
+a robot in the formation, once a step.
+"""
+
+import math
+import os
+import time
+
+import iceoryx2 as iox
+
+from . import control
+from .payloads import (
+    ROLE_FORMATION,
+    ROLE_IDLE,
+    ROLE_PARK,
+    Assignment,
+    Command,
+    Pose,
+    Proximity,
+)
+
+MAX_ROBOTS = 1024
+MAX_NEIGHBOURS = 16
+POSE_MAX_SUBSCRIBERS = MAX_NEIGHBOURS + 8
+ROBOT_SERVICE_MAX_NODES = MAX_NEIGHBOURS + 12
+
+LIVENESS_CHECK_S = 1.0
+SILENCE_S = 5.0
+CHECK_EVERY_S = 2.0
+
+_SERVICE = iox.ServiceType.Ipc
+
+
+class Tick:
+    """What robot K knows at one step (all in the arena frame: metres, x
+    right, y up, headings counter-clockwise from +x).
+
+    - ``robot``: K; ``step``, ``time_s``: the step and its simulated time;
+    - ``me``: own pose ``(x, y, theta)``;
+    - ``neighbours``: ``{J: (x, y, theta)}`` for each graph neighbour J
+      whose pose arrived;
+    - ``desired``: ``{J: d_ij}``, the desired distance to every listed
+      neighbour (metres); ``offsets``: ``{J: (dx, dy)}``, q_i - q_j of the
+      placed shape;
+    - ``target``: ``(x, y)``, this robot's place in the placed shape;
+    - ``proximity``: ``[(dx, dy), ...]``, the robots within 0.5 m relative
+      to this one, nearest first;
+    - ``gain``, ``displacement_gain``, ``max_speed``: the assignment's
+      numbers (the paper's k, the guarded law's k_d, the speed cap);
+    - ``epoch``, ``law`` (0 paper, 1 guarded): of the assignment;
+      ``assignment``: the raw ctypes ``Assignment``.
+    """
+
+    __slots__ = (
+        "robot", "step", "time_s", "me", "neighbours", "desired", "offsets",
+        "target", "proximity", "gain", "displacement_gain", "max_speed",
+        "epoch", "law", "assignment",
+    )
+
+    def __repr__(self):
+        return (f"Tick(robot={self.robot}, step={self.step}, me={self.me}, "
+                f"neighbours={self.neighbours}, target={self.target})")
+
+
+def _config():
+    cfg = iox.config.default()
+    # As msgs/src/ipc.rs config() sets them (these matter when this process
+    # is the first to open a service).
+    ev = cfg.defaults.event
+    ev.max_listeners = 16
+    ev.max_notifiers = MAX_ROBOTS + 16
+    ev.max_nodes = MAX_ROBOTS + 32
+    ev.event_id_max_value = MAX_ROBOTS + 16
+    ps = cfg.defaults.publish_subscribe
+    ps.max_subscribers = POSE_MAX_SUBSCRIBERS
+    ps.max_nodes = ROBOT_SERVICE_MAX_NODES
+    # A member of a swarm leaves dead nodes to the coordinator and the sim.
+    node = cfg.global_cfg.node
+    node.cleanup_dead_nodes_on_creation = False
+    node.cleanup_dead_nodes_on_destruction = False
+    return cfg
+
+
+class Names:
+    """Service names under ``sketchswarm/NAME/`` (msgs/src/names.rs)."""
+
+    def __init__(self, swarm):
+        self.swarm = swarm
+        self.root = f"sketchswarm/{swarm}"
+
+    def robot(self, k, what):
+        return f"{self.root}/robot/{k}/{what}"
+
+    def cmd_ready(self):
+        return f"{self.root}/sim/cmd_ready"
+
+    def agent_node(self, k):
+        return f"{self.swarm}-agent-{k}"
+
+    def sim_node(self):
+        return f"{self.swarm}-sim"
+
+    def coordinator_node(self):
+        return f"{self.swarm}-coordinator"
+
+    def bridge_node_prefix(self):
+        return f"{self.swarm}-tool-bridge"
+
+
+class Agent:
+    """Robot ``robot``'s process in swarm ``swarm``: opens its ports at
+    once (the node ``NAME-agent-K``, which is how the sim and the
+    coordinator know it lives)."""
+
+    def __init__(self, swarm, robot, arena=(3.2, 2.0)):
+        if not (0 <= robot < MAX_ROBOTS):
+            raise ValueError(f"robot {robot} is not a robot of any swarm: ids go from 0 to {MAX_ROBOTS - 1}")
+        iox.set_log_level(iox.LogLevel.Error)
+        self.robot = robot
+        self.names = Names(swarm)
+        self.arena = control.Arena(*arena)
+        self._cfg = _config()
+        self.node = (iox.NodeBuilder.new()
+                     .name(iox.NodeName.new(self.names.agent_node(robot)))
+                     .config(self._cfg)
+                     .signal_handling_mode(iox.SignalHandlingMode.Disabled)
+                     .create(_SERVICE))
+        n = self.names
+        self._own_pose = self._pose_service(robot).subscriber_builder().create()
+        self._proximity = self._pubsub(n.robot(robot, "proximity"), Proximity, 1, 4, 8, 1, 2) \
+            .subscriber_builder().create()
+        self._tick = self._event(n.robot(robot, "tick"), 4).listener_builder().create()
+        self._command = self._pubsub(n.robot(robot, "cmd"), Command, 1, 4, 8, 0, 4) \
+            .publisher_builder().create()
+        self._ready = self._event(n.cmd_ready(), MAX_ROBOTS + 16).notifier_builder() \
+            .default_event_id(iox.EventId.new(robot)).create()
+        self._assignment_sub = self._pubsub(n.robot(robot, "assignment"), Assignment, 1, 4, 8, 1, 2) \
+            .subscriber_builder().create()
+        self._held = self._pubsub(n.robot(robot, "held"), Assignment, 1, 4, 8, 1, 2) \
+            .publisher_builder().create()
+        self.assignment = Assignment.idle(robot)
+        self._neighbours = {}  # J -> [subscriber, newest Pose or None]
+        self._own = None
+        self._prox = Proximity()
+        self._route = control.RouteProgress()
+        self._wanted = None
+        now = time.monotonic()
+        self._last_tick = now
+        self._last_heard = now
+        self._next_look = now
+        self.rejected_assignments = 0
+        self.rejected_poses = 0
+        self.steps = 0
+
+    @classmethod
+    def from_env(cls):
+        """The robot of ``SKETCHSWARM_ROBOT`` in the swarm of
+        ``SKETCHSWARM_SWARM``, arena ``SKETCHSWARM_ARENA`` ("W H", metres;
+        default "3.2 2.0"): what ``coordinator run --agent-cmd`` sets."""
+        try:
+            swarm = os.environ["SKETCHSWARM_SWARM"]
+            robot = int(os.environ["SKETCHSWARM_ROBOT"])
+        except (KeyError, ValueError) as e:
+            raise SystemExit(
+                "sketchswarm: set SKETCHSWARM_SWARM (the swarm name) and SKETCHSWARM_ROBOT "
+                "(this robot's id); `coordinator run --agent-cmd CMD` sets both") from e
+        arena = os.environ.get("SKETCHSWARM_ARENA", "3.2 2.0").split()
+        return cls(swarm, robot, (float(arena[0]), float(arena[1])))
+
+    # --- services, opened with exactly the Rust processes' settings ---------
+
+    def _pubsub(self, name, payload, publishers, subscribers, nodes, history, buffer):
+        return (self.node.service_builder(iox.ServiceName.new(name))
+                .publish_subscribe(payload)
+                .max_publishers(publishers)
+                .max_subscribers(subscribers)
+                .max_nodes(nodes)
+                .history_size(history)
+                .subscriber_max_buffer_size(buffer)
+                .enable_safe_overflow(True)
+                .open_or_create())
+
+    def _pose_service(self, k):
+        return self._pubsub(self.names.robot(k, "pose"), Pose, 1, POSE_MAX_SUBSCRIBERS,
+                            ROBOT_SERVICE_MAX_NODES, 1, 2)
+
+    def _event(self, name, notifiers):
+        return (self.node.service_builder(iox.ServiceName.new(name))
+                .event()
+                .max_notifiers(notifiers)
+                .max_listeners(8)
+                .max_nodes(notifiers + 16)
+                .event_id_max_value(MAX_ROBOTS + 16)
+                .open_or_create())
+
+    # --- what your law calls ------------------------------------------------
+
+    def set_velocity(self, vx, vy):
+        """This step's single-integrator velocity, m/s (arena frame): the
+        package caps it at the assignment's ``max_speed``, filters it
+        through the collision barrier and maps it to the unicycle, as the
+        Rust runtime does. A non-finite velocity holds the robot still."""
+        self._wanted = ("velocity", float(vx), float(vy))
+
+    def set_unicycle(self, v, w):
+        """This step's raw unicycle command (m/s, rad/s), sent as it is: no
+        barrier; the sim clamps it to the wheel limits and refuses (and
+        counts) a non-finite one."""
+        self._wanted = ("unicycle", float(v), float(w))
+
+    # --- the loop -------------------------------------------------------------
+
+    def ticks(self):
+        """Yields a :class:`Tick` every step this robot holds a place in
+        the formation; between ticks it sleeps in the kernel. Ends on
+        SIGTERM or SIGINT, or when the swarm's sim and coordinator are both
+        gone. Whatever was last set with :meth:`set_velocity` or
+        :meth:`set_unicycle` during the body is this step's command; nothing
+        set means stand still."""
+        waitset = (iox.WaitSetBuilder.new()
+                   .signal_handling_mode(iox.SignalHandlingMode.HandleTerminationRequests)
+                   .create(_SERVICE))
+        tick_guard = waitset.attach_notification(self._tick)
+        interval_guard = waitset.attach_interval(iox.Duration.from_secs_f64(LIVENESS_CHECK_S))
+        while True:
+            ids, result = waitset.wait_and_process()
+            if result in (iox.WaitSetRunResult.TerminationRequest,
+                          iox.WaitSetRunResult.StopRequest):
+                return
+            if result == iox.WaitSetRunResult.Interrupt:
+                # SIGINT, or a stop and continue (SIGSTOP/SIGCONT) which
+                # breaks the wait off alike: SIGINT ends the run.
+                return
+            ticked = any(i.has_event_from(tick_guard) for i in ids)
+            if any(i.has_event_from(interval_guard) for i in ids):
+                self._read_assignment()
+                if self.assignment.epoch > 0:
+                    self._held.send_copy(self.assignment)
+                if self._orphaned():
+                    return
+            if not ticked:
+                continue
+            self._tick.try_wait()
+            self._last_tick = time.monotonic()
+            tick = self._on_tick()
+            if tick is None:
+                continue
+            self._wanted = None
+            yield tick
+            self._answer_law(tick)
+
+    def close(self):
+        """Drops every port and the node (also done at exit)."""
+        for name in ("_neighbours",):
+            getattr(self, name).clear()
+        for name in ("_own_pose", "_proximity", "_tick", "_command", "_ready",
+                     "_assignment_sub", "_held"):
+            port = getattr(self, name, None)
+            if port is not None:
+                port.delete()
+                setattr(self, name, None)
+        if getattr(self, "node", None) is not None:
+            self.node = None
+
+    # --- one step ---------------------------------------------------------
+
+    def _on_tick(self):
+        self._read_assignment()
+        k = self.robot
+        while True:
+            s = self._own_pose.receive()
+            if s is None:
+                break
+            p = s.payload().contents
+            if p.robot == k and _finite_pose(p):
+                self._own = _copy(p, Pose)
+            else:
+                self.rejected_poses += 1
+        while True:
+            s = self._proximity.receive()
+            if s is None:
+                break
+            self._prox = _copy(s.payload().contents, Proximity)
+        for j, slot in self._neighbours.items():
+            while True:
+                s = slot[0].receive()
+                if s is None:
+                    break
+                p = s.payload().contents
+                if p.robot == j and _finite_pose(p):
+                    slot[1] = _copy(p, Pose)
+        own = self._own
+        if own is None:
+            return None
+        a = self.assignment
+        p = (own.x, own.y)
+        self._route.advance(a, p)
+        readings = [(self._prox.readings[i].dx, self._prox.readings[i].dy)
+                    for i in range(min(self._prox.count, 8))]
+        cap = min(a.max_speed, control.MAX_LINEAR_SPEED)
+        waypoint = self._route.waypoint(a)
+        if a.role in (ROLE_FORMATION, ROLE_PARK) and waypoint is not None:
+            u = control.go_to(p, waypoint, control.ROUTE_GAIN, cap)
+            self._send(own, *control.velocity_command(u, (own.x, own.y, own.theta), readings, a.max_speed, self.arena))
+            return None
+        if a.role == ROLE_PARK:
+            u = control.go_to(p, (a.target[0], a.target[1]), a.gain, cap)
+            self._send(own, *control.velocity_command(u, (own.x, own.y, own.theta), readings, a.max_speed, self.arena))
+            return None
+        if a.role != ROLE_FORMATION:
+            self._send(own, 0.0, 0.0)
+            return None
+        t = Tick()
+        t.robot = k
+        t.step = own.step
+        t.time_s = own.time_s
+        t.me = (own.x, own.y, own.theta)
+        t.neighbours = {}
+        t.desired = {}
+        t.offsets = {}
+        for n in a.neighbour_list():
+            t.desired[n.robot] = n.desired_distance
+            t.offsets[n.robot] = (n.offset[0], n.offset[1])
+            slot = self._neighbours.get(n.robot)
+            if slot is not None and slot[1] is not None:
+                q = slot[1]
+                t.neighbours[n.robot] = (q.x, q.y, q.theta)
+        t.target = (a.target[0], a.target[1])
+        t.proximity = readings
+        t.gain = a.gain
+        t.displacement_gain = a.displacement_gain
+        t.max_speed = a.max_speed
+        t.epoch = a.epoch
+        t.law = a.law
+        t.assignment = a
+        return t
+
+    def _answer_law(self, tick):
+        own = self._own
+        wanted = self._wanted
+        self._wanted = None
+        if wanted is None:
+            v, w = 0.0, 0.0
+        elif wanted[0] == "unicycle":
+            v, w = wanted[1], wanted[2]
+        elif math.isfinite(wanted[1]) and math.isfinite(wanted[2]):
+            v, w = control.velocity_command((wanted[1], wanted[2]), tick.me, tick.proximity,
+                                            self.assignment.max_speed, self.arena)
+        else:
+            v, w = 0.0, 0.0
+        self._send(own, v, w)
+
+    def _send(self, own, v, w):
+        c = Command()
+        c.step = own.step
+        c.epoch = self.assignment.epoch
+        c.v = v
+        c.w = w
+        c.robot = self.robot
+        self._command.send_copy(c)
+        self._ready.notify()
+        self.steps += 1
+
+    def _read_assignment(self):
+        newest = None
+        while True:
+            s = self._assignment_sub.receive()
+            if s is None:
+                break
+            newest = _copy(s.payload().contents, Assignment)
+        if newest is None:
+            return
+        self._last_heard = time.monotonic()
+        if newest.epoch == self.assignment.epoch:
+            return
+        why = newest.validate() if newest.robot == self.robot else "assignment for another robot"
+        if why is not None:
+            self.rejected_assignments += 1
+            return
+        wanted = [n.robot for n in newest.neighbour_list()]
+        kept = {}
+        for j in wanted:
+            if j in self._neighbours:
+                kept[j] = self._neighbours.pop(j)
+            else:
+                kept[j] = [self._pose_service(j).subscriber_builder().create(), None]
+        for slot in self._neighbours.values():
+            slot[0].delete()
+        self._neighbours = kept
+        self.assignment = newest
+        self._held.send_copy(newest)
+
+    def _orphaned(self):
+        now = time.monotonic()
+        if (now - self._last_tick < SILENCE_S or now - self._last_heard < SILENCE_S
+                or now < self._next_look):
+            return False
+        self._next_look = now + CHECK_EVERY_S
+        wanted = (self.names.sim_node(), self.names.coordinator_node())
+        bridge = self.names.bridge_node_prefix()
+        for state in iox.Node.list(_SERVICE, self._cfg):
+            if isinstance(state, iox.NodeState.Alive):
+                details = state._0.details
+                if details is None:
+                    continue
+                name = details.name.as_str()
+                if name in wanted or name.startswith(bridge):
+                    return False
+        return True
+
+
+def _finite_pose(p):
+    return all(math.isfinite(v) for v in (p.time_s, p.x, p.y, p.theta, p.v, p.w))
+
+
+def _copy(src, t):
+    """A copy of a received payload (the sample's memory is the sender's
+    and goes back when the sample is dropped)."""
+    out = t()
+    import ctypes
+    ctypes.memmove(ctypes.byref(out), ctypes.byref(src), ctypes.sizeof(t))
+    return out
