@@ -123,6 +123,33 @@ fn letter_a(pen: &mut Pen) {
     ]);
 }
 
+/// The demo's drawing: a house like [`house`], with a window, drawn to fill
+/// the canvas, so
+/// that 20 robots spaced by `d_min` 0.26 m all find a place on its
+/// strokes (`--targets strokes`).
+fn big_house(pen: &mut Pen) {
+    pen.stroke(&[
+        (250.0, 330.0),
+        (250.0, 750.0),
+        (1030.0, 750.0),
+        (1030.0, 330.0),
+    ]);
+    pen.stroke(&[(170.0, 390.0), (640.0, 40.0), (1110.0, 390.0)]);
+    pen.stroke(&[
+        (390.0, 750.0),
+        (390.0, 480.0),
+        (560.0, 480.0),
+        (560.0, 750.0),
+    ]);
+    pen.stroke(&[
+        (740.0, 450.0),
+        (900.0, 450.0),
+        (900.0, 600.0),
+        (740.0, 600.0),
+        (740.0, 450.0),
+    ]);
+}
+
 fn square(pen: &mut Pen) {
     pen.stroke(&[
         (340.0, 120.0),
@@ -220,7 +247,7 @@ fn main() -> anyhow::Result<()> {
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/sketches"));
     std::fs::create_dir_all(&out)?;
-    let sketches: [(&str, Draw); 9] = [
+    let sketches: [(&str, Draw); 10] = [
         ("letter_a", letter_a),
         ("square", square),
         ("triangle", triangle),
@@ -230,6 +257,7 @@ fn main() -> anyhow::Result<()> {
         ("house", house),
         ("zigzag", zigzag),
         ("grid_dense", grid_dense),
+        ("big_house", big_house),
     ];
     let big = TargetParams {
         d_min: 0.3,

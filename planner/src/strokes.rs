@@ -4,10 +4,14 @@
 //! dots; a star keeps its inner corners).
 //!
 //! 1. Corners: the Shi-Tomasi corners in strength order, kept when at
-//!    least [`CORNER_SPACING`] `* d_min` from every corner kept before
-//!    (0.26 m at the paper's 0.35: still 1.5 times the barrier's 0.17 m
-//!    safety distance, and enough for the crossings of a drawn star, which
-//!    lie about 0.32 m apart at the arena's scale).
+//!    least [`corner_spacing`] from every corner kept before: [`CORNER_SPACING`]
+//!    `* d_min` (0.26 m at the paper's 0.35, enough for the crossings of a
+//!    drawn star, which lie about 0.32 m apart at the arena's scale), but
+//!    never below [`MIN_CORNER_SPACING_M`] (1.5 times the barrier's 0.17 m
+//!    safety distance) unless `d_min` itself is smaller. Two targets barely
+//!    more than the safety distance apart can only be reached at the
+//!    barrier's crawl: with `d_min` 0.24 m the corners came 0.18 m apart and
+//!    no formation of the demo's letter converged in 120 s.
 //! 2. Fill: the ink (every pixel darker than the midpoint of the canvas's
 //!    darkest and lightest grey, on a grid of [`INK_STRIDE_PX`]) is sampled
 //!    by farthest-point sampling: the ink point farthest from every target
@@ -22,8 +26,18 @@ use crate::scaling::PixelToWorkspace;
 use image::GrayImage;
 use swarm_msgs::Vec2;
 
-/// Corners are kept this fraction of `d_min` apart in the stroke mode.
+/// Corners are kept this fraction of `d_min` apart in the stroke mode...
 pub const CORNER_SPACING: f64 = 0.75;
+
+/// ...but no closer than this, metres (1.5 times the 0.17 m safety distance
+/// the agents' barrier keeps between robot centres), unless `d_min` is.
+pub const MIN_CORNER_SPACING_M: f64 = 0.26;
+
+/// The spacing of the corner targets in the stroke mode for `d_min`:
+/// `min(d_min, max(CORNER_SPACING d_min, MIN_CORNER_SPACING_M))`.
+pub fn corner_spacing(d_min: f64) -> f64 {
+    d_min.min((CORNER_SPACING * d_min).max(MIN_CORNER_SPACING_M))
+}
 
 /// Ink pixels are looked at on a grid of this many pixels (a 7 px pen
 /// stroke still gives several samples across).
@@ -85,13 +99,13 @@ pub fn ink_points(gray: &GrayImage, transform: &PixelToWorkspace) -> Vec<Vec2> {
 }
 
 /// Step 1: indices of the corners `points` (strongest first) kept at
-/// [`CORNER_SPACING`] `* d_min`, at most `max` of them.
+/// [`corner_spacing`]`(d_min)`, at most `max` of them.
 pub fn stroke_corners(
     points: &[Vec2],
     d_min: f64,
     max: usize,
 ) -> Result<Vec<usize>, SeparationError> {
-    min_separation(points, CORNER_SPACING * d_min, max)
+    min_separation(points, corner_spacing(d_min), max)
 }
 
 /// Step 2: farthest-point sampling of `ink` from the targets `seeds`:
@@ -173,6 +187,23 @@ mod tests {
         };
         let ink = ink_points(&img, &t);
         assert_eq!(ink, vec![t.apply(10.0, 10.0)]);
+    }
+
+    #[test]
+    fn corners_keep_clear_of_the_barrier_whatever_d_min() {
+        // The paper's d_min: three quarters of it.
+        assert!((corner_spacing(0.35) - 0.2625).abs() < 1e-12);
+        // A small d_min: not three quarters (0.18 m, barely above the
+        // 0.17 m safety distance) but the floor.
+        assert_eq!(corner_spacing(0.3), MIN_CORNER_SPACING_M);
+        assert_eq!(corner_spacing(0.24), 0.24);
+        // Two corners 0.2 m apart at d_min 0.24: only the stronger stays.
+        let corners = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(0.2, 0.0),
+            Vec2::new(1.0, 0.0),
+        ];
+        assert_eq!(stroke_corners(&corners, 0.24, 20).unwrap(), vec![0, 2]);
     }
 
     #[test]

@@ -139,7 +139,7 @@ pub fn sketch_to_targets(
 /// in corner-strength order; at most `max_targets`.
 ///
 /// In the stroke mode ([`TargetMode::Strokes`]) the corners are kept
-/// closer ([`crate::strokes::CORNER_SPACING`] `* d_min`) and the ink is then
+/// closer ([`crate::strokes::corner_spacing`]) and the ink is then
 /// filled by farthest-point sampling, `d_min` apart, up to `max_targets`.
 ///
 /// A single dot gives one target (a point's blob has one strongest corner

@@ -340,7 +340,14 @@ fn letter_a_gives_the_golden_target_count() {
 #[test]
 fn every_bundled_sketch_gives_4_to_20_targets_and_grid_dense_hundreds() {
     for name in [
-        "square", "triangle", "star", "heart", "arrow", "house", "zigzag",
+        "square",
+        "triangle",
+        "star",
+        "heart",
+        "arrow",
+        "house",
+        "zigzag",
+        "big_house",
     ] {
         let bytes = std::fs::read(sketch_path(&format!("{name}.png"))).unwrap();
         let img = decode(&bytes, &DecodeLimits::default()).unwrap();

@@ -26,9 +26,15 @@ pub fn binary(name: &str) -> PathBuf {
     path
 }
 
-/// The repository root.
+/// The repository root: the parent of the `tests/` package that `cargo
+/// test` runs (it sets `CARGO_MANIFEST_DIR` for the test process), else
+/// the one this library was compiled in. The run-time value comes first:
+/// two checkouts sharing one target dir share this library's build, and
+/// the compiled-in path would be the other checkout's.
 pub fn repo_root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    std::env::var_os("CARGO_MANIFEST_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")))
         .parent()
         .expect("tests/ is inside the repository")
         .to_path_buf()

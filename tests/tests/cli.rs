@@ -99,25 +99,31 @@ fn a_listed_swarm_is_stopped_from_another_terminal_and_its_run_exits_130() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("coordinator list"));
 }
 
-/// `coordinator demo` needs no file: it forms the bundled letter "a"
-/// (the same drawing as `examples/sketches/letter_a.png`, the same targets
-/// as `plan` finds there) with 20 robots, each its own agent process, and
-/// parks the 13 robots the shape does not need.
+/// `coordinator demo` needs no file: it forms the bundled house (the same
+/// drawing as `examples/sketches/big_house.png`, the same targets as `plan`
+/// finds there with the demo's settings) with 20 robots, each its own agent
+/// process, every one of them in the shape, upright.
 #[test]
-fn demo_forms_the_bundled_letter_a_with_twenty_robot_processes() {
+fn demo_forms_the_bundled_house_with_all_twenty_robot_processes() {
     let _serial = serial();
     let (r, out) = Run::start("demo", &["demo"]).finish(Duration::from_secs(240));
     assert_eq!(out.status.code(), Some(0), "{r:#}");
     assert_formed_by(&r, 20);
+    assert_eq!(r["targets"], 20, "every robot takes part: {r:#}");
+    let rotation = r["rotation_deg"].as_f64().unwrap();
+    assert!(rotation.abs() < 3.0, "upright, turned {rotation} deg");
     let plan = coordinator(
         &[
             "plan",
             "--sketch",
-            &letter_a(),
+            &e2e::sketch("big_house.png"),
             "--robots",
             "20",
             "--d-min",
-            "0.35",
+            "0.3",
+            "--targets",
+            "strokes",
+            "--upright",
             "--json",
             "-",
         ],

@@ -33,19 +33,25 @@ pub fn plan(
     Ok(())
 }
 
-/// The converged robots over the aligned target shape, with their paths.
+/// The converged robots over the aligned target shape, with their paths,
+/// and under them the sketch's `ink` (metres, the targets' frame) moved
+/// by the same rotation and translation as the targets.
 pub fn run(
     outcome: &RunOutcome,
     final_poses: &[[f64; 3]],
     parked: &[Vec2],
     stopped: &[Vec2],
+    ink: &[Vec2],
     path: &Path,
 ) -> anyhow::Result<()> {
     let f = &outcome.formation;
     let realized: Vec<Vec2> = final_poses.iter().map(|p| Vec2::new(p[0], p[1])).collect();
-    let aligned: Vec<Vec2> = match align(&f.targets, &realized) {
-        Ok(a) => f.targets.iter().map(|q| a.apply(*q)).collect(),
-        Err(_) => f.targets.clone(),
+    let (aligned, ink): (Vec<Vec2>, Vec<Vec2>) = match align(&f.targets, &realized) {
+        Ok(a) => (
+            f.targets.iter().map(|q| a.apply(*q)).collect(),
+            ink.iter().map(|q| a.apply(*q)).collect(),
+        ),
+        Err(_) => (f.targets.clone(), ink.to_vec()),
     };
     let r = &outcome.report;
     let title = if r.converged {
@@ -71,6 +77,7 @@ pub fn run(
             paths: &outcome.paths,
             parked,
             stopped,
+            ink: &ink,
             title,
         },
         path,

@@ -56,7 +56,7 @@ pub enum Command {
     Plan(plan_cmd::PlanArgs),
     /// Start the sim and one agent process per robot, form the sketch, report.
     Run(run_cmd::RunArgs),
-    /// The bundled letter "a" with 20 robots: nothing to download or draw.
+    /// The bundled house, formed by 20 robots: nothing to download or draw.
     Demo(run_cmd::DemoArgs),
     /// Take over a running swarm whose coordinator died and supervise it.
     Attach(attach_cmd::AttachArgs),

@@ -13,9 +13,11 @@ use std::path::PathBuf;
 use swarm_msgs::cli::ArenaArg;
 use swarm_msgs::{Law, Vec2};
 
-/// The bundled hand-drawn letter "a" (as in the paper), compiled in so the
-/// demo needs no file.
-pub const LETTER_A_PNG: &[u8] = include_bytes!("../../../examples/sketches/letter_a.png");
+/// The bundled hand-drawn house (walls, roof, door, window), drawn to fill
+/// the canvas so that all 20 robots find a place on its strokes, compiled
+/// in so the demo needs no file. (The paper's letter "a" gives 7 targets:
+/// 13 of 20 robots would park, and 7 dots do not read as an "a".)
+pub const DEMO_SKETCH_PNG: &[u8] = include_bytes!("../../../examples/sketches/big_house.png");
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ModeArg {
@@ -160,7 +162,7 @@ pub fn run_sketch(
             &read
         }
     };
-    let (_, extraction) = sketch.extract_from(bytes)?;
+    let (gray, extraction) = sketch.extract_from(bytes)?;
     anyhow::ensure!(
         opts.hold < opts.max_sim_time,
         "--hold {} s can never be met within --max-sim-time {} s: give a hold shorter than the time limit",
@@ -225,7 +227,8 @@ pub fn run_sketch(
         },
     };
     let outcome = run(&extraction, &cfg)?;
-    write_outputs(&outcome, opts)?;
+    let ink = planner::strokes::ink_points(&gray, &extraction.transform);
+    write_outputs(&outcome, &ink, opts)?;
     let r = &outcome.report;
     if output::any_stdout(&outputs(opts)) {
         eprintln!("{}", r.summary());
@@ -241,7 +244,8 @@ pub fn run_sketch(
     Ok(Ending::of(r))
 }
 
-fn write_outputs(outcome: &RunOutcome, opts: &RunOptions) -> anyhow::Result<()> {
+/// The report and the figure (with the sketch's `ink` under the formation).
+fn write_outputs(outcome: &RunOutcome, ink: &[Vec2], opts: &RunOptions) -> anyhow::Result<()> {
     if let Some(path) = &opts.report {
         outcome.report.write(path)?;
     }
@@ -260,7 +264,7 @@ fn write_outputs(outcome: &RunOutcome, opts: &RunOptions) -> anyhow::Result<()> 
             .filter(|r| !f.robot_for_target.contains(r) && !f.parking.iter().any(|(p, _)| p == r))
             .map(at)
             .collect();
-        super::figures::run(outcome, &finals, &parked, &stopped, path)?;
+        super::figures::run(outcome, &finals, &parked, &stopped, ink, path)?;
     }
     Ok(())
 }
@@ -314,20 +318,23 @@ fn check_files(sketch: &SketchArgs, opts: &RunOptions) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `coordinator demo`: the bundled letter "a".
+/// `coordinator demo`: the bundled house, all 20 robots in the shape.
 pub fn demo(args: &DemoArgs) -> anyhow::Result<Ending> {
     let sketch = SketchArgs {
-        sketch: PathBuf::from("<bundled letter a>"),
+        sketch: PathBuf::from("<bundled house, examples/sketches/big_house.png>"),
         robots: args.robots,
-        d_min: 0.35,
+        // Corners, then points along the strokes, 0.3 m apart: 20 on this
+        // house (0.35 m, the paper's, gives 17).
+        d_min: 0.3,
         arena: ArenaArg::default(),
         graph: GraphKind::BoundedDegree,
         law: Law::Guarded,
         sigma: None,
-        upright: false,
-        targets: planner::targets::TargetMode::Corners,
+        // A house reads upright: the placement only shifts it.
+        upright: true,
+        targets: planner::targets::TargetMode::Strokes,
     };
-    run_sketch(&sketch, &args.run, Some(LETTER_A_PNG))
+    run_sketch(&sketch, &args.run, Some(DEMO_SKETCH_PNG))
 }
 
 /// SHA-256 of `bytes`, lowercase hex (the report's `sketch_sha256`).

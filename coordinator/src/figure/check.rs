@@ -138,6 +138,7 @@ fn render_check_figures() {
         paths: &paths,
         parked: &parked,
         stopped: &[Vec2::new(0.35, -0.2), Vec2::new(0.62, -0.1)],
+        ink: &[],
         title: "Formed in 14.2 s, turned 8.3°, max edge error 0.012 m".into(),
     };
     for name in ["run.png", "run.svg"] {

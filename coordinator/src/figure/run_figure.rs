@@ -1,6 +1,8 @@
 //! The run figure: the converged robots `P` over the target shape `Q`
 //! aligned onto the realized one (rotation and translation, pipeline step 6),
-//! with the graph edges, each robot's path and the arena, in metres.
+//! with the graph edges, each robot's path and the arena, in metres; under
+//! them, faintly, the drawing itself, turned and shifted as the formation
+//! was, so a viewer sees the sketch in the swarm.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -35,6 +37,9 @@ pub struct RunFigure<'a> {
     pub parked: &'a [Vec2],
     /// Where the robots whose agent died stopped, drawn black with a cross.
     pub stopped: &'a [Vec2],
+    /// The sketch's ink, metres, moved like the targets (the same rotation
+    /// and translation): drawn faintly under everything. Empty: none.
+    pub ink: &'a [Vec2],
     /// Figure title, e.g. "Formed in 14.2 s, turned 8.3°, max edge error 0.012 m".
     pub title: String,
 }
@@ -60,6 +65,11 @@ const PALETTE: [RGBColor; 9] = [
 const SPARE: RGBColor = RGBColor(165, 165, 165);
 const STOPPED: RGBColor = RGBColor(40, 40, 40);
 const EDGE: RGBColor = RGBColor(150, 150, 150);
+/// The drawing under the formation: light enough that every mark on top
+/// stays clear of it.
+pub(super) const INK: RGBColor = RGBColor(196, 214, 236);
+/// At most this many ink dots are drawn (a thinned drawing looks the same).
+const MAX_INK_DOTS: usize = 20_000;
 
 /// Draw `fig` into `path` (`.png` or `.svg`); the file appears only once
 /// complete.
@@ -88,6 +98,7 @@ fn validate(fig: &RunFigure) -> Result<(), String> {
     check_finite("final pose", fig.final_poses.iter().map(|p| &p[..]))?;
     check_finite("spare robot", fig.parked.iter().map(|p| p.as_slice()))?;
     check_finite("stopped robot", fig.stopped.iter().map(|p| p.as_slice()))?;
+    check_finite("ink point", fig.ink.iter().map(|p| p.as_slice()))?;
     for (i, path) in fig.paths.iter().enumerate() {
         check_finite(
             &format!("path {i}, point"),
@@ -124,13 +135,44 @@ impl Figure for RunFigure<'_> {
             .flat_map(|p| [[p.x - reach, p.y - reach], [p.x + reach, p.y + reach]]);
         let (mut chart, scale) = metre_chart(&body, &self.arena, points, LABEL_SIZE)?;
         let r_px = ((r * scale).round() as i32).max(3);
+        self.draw_ink(&mut chart, scale)?;
         self.draw_shape(&mut chart, r_px)?;
         self.draw_robots(&mut chart, r_px)?;
-        draw_legend(&legend, r_px, !self.stopped.is_empty())
+        draw_legend(
+            &legend,
+            r_px,
+            !self.parked.is_empty(),
+            !self.ink.is_empty(),
+            !self.stopped.is_empty(),
+        )
     }
 }
 
 impl RunFigure<'_> {
+    /// The drawing as faint discs, one per ink point, wide enough that
+    /// neighbouring points (2 px apart on the canvas) merge into strokes.
+    fn draw_ink<DB: DrawingBackend>(
+        &self,
+        chart: &mut MetreChart<'_, DB>,
+        scale: f64,
+    ) -> Result<(), String> {
+        if self.ink.is_empty() {
+            return Ok(());
+        }
+        let step = self.ink.len().div_ceil(MAX_INK_DOTS);
+        // A sketch pen is about 8 px of a 1280 px canvas: 0.016 m here.
+        let radius = ((0.008 * scale).round() as i32).max(1);
+        chart
+            .draw_series(
+                self.ink
+                    .iter()
+                    .step_by(step)
+                    .map(|p| Circle::new((p.x, p.y), radius, INK.filled())),
+            )
+            .map_err(draw_err)?;
+        Ok(())
+    }
+
     /// The aligned targets as hollow rings joined by the graph edges, then
     /// the robots' paths with a small ring at each start.
     fn draw_shape<DB: DrawingBackend>(
@@ -243,6 +285,7 @@ mod tests {
         paths: Vec<Vec<Vec2>>,
         parked: Vec<Vec2>,
         stopped: Vec<Vec2>,
+        ink: Vec<Vec2>,
     }
 
     fn data() -> Data {
@@ -279,6 +322,10 @@ mod tests {
             paths,
             parked: vec![Vec2::new(1.4, -0.85)],
             stopped: vec![Vec2::new(0.3, 0.0)],
+            // The triangle's first side, as drawn.
+            ink: (0..=100)
+                .map(|k| Vec2::new(-0.5 + f64::from(k) / 100.0, 0.3))
+                .collect(),
         }
     }
 
@@ -292,6 +339,7 @@ mod tests {
             paths: &d.paths,
             parked: &d.parked,
             stopped: &d.stopped,
+            ink: &d.ink,
             title: "Formed in 14.2 s, turned 8.3°, max edge error 0.012 m".into(),
         }
     }
@@ -308,6 +356,12 @@ mod tests {
         let c = PALETTE[0];
         let hits = img.pixels().filter(|p| p.0 == [c.0, c.1, c.2]).count();
         assert!(hits > 300, "only {hits} pixels of robot colour");
+        // The drawing is under the formation, along the first side.
+        let ink = img
+            .pixels()
+            .filter(|p| p.0 == [INK.0, INK.1, INK.2])
+            .count();
+        assert!(ink > 200, "only {ink} pixels of ink");
     }
 
     #[test]
