@@ -27,6 +27,10 @@ if [ ! -x /usr/bin/chromium ]; then
   fi
 fi
 
+# The Python agents' tests run examples/python/ in .venv (iceoryx2's
+# Python bindings, pinned): made once, skipped when present.
+examples/python/setup_venv.sh
+
 # Tests and examples too, so that this build and `cargo test` resolve the
 # same features and share every artifact (built once, not twice).
 cargo build --workspace --bins --tests --examples

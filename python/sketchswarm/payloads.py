@@ -215,14 +215,15 @@ def _finite(v):
 
 
 def layout():
-    """Every payload's type name, size, alignment and field offsets: what
-    the layout test compares with the Rust types."""
+    """Every payload's type name, size, alignment and each field's
+    ``[offset, size]``: what the layout test compares with the Rust types."""
     out = {}
     for t in ALL:
         out[t.__name__] = {
             "type_name": t.type_name(),
             "size": ctypes.sizeof(t),
             "align": ctypes.alignment(t),
-            "fields": {name: getattr(t, name).offset for name, _ in t._fields_},
+            "fields": {name: [getattr(t, name).offset, getattr(t, name).size]
+                       for name, _ in t._fields_},
         }
     return out
