@@ -3,14 +3,17 @@
 
 use clap::Parser;
 use coordinator::cli::{
-    Cli, Command, Ending, attach_cmd, completions_cmd, inspect_cmd, list_cmd, plan_cmd, run_cmd,
-    serve_cmd, stop_cmd, study_cmd, trials_cmd,
+    Cli, Command, Ending, attach_cmd, completions_cmd, echo_cmd, hz_cmd, inspect_cmd, list_cmd,
+    plan_cmd, run_cmd, serve_cmd, stop_cmd, study_cmd, trials_cmd,
 };
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
     swarm_msgs::process::init_logging();
     let cli = Cli::parse();
+    if cli.command.only_prints() {
+        coordinator::cli::die_on_closed_pipe();
+    }
     let done = |()| Ending::Done;
     let result = match &cli.command {
         Command::Plan(args) => plan_cmd::run(args).map(done),
@@ -26,6 +29,8 @@ fn main() -> ExitCode {
         Command::List(args) => list_cmd::run(args).map(done),
         Command::Stop(args) => stop_cmd::run(args).map(done),
         Command::Completions(args) => completions_cmd::run(args).map(done),
+        Command::Echo(args) => echo_cmd::run(args),
+        Command::Hz(args) => hz_cmd::run(args),
     };
     match result {
         Ok(ending) => ExitCode::from(ending.exit_code()),

@@ -1,7 +1,7 @@
 //! The command line people script against: `--version` names the commit,
-//! shell completions, `list` shows a running swarm, `stop` ends it from
-//! another terminal, and a run stopped that way exits 130 (not 1) with a
-//! report that says so.
+//! shell completions, `list` shows a running swarm, `echo` and `hz` read
+//! its topics, `stop` ends it from another terminal, and a run stopped that
+//! way exits 130 (not 1) with a report that says so.
 
 use e2e::{Run, assert_formed_by, coordinator, letter_a, serial, wait_until};
 use serde_json::Value;
@@ -48,6 +48,95 @@ fn listed(swarm: &str) -> Option<Value> {
     all.as_array()?.iter().find(|s| s["name"] == swarm).cloned()
 }
 
+/// `echo` prints a robot's poses as JSON lines, `hz` times the sim's steps,
+/// and both refuse, with exit status 2, what the swarm does not have.
+fn echo_and_hz_read_the_running_swarm(swarm: &str) {
+    // Until the plan is sent, the sim repeats step 0: read until it steps.
+    let echo_steps = || {
+        let out = coordinator(
+            &[
+                "echo",
+                "--swarm",
+                swarm,
+                "robot/2/pose",
+                "--json",
+                "--count",
+                "3",
+            ],
+            Duration::from_secs(20),
+        );
+        let text = String::from_utf8_lossy(&out.stdout).to_string();
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{text}{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let poses: Vec<Value> = text
+            .lines()
+            .map(|l| serde_json::from_str(l).expect("echo --json prints JSON lines"))
+            .collect();
+        assert_eq!(poses.len(), 3, "{text}");
+        assert!(
+            poses.iter().all(|p| p["robot"] == 2 && p["x"].is_f64()),
+            "{text}"
+        );
+        poses
+            .iter()
+            .map(|p| p["step"].as_u64().unwrap())
+            .collect::<Vec<u64>>()
+    };
+    assert!(
+        wait_until(Duration::from_secs(30), || echo_steps()
+            .windows(2)
+            .all(|w| w[1] > w[0])),
+        "echo never showed robot 2's poses step after step"
+    );
+
+    let out = coordinator(
+        &[
+            "hz",
+            "--swarm",
+            swarm,
+            "sim/stepped",
+            "--json",
+            "--count",
+            "1",
+        ],
+        Duration::from_secs(20),
+    );
+    assert_eq!(out.status.code(), Some(0));
+    let rate: Value = serde_json::from_slice(&out.stdout).expect("hz --json is JSON");
+    // Realtime is 30 steps a second; a loaded machine may lag, never race.
+    let hz = rate["hz"].as_f64().unwrap();
+    assert!(hz > 3.0 && hz < 45.0, "sim/stepped at {hz} Hz: {rate}");
+
+    // Nothing on a topic for longer than --timeout: exit 1.
+    let out = coordinator(
+        &[
+            "echo",
+            "--swarm",
+            swarm,
+            "robot/2/pose",
+            "--count",
+            "100000",
+            "--timeout",
+            "0.3",
+        ],
+        Duration::from_secs(20),
+    );
+    assert_eq!(out.status.code(), Some(1));
+    for (topic, says) in [
+        ("robot/2/speed", "unknown topic"),
+        ("robot/99/pose", "coordinator inspect"),
+    ] {
+        let out = coordinator(&["echo", "--swarm", swarm, topic], Duration::from_secs(20));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{topic}: {err}");
+        assert!(err.contains(says), "{topic}: {err}");
+    }
+}
+
 #[test]
 fn a_listed_swarm_is_stopped_from_another_terminal_and_its_run_exits_130() {
     let _serial = serial();
@@ -78,6 +167,7 @@ fn a_listed_swarm_is_stopped_from_another_terminal_and_its_run_exits_130() {
     );
     let s = listed(&swarm).unwrap();
     assert!(s["coordinator_pid"].as_u64().unwrap() > 0 && s["sim_pid"].as_u64().unwrap() > 0);
+    echo_and_hz_read_the_running_swarm(&swarm);
     let out = coordinator(&["stop", "--swarm", &swarm], Duration::from_secs(30));
     assert!(
         out.status.success(),

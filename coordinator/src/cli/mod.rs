@@ -2,7 +2,9 @@
 
 pub mod attach_cmd;
 pub mod completions_cmd;
+pub mod echo_cmd;
 pub mod figures;
+pub mod hz_cmd;
 pub mod inspect_cmd;
 pub mod list_cmd;
 pub mod plan_cmd;
@@ -13,6 +15,7 @@ pub mod stop_cmd;
 pub mod study_cmd;
 pub mod trials_cmd;
 pub mod values;
+pub mod watch_args;
 
 use clap::{Parser, Subcommand};
 
@@ -28,7 +31,7 @@ pub const VERSION: &str = concat!(
 const AFTER_HELP: &str = "\
 Exit status (run, demo, attach):
   0    the formation converged (other commands: done)
-  1    not converged (trials: the default method mirrored a trial)
+  1    not converged (trials: the default method mirrored a trial; echo: --timeout passed)
   2    a usage or input error: the message says what to fix
   130  stopped by Ctrl-C or SIGTERM (the swarm was shut down cleanly)
 
@@ -40,7 +43,9 @@ Examples:
   coordinator demo
   coordinator run --sketch examples/sketches/letter_a.png --robots 7 --figure run.png
   coordinator serve            # then open http://127.0.0.1:8080/
-  coordinator list";
+  coordinator list
+  coordinator echo robot/3/pose        # the only running swarm's robot 3
+  coordinator hz sim/stepped           # its steps per second";
 
 /// Turns a freehand sketch into a formation of robots.
 #[derive(Debug, Parser)]
@@ -72,8 +77,38 @@ pub enum Command {
     List(list_cmd::ListArgs),
     /// Stop a running swarm from another terminal (as Ctrl-C in its own would).
     Stop(stop_cmd::StopArgs),
+    /// Print a running swarm's messages on one topic as they come (e.g. robot/3/pose).
+    Echo(echo_cmd::EchoArgs),
+    /// How often a topic of a running swarm publishes (e.g. sim/stepped: the step rate).
+    Hz(hz_cmd::HzArgs),
     /// Print a shell completion script: coordinator completions bash > /etc/bash_completion.d/coordinator
     Completions(completions_cmd::CompletionsArgs),
+}
+
+impl Command {
+    /// A command that only computes and prints (no swarm, no server, no
+    /// child processes): a closed standard output may end it at once.
+    pub fn only_prints(&self) -> bool {
+        matches!(
+            self,
+            Command::Plan(_)
+                | Command::Inspect(_)
+                | Command::List(_)
+                | Command::Study(_)
+                | Command::Completions(_)
+        )
+    }
+}
+
+/// Restores the default action of SIGPIPE, so that `coordinator plan |
+/// head` ends quietly instead of panicking in `println!` (Rust ignores
+/// SIGPIPE so that servers see EPIPE; only the printing commands want it
+/// back).
+pub fn die_on_closed_pipe() {
+    // SAFETY: signal(2) with SIG_DFL, before any thread is started.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
 }
 
 /// How a command that runs a swarm ended, and the exit status that says so.

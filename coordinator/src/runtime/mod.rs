@@ -22,3 +22,4 @@ pub mod report;
 pub mod run;
 pub mod session;
 pub mod swarms;
+pub mod topic;
