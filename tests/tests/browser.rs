@@ -29,17 +29,19 @@ fn empty_canvas_straight_line_undo_and_clear_are_explained() {
     let (_, _, text) = status(&tab);
     assert_eq!(text, "10 robots ready: draw a shape, then press Done");
 
-    // Done on an empty canvas: the server's refusal, in plain words.
-    click(&tab, "#done");
-    let text = wait_state(&tab, "error", 0, 10);
-    assert_eq!(text, "Draw something first");
+    // Nothing to send on an empty canvas: Done is off (and the server
+    // would refuse an empty drawing in plain words).
+    assert_eq!(eval(&tab, "document.getElementById('done').disabled"), true);
+    let empty = eval_async(
+        &tab,
+        "(async () => { const c = document.createElement('canvas'); c.width = 200; c.height = 100; const x = c.getContext('2d'); x.fillStyle = 'white'; x.fillRect(0, 0, 200, 100); const b = await new Promise(r => c.toBlob(r, 'image/png')); const r = await fetch('/api/form', {method: 'POST', headers: {'content-type': 'image/png'}, body: b}); return [r.status, (await r.json()).error]; })()",
+    );
+    assert_eq!(empty, serde_json::json!([422, "Draw something first"]));
 
-    // Three dashes on one line (New Line before each new dash): the
+    // Three dashes on one line (each pen-down a stroke of its own): the
     // preview already says why the robots cannot hold it.
     stroke(&tab, Pointer::Mouse, &[(0.15, 0.5), (0.27, 0.5)]);
-    click(&tab, "#newline");
     stroke(&tab, Pointer::Pen, &[(0.40, 0.5), (0.52, 0.5)]);
-    click(&tab, "#newline");
     stroke(&tab, Pointer::Finger, &[(0.65, 0.5), (0.77, 0.5)]);
     assert_eq!(
         eval(&tab, "window.__sketch.strokes.map(s => s.joined)"),
@@ -54,12 +56,38 @@ fn empty_canvas_straight_line_undo_and_clear_are_explained() {
     let text = wait_state(&tab, "error", 0, 10);
     assert_eq!(text, STRAIGHT);
 
-    // A stroke without New Line carries on from the last dash: a bend.
-    stroke(&tab, Pointer::Mouse, &[(0.77, 0.5), (0.77, 0.15)]);
+    // New Line, then a stroke: it starts with a straight line from the
+    // last dash's end; the stroke goes up from there: a bend.
+    click(&tab, "#newline");
+    assert_eq!(
+        eval(
+            &tab,
+            "document.getElementById('newline').getAttribute('aria-pressed')"
+        ),
+        "true"
+    );
+    stroke(&tab, Pointer::Mouse, &[(0.85, 0.5), (0.85, 0.15)]);
     assert_eq!(eval(&tab, "window.__sketch.strokes[3].joined"), true);
+    assert_eq!(
+        eval(
+            &tab,
+            "document.getElementById('newline').getAttribute('aria-pressed')"
+        ),
+        "false",
+        "New Line joins one stroke only"
+    );
     let (targets, hint) = preview(&tab);
     assert!(targets >= 3, "{targets} targets: {hint}");
-    assert!(hint.ends_with("robots will go to the blue dots"), "{hint}");
+    assert!(
+        hint.starts_with("The blue dots show where the robots will stand"),
+        "{hint}"
+    );
+    let count = eval(&tab, "document.getElementById('count').textContent");
+    assert!(
+        count.as_str().unwrap().starts_with("Your drawing will use")
+            && count.as_str().unwrap().contains("10 robots"),
+        "{count}"
+    );
     assert!(ink_pixels(&tab) > dashes);
     let (state, _, _) = status(&tab);
     assert_eq!(state, "idle", "drawing again clears the error");
@@ -119,8 +147,8 @@ fn draw_press_done_and_watch_the_swarm_form_then_reform() {
     assert_eq!(stroke_count(&tab), 3);
     assert_eq!(
         eval(&tab, "window.__sketch.strokes.map(s => s.joined)"),
-        serde_json::json!([false, true, false]),
-        "the right leg carries on from the apex; New Line starts the crossbar"
+        serde_json::json!([false, false, false]),
+        "every pen-down is a stroke of its own"
     );
     let (targets, hint) = preview(&tab);
     assert!((3..=12).contains(&targets), "{targets}: {hint}");
@@ -134,12 +162,7 @@ fn draw_press_done_and_watch_the_swarm_form_then_reform() {
     );
     let formed = wait_state(&tab, "formed", 1, 90);
     let wall = t0.elapsed().as_secs_f64();
-    assert!(
-        formed.starts_with("Formed in ")
-            && formed.ends_with(" degrees")
-            && formed.contains(" s, turned "),
-        "{formed}"
-    );
+    assert!(formed.starts_with("Formed in "), "{formed}");
     let placed = eval(&tab, "window.__sketch.formation.placed.length")
         .as_u64()
         .unwrap();

@@ -1,6 +1,17 @@
 // The sketch page: draw (Pointer Events: pen, mouse or finger), see where
 // the robots will go, press Done, watch the swarm form. Plain JS, no
 // framework, nothing fetched from the internet.
+//
+// - Every pen-down starts a stroke of its own; New Line (pressed first)
+//   joins the next stroke to the end of the last one with a straight line.
+// - After Done the drawing is redrawn, faint, where the swarm forms it
+//   (turned and shifted like the placed shape), and the next stroke starts
+//   a new drawing.
+// - The arena shows the robots and the shape's outline (the links between
+//   robots that follow the drawn strokes); "Show connections" adds the
+//   rigid graph that holds the shape.
+// - A phone held upright sees the arena turned a quarter turn, so it fills
+//   the screen; everything (ink, robots) is drawn in the same turned view.
 "use strict";
 
 const $ = (id) => document.getElementById(id);
@@ -10,26 +21,36 @@ const SPARE = "#a5a5a5";
 const INK_WIDTH_M = 0.0175; // stroke width, metres (about 7 px in the upload)
 const MIN_STEP_M = 0.004;   // points closer than this are not kept
 const TOLERANCE_M = 0.025;  // the paper's convergence tolerance per edge
+const STUDY_KEY = "sketchswarm-study"; // the tab's participant (sessionStorage)
 
 const S = {
   cfg: null,
   strokes: [],        // {points: [[x, y], ...] metres, joined: bool}
-  joinNext: false,    // the next stroke carries on from the last one
+  joinNext: false,    // New Line pressed: the next stroke starts at the last end
   active: null,       // {pointerId, stroke}
   version: 0,         // bumped on every change of the drawing
   sentVersion: -1,    // the version last formed
-  preview: null,      // {targets, edges} of the current drawing
+  formedInk: null,    // after Done: the strokes sent, drawn where the swarm forms them
+  freshNext: false,   // after Done: the next stroke starts a new drawing
+  overlay: null,      // the transform the formed ink was last drawn with
+  preview: null,      // {targets, edges, outline} of the current drawing
+  previewError: null,
   previewSeq: 0,
   previewTimer: 0,
   previewPending: false, // a preview is scheduled or on its way
   formation: null,    // the formation in force (server JSON)
+  placement: null,    // {rotation_deg, translation} of the drawing onto it
+  outline: [],        // [i, j] target pairs the strokes join
   formationEpoch: 0,
+  ownEpoch: 0,        // the epoch of this page's last Done
   awaitEpoch: 0,      // after Done: ignore frames older than this epoch
   frame: null,
   trails: [],
   localError: null,   // a refusal shown until the next action
   planning: false,
   study: null,        // {token, participant, drawings}
+  options: { upright: true, targets: "strokes", connections: false },
+  rot: false,         // the arena drawn a quarter turn (phones held upright)
   scale: 1,           // CSS pixels per metre
   dirty: true,
 };
@@ -46,28 +67,38 @@ function inner() {
   const m = S.cfg ? S.cfg.margin : 0.2;
   return { x0: -w / 2 + m, x1: w / 2 - m, y0: -h / 2 + m, y1: h / 2 - m };
 }
+// Arena metres (y up) to canvas pixels. Turned (S.rot), the arena's up
+// points right on the screen and its right points down: a quarter turn
+// clockwise, never a mirror image.
 function toPx(p) {
   const [w, h] = arenaSize();
+  if (S.rot) return [(p[1] + h / 2) * S.scale, (p[0] + w / 2) * S.scale];
   return [(p[0] + w / 2) * S.scale, (h / 2 - p[1]) * S.scale];
 }
 function toMetres(cx, cy) {
   const [w, h] = arenaSize();
   const b = inner();
-  const x = Math.min(b.x1, Math.max(b.x0, cx / S.scale - w / 2));
-  const y = Math.min(b.y1, Math.max(b.y0, h / 2 - cy / S.scale));
-  return [x, y];
+  const mx = S.rot ? cy / S.scale - w / 2 : cx / S.scale - w / 2;
+  const my = S.rot ? cx / S.scale - h / 2 : h / 2 - cy / S.scale;
+  return [Math.min(b.x1, Math.max(b.x0, mx)), Math.min(b.y1, Math.max(b.y0, my))];
 }
 
+// Fits the arena into the room the layout leaves it, turned when that
+// gives it clearly more room (a phone held upright).
 function resize() {
+  const box = $("stage-box");
+  const bw = box.clientWidth, bh = box.clientHeight;
+  if (bw < 10 || bh < 10) return;
   const [w, h] = arenaSize();
+  const flat = Math.min(bw / w, bh / h), turned = Math.min(bw / h, bh / w);
+  S.rot = turned > 1.2 * flat;
+  S.scale = S.rot ? turned : flat;
+  const cssW = Math.floor((S.rot ? h : w) * S.scale);
+  const cssH = Math.floor((S.rot ? w : h) * S.scale);
   const stage = $("stage");
-  const maxW = Math.min(document.documentElement.clientWidth - 32, 1200);
-  const maxH = Math.max(240, window.innerHeight - 230);
-  const cssW = Math.floor(Math.min(maxW, maxH * w / h));
-  const cssH = Math.floor(cssW * h / w);
   stage.style.width = cssW + "px";
   stage.style.height = cssH + "px";
-  S.scale = cssW / w;
+  stage.dataset.turned = String(S.rot);
   const dpr = window.devicePixelRatio || 1;
   for (const c of [$("arena"), $("ink")]) {
     c.width = Math.round(cssW * dpr);
@@ -75,6 +106,13 @@ function resize() {
     c.getContext("2d").setTransform(dpr, 0, 0, dpr, 0, 0);
   }
   S.dirty = true;
+}
+
+// The placement as a function on arena points: p -> R p + t.
+function placementMap(pl) {
+  const a = pl.rotation_deg * Math.PI / 180, c = Math.cos(a), s = Math.sin(a);
+  const [tx, ty] = pl.translation;
+  return (p) => [c * p[0] - s * p[1] + tx, s * p[0] + c * p[1] + ty];
 }
 
 // ---------------------------------------------------------------- drawing
@@ -103,23 +141,24 @@ function tracePath(ctx, stroke, prev, map) {
   ctx.stroke();
 }
 
-function drawStrokes(ctx, map, width, colour) {
+function drawStrokes(ctx, strokes, map, width, colour) {
   ctx.lineCap = "round";
   ctx.lineJoin = "round";
   ctx.lineWidth = width;
   ctx.strokeStyle = colour;
-  S.strokes.forEach((s, i) => tracePath(ctx, s, S.strokes[i - 1], map));
+  strokes.forEach((s, i) => tracePath(ctx, s, strokes[i - 1], map));
 }
 
 function renderInk() {
   const c = $("ink"), ctx = c.getContext("2d");
   ctx.clearRect(0, 0, c.width, c.height);
-  const faded = S.formation && S.sentVersion === S.version;
-  drawStrokes(ctx, toPx, Math.max(2, INK_WIDTH_M * S.scale), faded ? "rgba(22,24,29,0.28)" : "#16181d");
+  if (S.formedInk) return; // drawn on the arena, where the swarm forms it
+  drawStrokes(ctx, S.strokes, toPx, Math.max(2, INK_WIDTH_M * S.scale), "#16181d");
 }
 
 // The drawing as the planner gets it: the inner (drawable) rectangle at
-// upload_px_per_m, black on white, as a PNG.
+// upload_px_per_m, black on white, as a PNG (arena orientation, whatever
+// the view).
 function drawingPng() {
   const b = inner(), k = S.cfg.upload_px_per_m;
   const c = document.createElement("canvas");
@@ -128,7 +167,7 @@ function drawingPng() {
   const ctx = c.getContext("2d");
   ctx.fillStyle = "white";
   ctx.fillRect(0, 0, c.width, c.height);
-  drawStrokes(ctx, (p) => [(p[0] - b.x0) * k, (b.y1 - p[1]) * k], INK_WIDTH_M * k, "black");
+  drawStrokes(ctx, S.strokes, (p) => [(p[0] - b.x0) * k, (b.y1 - p[1]) * k], INK_WIDTH_M * k, "black");
   return new Promise((resolve) => c.toBlob(resolve, "image/png"));
 }
 
@@ -152,42 +191,48 @@ function line(ctx, a, b) {
 
 function renderArena() {
   const c = $("arena"), ctx = c.getContext("2d");
-  const [w, h] = arenaSize();
   ctx.clearRect(0, 0, c.width, c.height);
   ctx.fillStyle = "#e9ecf1";
-  ctx.fillRect(0, 0, w * S.scale, h * S.scale);
+  ctx.fillRect(0, 0, c.width, c.height);
   const b = inner();
-  const tl = toPx([b.x0, b.y1]), br = toPx([b.x1, b.y0]);
+  const p0 = toPx([b.x0, b.y1]), p1 = toPx([b.x1, b.y0]);
   ctx.fillStyle = "white";
-  ctx.fillRect(tl[0], tl[1], br[0] - tl[0], br[1] - tl[1]);
+  ctx.fillRect(Math.min(p0[0], p1[0]), Math.min(p0[1], p1[1]),
+    Math.abs(p1[0] - p0[0]), Math.abs(p1[1] - p0[1]));
   const r = (S.cfg ? S.cfg.robot_diameter_m : 0.11) / 2;
 
-  // Preview of the drawing being made: where the robots would go.
-  if (S.preview && S.sentVersion !== S.version) {
-    ctx.lineWidth = 1.5;
-    ctx.strokeStyle = "rgba(31,111,209,0.35)";
-    for (const [i, j] of S.preview.edges) line(ctx, S.preview.targets[i], S.preview.targets[j]);
-    for (const q of S.preview.targets) disc(ctx, q, r * 0.7, "rgba(31,111,209,0.55)");
+  // Preview of the drawing being made: where the robots would stand.
+  const pv = S.preview;
+  if (pv && !S.formedInk && S.strokes.length) {
+    if (S.options.connections) {
+      ctx.lineWidth = 1;
+      ctx.strokeStyle = "rgba(31,111,209,0.3)";
+      for (const [i, j] of pv.edges) line(ctx, pv.targets[i], pv.targets[j]);
+    }
+    for (const q of pv.targets) disc(ctx, q, r * 0.75, "rgba(31,111,209,0.6)");
   }
 
   const f = S.formation;
   const poses = S.frame ? S.frame.poses : [];
+  // This page's drawing, faint, where the swarm forms it.
+  S.overlay = null;
+  if (S.formedInk && S.placement) {
+    const map = placementMap(S.placement);
+    drawStrokes(ctx, S.formedInk, (p) => toPx(map(p)), Math.max(2, INK_WIDTH_M * S.scale),
+      "rgba(22,24,29,0.2)");
+    S.overlay = { rotation_deg: S.placement.rotation_deg, translation: S.placement.translation.slice() };
+  }
   if (f) {
-    // The shape the robots are sent to, and its graph.
-    ctx.setLineDash([5, 5]);
-    ctx.lineWidth = 1;
-    ctx.strokeStyle = "#b9bfc9";
-    for (const [i, j] of f.edges) line(ctx, f.placed[i], f.placed[j]);
-    ctx.setLineDash([]);
+    // Where each robot of the shape is sent.
     ctx.lineWidth = 1.5;
-    f.placed.forEach((q, i) => disc(ctx, q, r, null, PALETTE[i % PALETTE.length] + "88"));
+    f.placed.forEach((q, i) => disc(ctx, q, r, null, PALETTE[i % PALETTE.length] + "77"));
   }
   // Paths.
   ctx.lineWidth = 2;
   S.trails.forEach((trail, k) => {
     if (trail.length < 2) return;
     const i = f ? f.robot_for_target.indexOf(k) : -1;
-    ctx.strokeStyle = i >= 0 ? PALETTE[i % PALETTE.length] + "77" : "rgba(150,150,150,0.35)";
+    ctx.strokeStyle = i >= 0 ? PALETTE[i % PALETTE.length] + "55" : "rgba(150,150,150,0.3)";
     ctx.beginPath();
     trail.forEach((p, n) => {
       const [x, y] = toPx(p);
@@ -195,15 +240,35 @@ function renderArena() {
     });
     ctx.stroke();
   });
-  // The graph between the robots holding the targets: green when the edge
-  // holds its length within the tolerance.
   if (f && poses.length) {
-    ctx.lineWidth = 2.5;
-    for (const [i, j, d] of f.edges) {
-      const a = poses[f.robot_for_target[i]], b2 = poses[f.robot_for_target[j]];
+    const at = (i) => poses[f.robot_for_target[i]];
+    const held = (a, b2, d) => Math.abs(Math.hypot(a[0] - b2[0], a[1] - b2[1]) - d) <= TOLERANCE_M;
+    // The rigid graph that holds the shape, on request.
+    if (S.options.connections) {
+      ctx.lineWidth = 1.5;
+      ctx.setLineDash([6, 4]);
+      for (const [i, j, d] of f.edges) {
+        const a = at(i), b2 = at(j);
+        if (!a || !b2) continue;
+        ctx.strokeStyle = held(a, b2, d) ? "rgba(33,122,33,0.7)" : "rgba(200,120,40,0.7)";
+        line(ctx, a, b2);
+      }
+      ctx.setLineDash([]);
+    }
+    // The shape's outline between its robots: green once a link holds
+    // the length it has in the drawing.
+    const length = new Map();
+    for (const [i, j, d] of f.edges) length.set(i + "," + j, d);
+    // While a new drawing is being made, the shape in force steps back.
+    const past = S.strokes.length > 0 && !S.formedInk;
+    ctx.lineWidth = Math.max(3, 0.025 * S.scale);
+    ctx.lineCap = "round";
+    for (const [i, j] of S.outline) {
+      const a = at(i), b2 = at(j);
       if (!a || !b2) continue;
-      const err = Math.abs(Math.hypot(a[0] - b2[0], a[1] - b2[1]) - d);
-      ctx.strokeStyle = err <= TOLERANCE_M ? "rgba(44,140,44,0.85)" : "rgba(200,120,40,0.7)";
+      const qi = f.targets[i], qj = f.targets[j];
+      const d = length.get(i + "," + j) ?? Math.hypot(qi[0] - qj[0], qi[1] - qj[1]);
+      ctx.strokeStyle = past ? "rgba(61,74,92,0.25)" : held(a, b2, d) ? "#217a21" : "#3d4a5c";
       line(ctx, a, b2);
     }
   }
@@ -228,7 +293,9 @@ function frameLoop() {
   requestAnimationFrame(frameLoop);
 }
 
-// ---------------------------------------------------------------- status
+// ---------------------------------------------------------------- words
+
+function robots(n) { return `${n} ${n === 1 ? "robot" : "robots"}`; }
 
 function setStatus(state, text) {
   const el = $("status");
@@ -237,19 +304,96 @@ function setStatus(state, text) {
   if (el.textContent !== text) el.textContent = text;
 }
 
+// Whether the formation in force is this page's drawing.
+function own() { return S.frame && S.ownEpoch > 0 && S.frame.epoch === S.ownEpoch; }
+
 function showStatus() {
+  updateControls();
+  notes();
   if (S.localError) return setStatus("error", S.localError);
   if (S.planning) return setStatus("planning", "Planning the shape\u2026");
   const f = S.frame;
   if (!f) return setStatus("idle", "Connecting to the robots\u2026");
   if (f.epoch < S.awaitEpoch) return setStatus("moving", "Sending the shape to the robots\u2026");
+  if (f.epoch > 0 && !own() && f.state !== "error") {
+    // A shape from before this page was opened (or from another page):
+    // not this visitor's result.
+    if (f.state === "moving") return setStatus("moving", "The robots are taking a shape drawn earlier: draw yours, then press Done");
+    return setStatus("idle", `${robots(S.cfg.robots)} ready: draw a shape, then press Done`);
+  }
   setStatus(f.state, f.text);
 }
 
-function hint(text, warn) {
-  const el = $("hint");
-  el.textContent = text || "\u00a0";
+function setText(id, text, warn) {
+  const el = $(id);
+  const t = text || "\u00a0";
+  if (el.textContent !== t) el.textContent = t;
   el.classList.toggle("warn", !!warn);
+}
+
+// The count line (robots used of those there are) and the hint under it.
+function notes() {
+  if (!S.cfg) return;
+  const N = S.cfg.robots;
+  const count = $("count"), hintEl = $("hint");
+  let c = "", h = "", warn = false, n = 0;
+  const f = S.formation;
+  if (S.formedInk && f && own()) {
+    n = f.placed.length;
+    c = n === N ? `All ${robots(N)} form your drawing`
+      : `${n} of ${robots(N)} form your drawing, ${N - n} spare`;
+    const pl = S.placement;
+    const turned = pl && Math.abs(pl.rotation_deg) >= 0.5;
+    const moved = pl && Math.hypot(pl.translation[0], pl.translation[1]) > 0.05;
+    const state = S.frame.state;
+    const where = turned ? "moved and turned to where the robots" : "moved to where the robots";
+    if (state === "formed") {
+      h = moved || turned
+        ? `Formed. Your drawing (grey) was ${where} stood, so they drove as little as possible. Draw again for a new shape.`
+        : "Formed: the robots took your drawing where you drew it. Draw again for a new shape.";
+    } else if (state === "stuck") {
+      h = "Draw again, or press Done to send the same drawing once more.";
+      warn = true;
+    } else {
+      h = moved || turned
+        ? `Your drawing (grey) is ${where} stand, so they drive as little as possible.`
+        : "The robots are forming your drawing.";
+    }
+  } else if (S.joinNext) {
+    h = "New Line is on: your next stroke starts with a straight line from the end of the last one.";
+  } else if (S.strokes.length === 0) {
+    h = "Draw a shape on the white paper with a pen, a mouse or a finger, then press Done.";
+  } else if (S.previewError) {
+    h = S.previewError;
+    warn = true;
+  } else if (S.preview) {
+    n = S.preview.targets.length;
+    c = n === N ? `Your drawing will use all ${robots(N)}`
+      : `Your drawing will use ${n} of ${robots(N)}`;
+    h = "The blue dots show where the robots will stand. Press Done to send it to them.";
+  } else {
+    h = hintEl.textContent;
+  }
+  count.dataset.targets = String(n);
+  count.dataset.robots = String(N);
+  setText("count", c);
+  setText("hint", h, warn);
+  hintEl.dataset.targets = String(S.preview && !S.formedInk ? S.preview.targets.length : 0);
+  const moving = S.frame ? S.frame.poses.length : N;
+  $("arena").setAttribute("aria-label",
+    `The arena seen from above: ${robots(moving)}` + (f ? `, ${f.placed.length} of them in the shape` : ""));
+}
+
+// After Done, the same drawing may be sent again only if it did not form.
+function resendable() { return own() && (S.frame.state === "stuck" || S.frame.state === "error"); }
+
+function updateControls() {
+  const empty = S.strokes.length === 0;
+  $("done").disabled = empty || S.planning || (!!S.formedInk && !resendable());
+  $("undo").disabled = empty;
+  $("clear").disabled = empty;
+  $("newline").disabled = empty || !!S.formedInk;
+  $("newline").setAttribute("aria-pressed", String(S.joinNext));
 }
 
 // ---------------------------------------------------------------- server
@@ -264,18 +408,34 @@ async function api(path, body, json) {
   try { data = await res.json(); } catch (_) { data = null; }
   if (!res.ok) {
     const msg = data && data.error ? data.error : `The server answered ${res.status}`;
-    throw new Error(msg);
+    const e = new Error(msg);
+    e.status = res.status;
+    throw e;
   }
   return data;
+}
+
+// The page's drawing options as a query string.
+function query(form) {
+  const q = new URLSearchParams({ targets: S.options.targets });
+  if (form) q.set("upright", String(S.options.upright));
+  return q.toString();
+}
+
+function takeFormation(d) {
+  S.formation = d.formation;
+  S.placement = d.placement || null;
+  S.outline = d.outline || [];
 }
 
 async function loadFormation() {
   try {
     const d = await api("/api/formation");
-    S.formation = d.formation;
+    takeFormation(d);
     S.formationEpoch = d.epoch;
     S.trails = [];
     S.dirty = true;
+    showStatus();
   } catch (_) { /* the next frame tries again */ }
 }
 
@@ -315,18 +475,17 @@ function changed() {
   S.version += 1;
   S.localError = null;
   S.dirty = true;
-  showStatus();
   schedulePreview();
+  showStatus();
 }
 
 function schedulePreview() {
   clearTimeout(S.previewTimer);
+  S.previewSeq += 1;
+  S.previewError = null;
   if (S.strokes.length === 0) {
-    S.previewSeq += 1;
     S.previewPending = false;
     S.preview = null;
-    $("hint").dataset.targets = "0";
-    hint("");
     return;
   }
   S.previewPending = true;
@@ -337,37 +496,37 @@ async function preview() {
   const seq = ++S.previewSeq;
   try {
     const png = await drawingPng();
-    const p = await api("/api/preview", png);
+    const p = await api("/api/preview?" + query(false), png);
     if (seq !== S.previewSeq) return;
     S.preview = p;
-    $("hint").dataset.targets = String(p.targets.length);
-    const n = p.targets.length;
-    hint(`${n} ${n === 1 ? "robot" : "robots"} will go to the blue dots`);
+    S.previewError = null;
   } catch (e) {
     if (seq !== S.previewSeq) return;
     S.preview = null;
-    $("hint").dataset.targets = "0";
-    hint(e.message, true);
+    S.previewError = e.message;
   }
   S.previewPending = false;
   S.dirty = true;
+  showStatus();
 }
 
 async function done() {
-  if (S.planning) return;
+  if (S.planning || S.strokes.length === 0 || (S.formedInk && !resendable())) return;
   S.planning = true;
   S.localError = null;
   showStatus();
   try {
     const png = await drawingPng();
-    const r = await api("/api/form", png);
+    const r = await api("/api/form?" + query(true), png);
     S.awaitEpoch = r.epoch;
+    S.ownEpoch = r.epoch;
     S.sentVersion = S.version;
-    S.formation = r.formation;
+    takeFormation(r);
     S.formationEpoch = r.epoch;
+    S.formedInk = S.strokes.map((s) => ({ points: s.points.slice(), joined: s.joined }));
+    S.freshNext = true;
+    S.joinNext = false;
     S.trails = [];
-    const n = r.formation.placed.length;
-    hint(`${n} ${n === 1 ? "robot is" : "robots are"} forming your drawing. Draw again to give them a new shape`);
     if (S.study) {
       S.study.drawings += 1;
       $("finish").disabled = false;
@@ -380,23 +539,32 @@ async function done() {
   showStatus();
 }
 
-function setJoin(join) {
-  S.joinNext = join;
-  $("newline").setAttribute("aria-pressed", String(!join && S.strokes.length > 0));
+// Back from the formed drawing to editing it where it was drawn.
+function unform() {
+  S.formedInk = null;
+  S.freshNext = false;
 }
 
 function undo() {
-  const s = S.strokes.pop();
-  if (!s) return;
-  setJoin(s.joined);
+  if (S.strokes.length === 0) return;
+  unform();
+  S.strokes.pop();
+  S.joinNext = false;
   changed();
 }
 
 function clearDrawing() {
+  unform();
   S.strokes = [];
   S.preview = null;
-  setJoin(false);
+  S.joinNext = false;
   changed();
+}
+
+function toggleNewLine() {
+  if (S.strokes.length === 0 || S.formedInk) return;
+  S.joinNext = !S.joinNext;
+  showStatus();
 }
 
 // ---------------------------------------------------------------- pointer
@@ -412,13 +580,19 @@ function addPoint(stroke, p) {
 }
 
 function onDown(ev) {
-  if (S.active || (ev.pointerType === "mouse" && ev.button !== 0)) return;
+  if (S.active || S.planning || (ev.pointerType === "mouse" && ev.button !== 0)) return;
   ev.preventDefault();
   $("ink").setPointerCapture(ev.pointerId);
+  if (S.freshNext) {
+    // After Done: a new drawing (the robots keep the last shape until Done).
+    S.strokes = [];
+    S.preview = null;
+    unform();
+  }
   const stroke = { points: [pointAt(ev)], joined: S.joinNext && S.strokes.length > 0 };
+  S.joinNext = false;
   S.strokes.push(stroke);
   S.active = { pointerId: ev.pointerId, stroke };
-  $("newline").setAttribute("aria-pressed", "false");
   S.localError = null;
   S.version += 1;
   S.dirty = true;
@@ -437,14 +611,30 @@ function onUp(ev) {
   if (!S.active || ev.pointerId !== S.active.pointerId) return;
   addPoint(S.active.stroke, pointAt(ev));
   S.active = null;
-  setJoin(true);
   changed();
 }
 
 // ---------------------------------------------------------------- study
 
+function saved() {
+  try { return JSON.parse(sessionStorage.getItem(STUDY_KEY) || "null"); } catch (_) { return null; }
+}
+
+function save(view) {
+  if (!S.study) return;
+  const prev = saved() || {};
+  try {
+    sessionStorage.setItem(STUDY_KEY, JSON.stringify({
+      token: S.study.token, participant: S.study.participant,
+      view: view || prev.view || "draw", answers: answers(),
+    }));
+  } catch (_) { /* private mode: a reload starts afresh */ }
+}
+
 function show(id) {
   for (const s of ["intro", "draw", "survey", "thanks"]) $(s).hidden = s !== id;
+  document.body.classList.toggle("drawing", id === "draw");
+  if (S.study && id !== "intro") save(id);
   if (id === "draw") resize();
 }
 
@@ -480,6 +670,21 @@ function answers() {
   return out;
 }
 
+// "No answer yet: statement 4" / "statements 4 and 7" / "statements 1, 2 and 3".
+function missingText(list) {
+  if (list.length === 0) return "";
+  const names = list.length === 1 ? String(list[0])
+    : list.slice(0, -1).join(", ") + " and " + list[list.length - 1];
+  return `No answer yet: statement${list.length === 1 ? "" : "s"} ${names}`;
+}
+
+function surveyChanged() {
+  const missing = answers().map((a, k) => (a === 0 ? k + 1 : 0)).filter((k) => k > 0);
+  $("submit-sus").disabled = missing.length > 0;
+  setText("sus-missing", missingText(missing), true);
+  save();
+}
+
 async function startParticipant() {
   try {
     const r = await api("/api/study/start", "", true);
@@ -492,8 +697,39 @@ async function startParticipant() {
   }
 }
 
+// After a reload: the tab's participant, if the server still knows them.
+async function resumeParticipant() {
+  const s = saved();
+  if (!s || !s.token) return false;
+  S.study = { token: s.token, participant: s.participant, drawings: 0 };
+  try {
+    const r = await api("/api/study/participant");
+    S.study.participant = r.participant;
+    S.study.drawings = r.drawings;
+    $("finish").disabled = r.drawings === 0;
+    (s.answers || []).forEach((a, k) => {
+      const input = $(`sus-${k + 1}-${a}`);
+      if (input) input.checked = true;
+    });
+    surveyChanged();
+    if (r.answered) {
+      $("thanks-text").textContent = `Your answers are saved (participant ${r.participant}, ${r.drawings} drawings).`;
+      show("thanks");
+    } else {
+      show(s.view === "survey" ? "survey" : "draw");
+    }
+    return true;
+  } catch (_) {
+    // The server was restarted: this token means nothing any more.
+    S.study = null;
+    try { sessionStorage.removeItem(STUDY_KEY); } catch (_) { /* nothing kept */ }
+    return false;
+  }
+}
+
 async function sendAnswers(ev) {
   ev.preventDefault();
+  $("sus-error").textContent = "";
   try {
     const r = await api("/api/study/answers", JSON.stringify({ answers: answers() }), true);
     $("thanks-text").textContent =
@@ -507,8 +743,10 @@ async function sendAnswers(ev) {
 
 function nextParticipant() {
   S.study = null;
+  try { sessionStorage.removeItem(STUDY_KEY); } catch (_) { /* nothing kept */ }
   $("sus").reset();
-  $("submit-sus").disabled = true;
+  surveyChanged();
+  $("sus-error").textContent = "";
   show("intro");
 }
 
@@ -516,31 +754,42 @@ function nextParticipant() {
 
 async function main() {
   S.cfg = await api("/api/config");
+  // The options may be set in the address: /?upright=false&targets=corners.
+  const url = new URLSearchParams(location.search);
+  if (url.get("upright") === "false") S.options.upright = false;
+  if (["corners", "strokes"].includes(url.get("targets"))) S.options.targets = url.get("targets");
+  $("upright").checked = S.options.upright;
+  $("upright").addEventListener("change", () => { S.options.upright = $("upright").checked; });
+  $("connections").checked = S.options.connections;
+  $("connections").addEventListener("change", () => {
+    S.options.connections = $("connections").checked;
+    S.dirty = true;
+  });
   const ink = $("ink");
   ink.addEventListener("pointerdown", onDown);
   ink.addEventListener("pointermove", onMove);
   ink.addEventListener("pointerup", onUp);
   ink.addEventListener("pointercancel", onUp);
-  $("newline").addEventListener("click", () => { setJoin(false); $("newline").setAttribute("aria-pressed", "true"); });
+  $("newline").addEventListener("click", toggleNewLine);
   $("undo").addEventListener("click", undo);
   $("clear").addEventListener("click", clearDrawing);
   $("done").addEventListener("click", done);
   window.addEventListener("resize", resize);
   if (S.cfg.study) {
     buildSurvey();
+    surveyChanged();
     $("finish-row").hidden = false;
     $("start").addEventListener("click", startParticipant);
     $("finish").addEventListener("click", () => show("survey"));
-    $("sus").addEventListener("change", () => {
-      $("submit-sus").disabled = answers().includes(0);
-    });
+    $("sus").addEventListener("change", surveyChanged);
     $("sus").addEventListener("submit", sendAnswers);
     $("next").addEventListener("click", nextParticipant);
-    show("intro");
+    if (!(await resumeParticipant())) show("intro");
   } else {
     show("draw");
   }
   resize();
+  showStatus();
   connect();
   requestAnimationFrame(frameLoop);
 }

@@ -35,11 +35,19 @@ pub enum SusError {
     WrongCount(usize),
     #[error("item {item} was answered {value}, but every answer is on the 1-5 scale: pick 1 to 5")]
     OutOfRange { item: usize, value: f64 },
+    /// An item left unanswered (sent as 0): named with its statement.
+    #[error("statement {item} (\"{}\") has no answer yet: pick 1 to 5 for it", SUS_ITEMS[*item - 1])]
+    Unanswered { item: usize },
 }
 
 /// The SUS score of one participant's ten whole-number answers (1..=5).
 pub fn sus_score(answers: &[u8]) -> Result<f64, SusError> {
     let values: Vec<f64> = answers.iter().map(|&a| f64::from(a)).collect();
+    if answers.len() == 10
+        && let Some(i) = answers.iter().position(|&a| a == 0)
+    {
+        return Err(SusError::Unanswered { item: i + 1 });
+    }
     if let Some(i) = answers.iter().position(|a| !(1..=5).contains(a)) {
         return Err(SusError::OutOfRange {
             item: i + 1,
@@ -155,15 +163,22 @@ mod tests {
     #[test]
     fn bad_answers_are_refused_in_plain_words() {
         assert_eq!(sus_score(&[3; 9]), Err(SusError::WrongCount(9)));
-        let e = sus_score(&[3, 3, 0, 3, 3, 3, 3, 3, 3, 3]).unwrap_err();
+        let e = sus_score(&[3, 3, 7, 3, 3, 3, 3, 3, 3, 3]).unwrap_err();
         assert_eq!(
             e,
             SusError::OutOfRange {
                 item: 3,
-                value: 0.0
+                value: 7.0
             }
         );
         assert!(e.to_string().contains("1-5 scale"), "{e}");
+        // Unanswered (0) is named with its statement.
+        let e = sus_score(&[3, 3, 3, 3, 3, 3, 3, 3, 3, 0]).unwrap_err();
+        assert_eq!(e, SusError::Unanswered { item: 10 });
+        assert_eq!(
+            e.to_string(),
+            "statement 10 (\"I needed to learn a lot of things before I could get going with this system.\") has no answer yet: pick 1 to 5 for it"
+        );
         assert!(sus_score(&[6; 10]).is_err());
         let mut nan = [3.0; 10];
         nan[9] = f64::NAN;

@@ -6,9 +6,10 @@
 //! | `GET /api/config` | robots, arena, margin, study mode |
 //! | `POST /api/preview?targets=corners\|strokes` | drawing (PNG) -> targets and graph, nothing moves |
 //! | `POST /api/form?upright=true&targets=...` | drawing (PNG) -> the swarm re-forms from where it stands |
-//! | `GET /api/formation` | the formation in force |
+//! | `GET /api/formation` | the formation in force, the drawing's placement (rotation, translation) and outline |
+//! | `GET /api/report` | the report of the newest formation that formed or ended (rotation and translation of the realized shape) |
 //! | `GET /api/stream` | server-sent events: a `frame` per simulation step that changes what the page shows |
-//! | `POST /api/study/start`, `/api/study/answers` | study mode (see `study_routes`) |
+//! | `POST /api/study/start`, `/api/study/answers`, `GET /api/study/participant` | study mode (see `study_routes`) |
 //!
 //! Every `POST` must come from the page itself and carry its content type
 //! (`image/png` or `image/jpeg`, `application/json` for the study routes);
@@ -73,9 +74,11 @@ pub fn router(app: AppState) -> Router {
         .route("/api/preview", post(preview))
         .route("/api/form", post(form))
         .route("/api/formation", get(formation))
+        .route("/api/report", get(report))
         .route("/api/stream", get(stream))
         .route("/api/study/start", post(study_routes::start))
         .route("/api/study/answers", post(study_routes::answers))
+        .route("/api/study/participant", get(study_routes::participant))
         .fallback(not_found)
         .layer(DefaultBodyLimit::max(MAX_BODY_BYTES))
         .layer(middleware::from_fn(check_origin))
@@ -296,6 +299,7 @@ async fn form(
     app.commands
         .send(SwarmCommand::Form {
             targets: plan.targets.clone(),
+            outline: plan.outline.clone(),
             upright: options.upright,
             report: files.as_ref().map(|f| f.run.clone()),
             reply,
@@ -312,6 +316,8 @@ async fn form(
         "upright": options.upright,
         "plan": plan,
         "formation": formed.formation,
+        "placement": formed.view["placement"],
+        "outline": formed.view["outline"],
     });
     if let Some(p) = guard.as_mut() {
         let files = p
@@ -320,6 +326,12 @@ async fn form(
         out["drawing"] = files.number.into();
     }
     Ok(axum::Json(out))
+}
+
+/// The report of the newest formation that formed or ended (null before).
+async fn report(State(app): State<AppState>) -> Response {
+    let json = app.live.borrow().report.to_string();
+    ([(header::CONTENT_TYPE, "application/json")], json).into_response()
 }
 
 async fn formation(State(app): State<AppState>) -> Response {

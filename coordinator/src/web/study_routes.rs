@@ -61,6 +61,30 @@ pub async fn start(
     ))
 }
 
+/// `GET /api/study/participant` with the page's token: who the tab's
+/// participant is, so a reload carries on where it was (the page keeps the
+/// token in the tab's session storage). 403 for a token this server does
+/// not know (it was restarted): the page then starts afresh.
+pub async fn participant(
+    State(app): State<AppState>,
+    headers: HeaderMap,
+) -> Result<axum::Json<serde_json::Value>, ApiError> {
+    let participant = participant_of(study(&app)?, &headers)?;
+    let p = participant.lock().await;
+    Ok(axum::Json(serde_json::json!({
+        "participant": p.id,
+        "drawings": p.drawings,
+        "answered": p.answered,
+    })))
+}
+
+/// `s` with its first letter upper-case.
+fn capitalized(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map_or_else(String::new, |f| f.to_uppercase().chain(c).collect())
+}
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Answers {
@@ -89,7 +113,7 @@ pub async fn answers(
     })?;
     let mut p = participant.lock().await;
     let score = p.save_answers(&parsed.answers).map_err(|e| match e {
-        StudyError::Answers(_) => ApiError::bad_request(e.to_string()),
+        StudyError::Answers(_) => ApiError::bad_request(capitalized(&e.to_string())),
         StudyError::AlreadyAnswered => ApiError::new(StatusCode::CONFLICT, e.to_string()),
         other => internal(other),
     })?;

@@ -42,6 +42,8 @@ pub struct Formed {
     /// Its assignment epoch.
     pub epoch: u64,
     pub formation: Formation,
+    /// What `GET /api/formation` answers for it ([`formation_view`]).
+    pub view: serde_json::Value,
 }
 
 /// What the HTTP side asks of the swarm.
@@ -51,6 +53,8 @@ pub enum SwarmCommand {
     /// report to `report` if given.
     Form {
         targets: Vec<Vec2>,
+        /// The pairs of `targets` the drawn strokes join.
+        outline: Vec<[usize; 2]>,
         /// Shift the shape only, never turn it.
         upright: bool,
         report: Option<PathBuf>,
@@ -68,8 +72,11 @@ pub struct Live {
     pub view: Frame,
     pub state: LiveState,
     pub epoch: u64,
-    /// `{"epoch": E, "formation": {...} | null}`, as JSON.
+    /// [`formation_view`] of the formation in force, as JSON.
     pub formation: Arc<String>,
+    /// The report of the newest formation that ended or formed (the
+    /// rotation and translation of the realized shape), as JSON, or null.
+    pub report: Arc<String>,
 }
 
 /// The HTTP side's end of the swarm thread.
@@ -82,8 +89,56 @@ pub struct SwarmHandle {
     pub thread: std::thread::JoinHandle<()>,
 }
 
-fn formation_json(epoch: u64, f: Option<&Formation>) -> Arc<String> {
-    Arc::new(serde_json::json!({ "epoch": epoch, "formation": f }).to_string())
+/// The drawing a formation was planned from: its targets and the pairs
+/// of them its strokes join.
+#[derive(Debug, Clone, Default)]
+struct Drawn {
+    targets: Vec<Vec2>,
+    outline: Vec<[usize; 2]>,
+}
+
+/// Where the drawing lands: `placed_i = R(theta) q_i + tau`, from the
+/// formation's rotation and the centroids (exact for any rigid placement).
+pub fn placement(f: &Formation) -> Option<(f64, Vec2)> {
+    if f.targets.is_empty() || f.targets.len() != f.placed.len() {
+        return None;
+    }
+    let theta = f.rotation_deg.to_radians();
+    let n = f.targets.len() as f64;
+    let mean = |v: &[Vec2]| v.iter().sum::<Vec2>() / n;
+    let tau = mean(&f.placed) - nalgebra::Rotation2::new(theta) * mean(&f.targets);
+    Some((f.rotation_deg, tau))
+}
+
+/// `{"epoch": E, "formation": {...} | null, "placement": {"rotation_deg",
+/// "translation": [x, y]} | null, "outline": [[i, j], ...]}`: the
+/// formation in force, how the drawing was turned and shifted onto it, and
+/// the outline links over its targets (the drawing's, renumbered).
+fn formation_view(epoch: u64, f: Option<&Formation>, drawn: &Drawn) -> serde_json::Value {
+    let placement = f.and_then(placement).map(
+        |(deg, tau)| serde_json::json!({ "rotation_deg": deg, "translation": [tau.x, tau.y] }),
+    );
+    let outline: Vec<[usize; 2]> = f.map_or_else(Vec::new, |f| {
+        let index = |k: usize| {
+            let q = drawn.targets.get(k)?;
+            f.targets.iter().position(|t| t == q)
+        };
+        drawn
+            .outline
+            .iter()
+            .filter_map(|&[i, j]| Some([index(i)?, index(j)?]))
+            .collect()
+    });
+    serde_json::json!({
+        "epoch": epoch,
+        "formation": f,
+        "placement": placement,
+        "outline": outline,
+    })
+}
+
+fn formation_json(epoch: u64, f: Option<&Formation>, drawn: &Drawn) -> Arc<String> {
+    Arc::new(formation_view(epoch, f, drawn).to_string())
 }
 
 /// Starts the swarm (sim and agents) on its own thread and returns once
@@ -118,7 +173,8 @@ pub fn start(cfg: SwarmConfig, stop: Arc<AtomicBool>) -> Result<SwarmHandle, Ses
                 view,
                 state: LiveState::Idle,
                 epoch: 0,
-                formation: formation_json(0, None),
+                formation: formation_json(0, None, &Drawn::default()),
+                report: Arc::new("null".into()),
             };
             let (live_tx, live_rx) = watch::channel(Arc::new(first));
             let _ = ready_tx.send(Ok(live_rx));
@@ -130,6 +186,7 @@ pub fn start(cfg: SwarmConfig, stop: Arc<AtomicBool>) -> Result<SwarmHandle, Ses
                 cfg,
                 tracker: None,
                 report_path: None,
+                drawn: Drawn::default(),
             }
             .run();
         })
@@ -166,6 +223,7 @@ struct SwarmLoop {
     cfg: SwarmConfig,
     tracker: Option<Tracker>,
     report_path: Option<PathBuf>,
+    drawn: Drawn,
 }
 
 impl SwarmLoop {
@@ -240,6 +298,7 @@ impl SwarmLoop {
             tracker,
             report_path,
             cfg,
+            drawn,
         } = self;
         let (hold_s, max_form_time_s) = (&cfg.hold_s, &cfg.max_form_time_s);
         session.supervise(|snap, formation| {
@@ -256,13 +315,22 @@ impl SwarmLoop {
             {
                 if let Some(r) = tr.finish("re-formed without a robot that stopped") {
                     write_report(report_path.as_ref(), &r);
+                    keep_report(live, &r);
                 }
                 *tr = Tracker::new(tr.epoch, formation, snap, *hold_s, *max_form_time_s);
+                let json = formation_json(tr.epoch, Some(formation), drawn);
+                live.send_if_modified(|l| {
+                    let mut next = (**l).clone();
+                    next.formation = json;
+                    *l = Arc::new(next);
+                    false
+                });
             }
             if let Some(tr) = tracker.as_mut() {
                 let (verdict, report) = tr.step(snap);
                 if let Some(r) = report {
                     write_report(report_path.as_ref(), &r);
+                    keep_report(live, &r);
                 }
                 let frame = Frame::new(
                     tr.epoch,
@@ -280,6 +348,7 @@ impl SwarmLoop {
     fn handle(&mut self, cmd: SwarmCommand) {
         let SwarmCommand::Form {
             targets,
+            outline,
             upright,
             report,
             reply,
@@ -301,14 +370,20 @@ impl SwarmLoop {
                     self.cfg.max_form_time_s,
                 ));
                 self.report_path = report;
-                let json = formation_json(epoch, Some(&formation));
+                self.drawn = Drawn { targets, outline };
+                let view = formation_view(epoch, Some(&formation), &self.drawn);
+                let json = Arc::new(view.to_string());
                 self.live.send_modify(|live| {
                     let mut l = (**live).clone();
                     l.formation = json;
                     l.epoch = epoch;
                     *live = Arc::new(l);
                 });
-                Ok(Formed { epoch, formation })
+                Ok(Formed {
+                    epoch,
+                    formation,
+                    view,
+                })
             }
             Err(e) => Err(session_error(&e)),
         };
@@ -322,6 +397,7 @@ impl SwarmLoop {
             && let Some(r) = tr.finish(outcome)
         {
             write_report(self.report_path.as_ref(), &r);
+            keep_report(&self.live, &r);
         }
         self.report_path = None;
     }
@@ -365,8 +441,21 @@ fn send(live: &watch::Sender<Arc<Live>>, frame: Frame) {
             view: frame,
             epoch: l.epoch,
             formation: Arc::clone(&l.formation),
+            report: Arc::clone(&l.report),
         });
         true
+    });
+}
+
+/// Keeps `report` as the newest (`GET /api/report`), without waking the
+/// pages' streams.
+fn keep_report(live: &watch::Sender<Arc<Live>>, report: &FormationReport) {
+    let json = Arc::new(serde_json::to_string(report).expect("a report always serializes"));
+    live.send_if_modified(|l| {
+        let mut next = (**l).clone();
+        next.report = json;
+        *l = Arc::new(next);
+        false
     });
 }
 

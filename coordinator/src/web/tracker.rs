@@ -17,7 +17,7 @@ use planner::align::align;
 use planner::formation::Formation;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
-use swarm_msgs::{Edge, Pose, Vec2};
+use swarm_msgs::{Edge, Law, Pose, Vec2};
 
 /// What became of one formation (a study's "run report").
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -140,7 +140,15 @@ impl Tracker {
         if let Some(since) = self.watch.update(t, err)
             && self.formed.is_none()
         {
-            let rotation = self.alignment().map_or(0.0, |a| a.theta_deg());
+            // The turn the status names: the placement's, under the guarded
+            // law (the shape is placed there; the realized shape sits within
+            // the tolerance of it, a fraction of a degree either way, which
+            // is not news); the realized one under the paper's law, which
+            // forms the shape in whatever orientation the robots reach.
+            let rotation = match self.formation.law {
+                Law::Guarded => self.formation.rotation_deg,
+                Law::Paper => self.alignment().map_or(0.0, |a| a.theta_deg()),
+            };
             self.formed = Some(((since - self.start_t).max(0.0), rotation));
         }
         let elapsed = t - self.start_t;

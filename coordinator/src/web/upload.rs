@@ -68,6 +68,9 @@ pub struct Plan {
     pub targets: Vec<Vec2>,
     /// `[i, j, d_ij]` over target indices.
     pub edges: Vec<Edge>,
+    /// `[i, j]`: the pairs of targets the drawn strokes join
+    /// ([`super::outline`]), what the page draws by default.
+    pub outline: Vec<[usize; 2]>,
 }
 
 /// The sentence shown for an image that cannot be read (400).
@@ -111,16 +114,18 @@ pub fn graph_error(e: &GraphError) -> ApiError {
 
 /// Decodes `bytes`, extracts the targets and builds their rigid graph.
 pub fn plan_upload(bytes: &[u8], planner: &Planner) -> Result<Plan, ApiError> {
-    let (_, extraction) =
+    let (gray, extraction) =
         sketch_to_targets(bytes, &planner.limits, &planner.targets).map_err(|e| match e {
             SketchError::Decode(e) => decode_error(&e),
             SketchError::Extract(e) => extract_error(&e),
         })?;
     let graph =
         build(&extraction.targets, &planner.formation.graph).map_err(|e| graph_error(&e))?;
+    let outline = super::outline::outline(&gray, &extraction.transform, &extraction.targets);
     Ok(Plan {
         targets: extraction.targets,
         edges: graph.edges,
+        outline,
     })
 }
 

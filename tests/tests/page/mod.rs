@@ -313,8 +313,9 @@ pub fn preview(tab: &Tab) -> (u64, String) {
     )
 }
 
-/// The letter "A" in three strokes: left leg, right leg (carried on from
-/// the apex), then New Line and the crossbar. Pointers: mouse, pen, finger.
+/// The letter "A" in three strokes: left leg, right leg (from the apex),
+/// the crossbar; each pen-down its own stroke. Pointers: mouse, pen,
+/// finger.
 pub fn draw_letter_a(tab: &Tab) {
     stroke(
         tab,
@@ -326,10 +327,147 @@ pub fn draw_letter_a(tab: &Tab) {
         Pointer::Pen,
         &[(0.50, 0.20), (0.60, 0.50), (0.70, 0.80)],
     );
-    click(tab, "#newline");
     stroke(
         tab,
         Pointer::Finger,
         &[(0.38, 0.58), (0.50, 0.58), (0.62, 0.58)],
+    );
+}
+
+/// Shows the page as a phone (`mobile`: the viewport meta tag applies,
+/// touch is on) or a desktop window of `width x height` CSS pixels, and
+/// waits until the page fitted its arena to it.
+pub fn viewport(tab: &Tab, width: u32, height: u32, mobile: bool) {
+    use headless_chrome::protocol::cdp::Emulation;
+    tab.call_method(Emulation::SetDeviceMetricsOverride {
+        width,
+        height,
+        device_scale_factor: if mobile { 3.0 } else { 1.0 },
+        mobile,
+        scale: None,
+        screen_width: Some(width),
+        screen_height: Some(height),
+        position_x: None,
+        position_y: None,
+        dont_set_visible_size: None,
+        screen_orientation: None,
+        viewport: None,
+        display_feature: None,
+        device_posture: None,
+    })
+    .expect("the browser takes the viewport");
+    tab.call_method(Emulation::SetTouchEmulationEnabled {
+        enabled: mobile,
+        max_touch_points: mobile.then_some(2),
+    })
+    .expect("the browser takes touch emulation");
+    wait_for(
+        tab,
+        &format!("window.innerWidth === {width} && window.innerHeight === {height}"),
+        10,
+    );
+    // The page fits its arena on the resize event.
+    eval(tab, "(window.dispatchEvent(new Event('resize')), true)");
+}
+
+/// Taps the element `selector` with a finger (touch start and end at its
+/// middle).
+pub fn tap(tab: &Tab, selector: &str) {
+    use Input::DispatchTouchEventTypeOption as T;
+    let v = eval(
+        tab,
+        &format!(
+            "(() => {{ const r = document.querySelector('{selector}').getBoundingClientRect(); return [r.left + r.width / 2, r.top + r.height / 2]; }})()"
+        ),
+    );
+    let at = (v[0].as_f64().expect("x"), v[1].as_f64().expect("y"));
+    touch(tab, T::TouchStart, Some(at));
+    touch(tab, T::TouchEnd, None);
+}
+
+/// Draws `strokes` (each a list of points, fractions of the canvas) with
+/// `pointer`, one pen-down each.
+pub fn draw<S: AsRef<[(f64, f64)]>>(tab: &Tab, pointer: Pointer, strokes: &[S]) {
+    for s in strokes {
+        stroke(tab, pointer, s.as_ref());
+    }
+}
+
+/// An "F" in three strokes: the stem, the top bar, the middle bar.
+pub const LETTER_F: &[&[(f64, f64)]] = &[
+    &[(0.38, 0.18), (0.38, 0.50), (0.38, 0.85)],
+    &[(0.38, 0.18), (0.52, 0.18), (0.66, 0.18)],
+    &[(0.38, 0.50), (0.49, 0.50), (0.60, 0.50)],
+];
+
+/// A five-pointed star in one stroke (tip, lower right, upper left, upper
+/// right, lower left, tip).
+pub const STAR: &[&[(f64, f64)]] = &[&[
+    (0.50, 0.10),
+    (0.66, 0.88),
+    (0.25, 0.38),
+    (0.75, 0.38),
+    (0.34, 0.88),
+    (0.50, 0.10),
+]];
+
+/// A house: the walls and floor in one stroke, the roof in another.
+pub const HOUSE: &[&[(f64, f64)]] = &[
+    &[
+        (0.34, 0.45),
+        (0.34, 0.88),
+        (0.66, 0.88),
+        (0.66, 0.45),
+        (0.34, 0.45),
+    ],
+    &[(0.30, 0.47), (0.50, 0.12), (0.70, 0.47)],
+];
+
+/// Whether the page scrolls: (scroll height, inner height, scroll width,
+/// inner width).
+pub fn scroll_extent(tab: &Tab) -> (f64, f64, f64, f64) {
+    let v = eval(
+        tab,
+        "[document.scrollingElement.scrollHeight, window.innerHeight, document.scrollingElement.scrollWidth, window.innerWidth]",
+    );
+    let f = |k: usize| v[k].as_f64().expect("a number");
+    (f(0), f(1), f(2), f(3))
+}
+
+/// The box of the element `selector` in page pixels: (left, top, width,
+/// height).
+pub fn element_box(tab: &Tab, selector: &str) -> (f64, f64, f64, f64) {
+    let v = eval(
+        tab,
+        &format!(
+            "(() => {{ const r = document.querySelector('{selector}').getBoundingClientRect(); return [r.left, r.top, r.width, r.height]; }})()"
+        ),
+    );
+    let f = |k: usize| v[k].as_f64().expect("a number");
+    (f(0), f(1), f(2), f(3))
+}
+
+/// Writes a PNG of the page as shown to `path`.
+pub fn screenshot(tab: &Tab, path: &std::path::Path) {
+    let shot = tab
+        .capture_screenshot(
+            headless_chrome::protocol::cdp::Page::CaptureScreenshotFormatOption::Png,
+            None,
+            None,
+            true,
+        )
+        .expect("a screenshot");
+    assert!(shot.starts_with(b"\x89PNG"));
+    std::fs::write(path, &shot).expect("the screenshot is written");
+}
+
+/// Makes the page count its requests to paths starting with `prefix` and
+/// keep the last body sent there (`window.__sent`: {count, body}).
+pub fn watch_requests(tab: &Tab, prefix: &str) {
+    eval(
+        tab,
+        &format!(
+            "(() => {{ window.__sent = {{count: 0, body: null}}; const real = window.fetch; window.fetch = (path, init) => {{ if (String(path).startsWith('{prefix}')) {{ window.__sent.count += 1; window.__sent.body = init && init.body; }} return real(path, init); }}; return true; }})()"
+        ),
     );
 }

@@ -45,7 +45,11 @@ fn fake_swarm(commands: mpsc::Receiver<SwarmCommand>, formed: Arc<AtomicUsize>) 
         while let Ok(SwarmCommand::Form { targets, reply, .. }) = commands.recv() {
             let epoch = formed.fetch_add(1, Ordering::SeqCst) as u64 + 1;
             let formed = plan_formation(&targets, &positions, &[], &FormationParams::default())
-                .map(|formation| Formed { epoch, formation })
+                .map(|formation| Formed {
+                    epoch,
+                    formation,
+                    view: serde_json::json!({"placement": null, "outline": []}),
+                })
                 .map_err(|e| ApiError::drawing(e.to_string()));
             let _ = reply.send(formed);
         }
@@ -64,6 +68,7 @@ async fn serve(study: Option<&Path>) -> Server {
         state: LiveState::Idle,
         epoch: 0,
         formation: Arc::new("null".into()),
+        report: Arc::new("null".into()),
     }));
     let app = Arc::new(App {
         planner: Planner {
