@@ -11,7 +11,7 @@ use swarm_msgs::limits::MAX_ROBOTS;
 
 /// Drives one robot of a swarm into its place in the formation.
 #[derive(Debug, Parser)]
-#[command(version, about)]
+#[command(version, about, after_help = EXIT_HELP)]
 struct Args {
     /// This robot's id (0-based).
     #[arg(long)]
@@ -31,9 +31,27 @@ struct Args {
     law: String,
 }
 
-fn main() -> anyhow::Result<()> {
+const EXIT_HELP: &str = "\
+Exit status:
+  0    its sim and coordinator are gone (the swarm ended)
+  2    a usage or start-up error (the message says what to fix)
+  130  stopped by SIGINT or SIGTERM (how the coordinator ends a run)
+
+Started by `coordinator run`, one per robot; docs/protocol.md says what it does.";
+
+fn main() -> std::process::ExitCode {
     swarm_msgs::process::init_logging();
-    let args = Args::parse();
+    match run(Args::parse()) {
+        Ok(Exit::Signal) => std::process::ExitCode::from(130),
+        Ok(Exit::Orphaned) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("agent: error: {e:#}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}
+
+fn run(args: Args) -> anyhow::Result<Exit> {
     let names = Names::new(&args.swarm)?;
     anyhow::ensure!(
         (args.id as usize) < MAX_ROBOTS,
@@ -47,11 +65,12 @@ fn main() -> anyhow::Result<()> {
         .ok_or_else(|| anyhow::anyhow!(agent::laws::known_name(&args.law).unwrap_err()))?;
     let controller = Controller::with_law(params, law);
     let mut agent = Agent::new(ports, controller, RunnerConfig::default());
-    match agent.run()? {
+    let exit = agent.run()?;
+    match exit {
         Exit::Signal => tracing::info!("agent {}: stopped by a signal", args.id),
         Exit::Orphaned => {
             tracing::warn!("agent {}: sim and coordinator are gone; exiting", args.id)
         }
     }
-    Ok(())
+    Ok(exit)
 }

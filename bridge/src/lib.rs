@@ -124,7 +124,7 @@ impl From<IpcError> for BridgeError {
 /// Runs one side of the bridge until a signal, or until it has nobody left
 /// to serve (side A: no sim and no coordinator; side B: side A silent for
 /// the peer time-out). Logs how many messages from the link were refused.
-pub fn run(config: Config) -> Result<(), BridgeError> {
+pub fn run(config: Config) -> Result<Ended, BridgeError> {
     let names = Names::new(&config.swarm)?;
     if config.endpoints.connect.is_empty() && config.endpoints.listen.is_empty() {
         return Err(BridgeError::NoEndpoint);
@@ -154,7 +154,7 @@ pub fn run(config: Config) -> Result<(), BridgeError> {
         session,
         Duration::from_secs_f64(config.peer_timeout_s),
     ));
-    stop_on_signals(&shared)?;
+    let signalled = stop_on_signals(&shared)?;
     tracing::info!(
         "bridge {}: swarm {}, remote robots {:?}",
         side.tag(),
@@ -173,22 +173,39 @@ pub fn run(config: Config) -> Result<(), BridgeError> {
         );
     }
     let _ = zenoh::Wait::wait(shared.session.close());
-    result
+    result.map(|()| {
+        if signalled.load(Ordering::Relaxed) {
+            Ended::Signal
+        } else {
+            Ended::Done
+        }
+    })
+}
+
+/// How a bridge that did not fail ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ended {
+    /// The swarm ended or the other side went away for good.
+    Done,
+    /// SIGINT or SIGTERM.
+    Signal,
 }
 
 /// Makes SIGINT and SIGTERM stop both threads: a watcher mirrors the
-/// signal flag into the shared stop flag, which both threads poll.
-fn stop_on_signals(shared: &Arc<Shared>) -> Result<(), BridgeError> {
+/// signal flag into the shared stop flag, which both threads poll. Returns
+/// the signal flag.
+fn stop_on_signals(shared: &Arc<Shared>) -> Result<Arc<AtomicBool>, BridgeError> {
     let signalled = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(sig, Arc::clone(&signalled))?;
     }
     let shared = Arc::clone(shared);
+    let flag = Arc::clone(&signalled);
     std::thread::spawn(move || {
-        while !signalled.load(Ordering::Relaxed) && !shared.stopping() {
+        while !flag.load(Ordering::Relaxed) && !shared.stopping() {
             std::thread::sleep(Duration::from_millis(50));
         }
         shared.request_stop();
     });
-    Ok(())
+    Ok(signalled)
 }

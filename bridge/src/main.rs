@@ -7,7 +7,7 @@ use clap::Parser;
 
 /// Bridges a swarm's robot services between this host's iceoryx2 and Zenoh.
 #[derive(Debug, Parser)]
-#[command(version, about)]
+#[command(version, about, after_help = EXIT_HELP)]
 struct Args {
     /// Swarm name: every service lives under it.
     #[arg(long)]
@@ -33,7 +33,15 @@ struct Args {
     peer_timeout: f64,
 }
 
-fn main() {
+const EXIT_HELP: &str = "\
+Exit status:
+  0    the swarm ended, or the other side went away for good
+  2    a usage or start-up error (the message says what to fix)
+  130  stopped by SIGINT or SIGTERM
+
+Started by `coordinator run --remote K1,K2,...`; see the README.";
+
+fn main() -> std::process::ExitCode {
     swarm_msgs::process::init_logging();
     let args = Args::parse();
     let config = Config {
@@ -47,8 +55,12 @@ fn main() {
         },
         peer_timeout_s: args.peer_timeout,
     };
-    if let Err(e) = bridge::run(config) {
-        eprintln!("bridge: {:#}", anyhow::Error::from(e));
-        std::process::exit(2);
+    match bridge::run(config) {
+        Ok(bridge::Ended::Done) => std::process::ExitCode::SUCCESS,
+        Ok(bridge::Ended::Signal) => std::process::ExitCode::from(130),
+        Err(e) => {
+            eprintln!("bridge: {:#}", anyhow::Error::from(e));
+            std::process::ExitCode::from(2)
+        }
     }
 }

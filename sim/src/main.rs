@@ -17,7 +17,7 @@ use swarm_msgs::limits::MAX_ROBOTS;
 
 /// Simulates a swarm of differential-drive robots (Robotarium GRITSbots).
 #[derive(Debug, Parser)]
-#[command(version, about)]
+#[command(version, about, after_help = EXIT_HELP)]
 struct Args {
     /// Swarm name: every service lives under it.
     #[arg(long, default_value = "default")]
@@ -50,9 +50,27 @@ struct Args {
     domain: Option<String>,
 }
 
-fn main() -> anyhow::Result<()> {
+const EXIT_HELP: &str = "\
+Exit status:
+  0    the coordinator shut it down, --max-steps were taken, or it was left alone
+  2    a usage or start-up error (the message says what to fix)
+  130  stopped by SIGINT or SIGTERM
+
+Started by `coordinator run`; see the README for the services it offers.";
+
+fn main() -> std::process::ExitCode {
     swarm_msgs::process::init_logging();
-    let args = Args::parse();
+    match run(Args::parse()) {
+        Ok(Exit::Signal) => std::process::ExitCode::from(130),
+        Ok(Exit::Shutdown | Exit::MaxSteps | Exit::Orphaned) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("sim: error: {e:#}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}
+
+fn run(args: Args) -> anyhow::Result<Exit> {
     let names = Names::new(&args.swarm)?;
     anyhow::ensure!(
         (1..=MAX_ROBOTS).contains(&args.robots),
@@ -94,7 +112,5 @@ fn main() -> anyhow::Result<()> {
     }
     let exit = Runner::new(world, ports, cfg).run(&stop);
     tracing::info!("sim exits: {exit:?}");
-    match exit {
-        Exit::Shutdown | Exit::Signal | Exit::MaxSteps | Exit::Orphaned => Ok(()),
-    }
+    Ok(exit)
 }

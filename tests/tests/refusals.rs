@@ -253,11 +253,67 @@ fn a_low_soft_file_limit_is_raised_and_the_swarm_forms() {
 fn a_sim_without_robots_and_an_agent_of_no_robot_say_so_and_exit() {
     let swarm = format!("refused{}", std::process::id());
     let out = run_binary("sim", &["--swarm", &swarm, "--robots", "0"]);
-    assert!(!out.status.success(), "sim --robots 0 exited 0");
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "sim --robots 0: {:?}",
+        out.status
+    );
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(e.contains("--robots 0"), "{e}");
     let out = run_binary("agent", &["--swarm", &swarm, "--id", "99999"]);
-    assert!(!out.status.success(), "agent --id 99999 exited 0");
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "agent --id 99999: {:?}",
+        out.status
+    );
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(e.contains("--id 99999"), "{e}");
+}
+
+/// The exit statuses `sim --help` and `agent --help` promise: 130 when a
+/// signal stops them (not 0, not 1), and the help says so.
+#[test]
+fn a_sim_and_an_agent_stopped_by_sigterm_exit_130() {
+    for name in ["sim", "agent", "bridge"] {
+        let out = run_binary(name, &["--help"]);
+        let help = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            help.contains("Exit status") && help.contains("130"),
+            "{name} --help: {help}"
+        );
+    }
+    let swarm = format!("sigterm{}", std::process::id());
+    let mut sim = e2e::Guard::spawn(
+        Command::new(binary("sim"))
+            .args([
+                "--swarm", &swarm, "--robots", "1", "--mode", "realtime", "--run",
+            ])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped()),
+    );
+    let mut agent = e2e::Guard::spawn(
+        Command::new(binary("agent"))
+            .args(["--swarm", &swarm, "--id", "0"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped()),
+    );
+    std::thread::sleep(Duration::from_secs(2));
+    assert!(
+        sim.try_wait().is_none() && agent.try_wait().is_none(),
+        "both run"
+    );
+    e2e::signal(agent.pid(), libc::SIGTERM);
+    e2e::signal(sim.pid(), libc::SIGTERM);
+    for (name, g) in [("agent", agent), ("sim", sim)] {
+        let out = g.wait_output(Duration::from_secs(15));
+        assert_eq!(
+            out.status.code(),
+            Some(130),
+            "{name}: {:?} {}",
+            out.status,
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
 }
