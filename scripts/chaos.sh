@@ -4,18 +4,21 @@
 #   chaos: T trials, K kills, C converged, F failed
 # Exit 0 only if every trial's survivors converged.
 #
-# Usage: scripts/chaos.sh [--robots N] [--trials T] [--seed S]
+# Usage: scripts/chaos.sh [--robots N] [--trials T] [--seed S] [--quiet]
+# On a terminal a progress line on stderr says which trial runs and about
+# how long is left (--quiet leaves it out).
 # SKETCHSWARM_BIN_DIR=DIR uses the binaries in DIR (examples in DIR/examples)
 # instead of building release ones (the test suite runs it on its debug build).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-robots=20 trials=10 seed=1
+robots=20 trials=10 seed=1 quiet=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --robots) robots=$2; shift 2 ;;
     --trials) trials=$2; shift 2 ;;
     --seed) seed=$2; shift 2 ;;
-    *) echo "usage: scripts/chaos.sh [--robots N] [--trials T] [--seed S]" >&2; exit 2 ;;
+    --quiet|-q) quiet=1; shift ;;
+    *) echo "usage: scripts/chaos.sh [--robots N] [--trials T] [--seed S] [--quiet]" >&2; exit 2 ;;
   esac
 done
 if [ -n "${SKETCHSWARM_BIN_DIR:-}" ]; then
@@ -31,7 +34,16 @@ trap 'pkill -KILL -f -- "--swarm chaos$$-" 2>/dev/null || true; rm -rf "$out"' E
 RANDOM=$seed
 total_kills=0 converged=0 failed=0
 recover_times=()
+started=$(date +%s)
 for t in $(seq 1 "$trials"); do
+  if [ "$quiet" = 0 ] && [ -t 2 ]; then
+    left=""
+    if [ "$t" -gt 1 ]; then
+      per=$(( ($(date +%s) - started) / (t - 1) ))
+      left=", about $(( per * (trials - t + 1) )) s left"
+    fi
+    printf '\rchaos: trial %d of %d%s   ' "$t" "$trials" "$left" >&2
+  fi
   swarm="chaos$$-$t"
   report="$out/$t.json"
   $pin "$bin/coordinator" run --sketch examples/sketches/letter_a.png --robots "$robots" \
@@ -64,6 +76,7 @@ print(("converged" if ok else "FAILED") + f" faults={len(faults)} kill_to_reconv
       (f"{max(gaps):.2f}" if gaps else "-"))
 PY
 )
+  [ "$quiet" = 0 ] && [ -t 2 ] && printf '\r\033[K' >&2
   echo "chaos trial $t: killed [${victims[*]:-}] exit=$status $line"
   case "$line" in
     converged*) converged=$((converged + 1))

@@ -2,7 +2,8 @@
 # Scale on two cores: N agent processes (each its own OS process) in
 # lockstep, for each N, plus a realtime run for the 30 Hz period's jitter.
 #
-# Usage: scripts/stress.sh [--robots 20,100,200,500] [--realtime N] [--out DIR]
+# Usage: scripts/stress.sh [--robots 20,100,200,500] [--realtime N] [--out DIR] [--quiet]
+# On a terminal a line on stderr says which run starts (--quiet: none).
 # SKETCHSWARM_BIN_DIR=DIR uses the binaries in DIR (examples in DIR/examples)
 # instead of building release ones (the test suite runs it on its debug build).
 #
@@ -16,13 +17,14 @@
 # arena that gives at least N targets (see arena_for below).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-sizes=20,100,200,500 realtime_n=200 out=target/stress
+sizes=20,100,200,500 realtime_n=200 out=target/stress quiet=0
 while [ $# -gt 0 ]; do
   case "$1" in
+    --quiet|-q) quiet=1; shift ;;
     --robots) sizes=$2; shift 2 ;;
     --realtime) realtime_n=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
-    *) echo "usage: scripts/stress.sh [--robots 20,100,200,500] [--realtime N] [--out DIR]" >&2; exit 2 ;;
+    *) echo "usage: scripts/stress.sh [--robots 20,100,200,500] [--realtime N] [--out DIR] [--quiet]" >&2; exit 2 ;;
   esac
 done
 mkdir -p "$out"
@@ -73,7 +75,16 @@ echo "$chain"
 
 echo "n,wall_ms,cpu_ms,bound_ms" >"$out/table.csv"
 : >"$out/rows.md"
+# On a terminal, which run is going and how long the finished ones took
+# (--quiet leaves it out). Larger N take longer, so no estimate is given.
+progress() {
+  if [ "$quiet" = 0 ] && [ -t 2 ]; then
+    printf 'stress: %s (%d s so far)\n' "$1" "$(( $(date +%s) - stress_started ))" >&2
+  fi
+}
+stress_started=$(date +%s)
 for n in ${sizes//,/ }; do
+  progress "lockstep N = $n"
   read -r w h <<<"$(arena_for "$n")"
   report="$out/lockstep-$n.json"
   rm -f "$report"
@@ -111,6 +122,7 @@ PY
 done
 
 # Realtime: does the 30 Hz period hold?
+progress "realtime N = $realtime_n"
 read -r w h <<<"$(arena_for "$realtime_n")"
 report="$out/realtime-$realtime_n.json"
 rm -f "$report"

@@ -41,6 +41,38 @@ fn version_names_the_commit_and_completions_are_printed() {
     }
 }
 
+/// `--json` means one thing in every command: JSON, to the file given, or
+/// to standard output when given alone (or as `-`).
+#[test]
+fn json_alone_prints_json_and_json_file_writes_it_in_every_command() {
+    let out = coordinator(
+        &["plan", "--sketch", &e2e::sketch("star.png"), "--json"],
+        Duration::from_secs(30),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let plan: Value = serde_json::from_slice(&out.stdout).expect("plan --json prints JSON");
+    assert!(plan["n"].as_u64().unwrap() >= 3, "{plan}");
+    let dir = e2e::scratch("json-everywhere");
+    for cmd in [&["list"][..], &["inspect", "--swarm", "nosuchswarm"][..]] {
+        let file = dir.join(format!("{}.json", cmd[0]));
+        let mut args = cmd.to_vec();
+        args.extend(["--json", file.to_str().unwrap()]);
+        let out = coordinator(&args, Duration::from_secs(10));
+        assert!(
+            out.status.success(),
+            "{cmd:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(out.stdout.is_empty(), "{cmd:?} printed besides the file");
+        let v: Value = serde_json::from_slice(&std::fs::read(&file).unwrap()).unwrap();
+        assert!(v.is_array(), "{cmd:?}: {v}");
+    }
+}
+
 fn listed(swarm: &str) -> Option<Value> {
     let out = coordinator(&["list", "--json"], Duration::from_secs(10));
     assert!(out.status.success());

@@ -13,16 +13,19 @@ pub struct InspectArgs {
     /// The swarm to look at.
     #[arg(long)]
     pub swarm: String,
-    /// Print JSON instead of a table.
-    #[arg(long)]
-    pub json: bool,
+    /// JSON instead of a table, to FILE (`--json` alone or `--json -`:
+    /// standard output).
+    #[arg(long, value_name = "FILE", num_args = 0..=1, default_missing_value = "-")]
+    pub json: Option<std::path::PathBuf>,
 }
 
 pub fn run(args: &InspectArgs) -> anyhow::Result<()> {
     let names = Names::new(&args.swarm)?;
     let services = inspect(&names, None)?;
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&services)?);
+    if let Some(path) = &args.json {
+        let mut json = serde_json::to_vec_pretty(&services)?;
+        json.push(b'\n');
+        crate::output::write(path, "the swarm's services", &json)?;
         return Ok(());
     }
     if services.is_empty() {

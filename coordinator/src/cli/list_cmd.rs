@@ -6,15 +6,18 @@ use clap::Args;
 #[derive(Debug, Clone, Args)]
 #[command(after_help = "Examples:\n  coordinator list\n  coordinator list --json")]
 pub struct ListArgs {
-    /// Print JSON instead of a table.
-    #[arg(long)]
-    pub json: bool,
+    /// JSON instead of a table, to FILE (`--json` alone or `--json -`:
+    /// standard output).
+    #[arg(long, value_name = "FILE", num_args = 0..=1, default_missing_value = "-")]
+    pub json: Option<std::path::PathBuf>,
 }
 
 pub fn run(args: &ListArgs) -> anyhow::Result<()> {
     let swarms = list()?;
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&swarms)?);
+    if let Some(path) = &args.json {
+        let mut json = serde_json::to_vec_pretty(&swarms)?;
+        json.push(b'\n');
+        crate::output::write(path, "the swarm list", &json)?;
         return Ok(());
     }
     if swarms.is_empty() {

@@ -26,8 +26,9 @@ pub struct PlanArgs {
     /// Robot positions, CSV `x,y[,theta]` one robot a line: adds the assignment.
     #[arg(long)]
     pub initial: Option<PathBuf>,
-    /// Write the plan as JSON here.
-    #[arg(long)]
+    /// Write the plan as JSON to FILE (`--json` alone or `--json -`:
+    /// standard output).
+    #[arg(long, value_name = "FILE", num_args = 0..=1, default_missing_value = "-")]
     pub json: Option<PathBuf>,
     /// Draw the plan (sketch, edges, corners, targets and graph) here (.png or .svg).
     #[arg(long)]

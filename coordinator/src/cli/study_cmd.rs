@@ -29,8 +29,9 @@ pub struct ReportArgs {
     /// DIR/sus_scores.png.
     #[arg(long)]
     pub figure: Option<PathBuf>,
-    /// Also write the report as JSON here.
-    #[arg(long)]
+    /// Also write the report as JSON to FILE (`--json` alone or `--json -`:
+    /// standard output).
+    #[arg(long, value_name = "FILE", num_args = 0..=1, default_missing_value = "-")]
     pub json: Option<PathBuf>,
 }
 

@@ -82,9 +82,14 @@ pub struct TrialsArgs {
     /// Worker threads (default: every core).
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Write the summaries and every trial's record as JSON here.
-    #[arg(long)]
+    /// Write the summaries and every trial's record as JSON to FILE
+    /// (`--json` alone or `--json -`: standard output).
+    #[arg(long, value_name = "FILE", num_args = 0..=1, default_missing_value = "-")]
     pub json: Option<PathBuf>,
+    /// No progress line (it is never drawn when standard error is not a
+    /// terminal).
+    #[arg(long, short)]
+    pub quiet: bool,
     /// Put each trial's placed targets, final positions and assignment in
     /// the JSON too (large for big batches).
     #[arg(long)]
@@ -256,7 +261,11 @@ pub fn run(args: &TrialsArgs) -> anyhow::Result<bool> {
         args.robots,
         names.join(", ")
     );
-    let bar = ProgressBar::new(args.trials as u64);
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(args.trials as u64)
+    };
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} trials, {elapsed} elapsed, eta {eta}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
