@@ -23,6 +23,12 @@ pub enum GraphKind {
     /// stuck in wrong shapes under the distance law
     /// (docs/method.md#formation-graph-and-rigidity) and
     /// with unbounded degree (a centre point can touch every other).
+    #[cfg_attr(
+        feature = "clap",
+        value(
+            help = "The Delaunay triangulation: planar and rigid, but often stuck in wrong shapes, and a centre point may link to every other"
+        )
+    )]
     Delaunay,
     /// Delaunay plus each target's `knn_k` nearest neighbours: far fewer
     /// stuck formations than Delaunay alone for paper-sized swarms. The
@@ -30,12 +36,30 @@ pub enum GraphKind {
     /// trials default to [`GraphKind::BoundedDegree`]
     /// (`formation::FormationParams`).
     #[default]
+    #[cfg_attr(
+        feature = "clap",
+        value(
+            help = "Delaunay plus each target's nearest neighbours: far fewer stuck formations than Delaunay alone"
+        )
+    )]
     DelaunayKnn,
     /// Every pair (n <= [`COMPLETE_MAX_VERTICES`]): the most reliable for
     /// small swarms, does not scale.
+    #[cfg_attr(
+        feature = "clap",
+        value(
+            help = "Every pair of robots (at most 12 targets): the most reliable for small swarms, does not scale"
+        )
+    )]
     Complete,
     /// Local, rigid, every degree <= `max_degree`: for large swarms (see
     /// [`super::bounded`] for the construction).
+    #[cfg_attr(
+        feature = "clap",
+        value(
+            help = "Local and rigid, a few neighbours per robot: the default of run and trials, for swarms of any size"
+        )
+    )]
     BoundedDegree,
 }
 
