@@ -8,9 +8,8 @@ mod page;
 
 use e2e::serial;
 use page::{
-    HOUSE, LETTER_F, Pointer, Server, browser, click, draw, element_box, eval, eval_async, open,
-    preview, scroll_extent, status, stroke_count, tap, viewport, wait_for, wait_state,
-    watch_requests,
+    HOUSE, LETTER_F, Pointer, Server, browser, draw, element_box, eval, eval_async, open, preview,
+    scroll_extent, status, stroke_count, tap, viewport, wait_for, wait_state, watch_requests,
 };
 use serde_json::Value;
 
@@ -202,7 +201,9 @@ fn an_f_in_three_strokes_forms_upright_with_its_ink_where_the_robots_stand() {
     );
     assert!(fit.as_f64().unwrap() < 1e-6, "overlay off by {fit} m");
     // ... and agrees with where the robots formed the shape (the report's
-    // rotation and translation of the realized shape).
+    // rotation and translation of the realized shape). The criterion holds
+    // edge lengths, not positions: the realized shape may sit a few
+    // centimetres off the placed one (the displacement term keeps it near).
     let report = eval_async(&tab, "fetch('/api/report').then(r => r.json())");
     assert_eq!(report["converged"], true, "{report}");
     let rot = report["rotation_deg"].as_f64().unwrap();
@@ -210,7 +211,11 @@ fn an_f_in_three_strokes_forms_upright_with_its_ink_where_the_robots_stand() {
     let tau = f64s(&report["translation_m"]);
     let t = f64s(&overlay["translation"]);
     let off = (tau[0] - t[0]).hypot(tau[1] - t[1]);
-    assert!(off < 0.04, "overlay {t:?} vs realized {tau:?}");
+    assert!(off < 0.08, "overlay {t:?} vs realized {tau:?}");
+    assert!(
+        t[0].hypot(t[1]) > 0.1,
+        "seed 3 places the F away from where it was drawn: {t:?}"
+    );
     // The ink is drawn on the arena, not at the drawn place.
     assert_eq!(page::ink_pixels(&tab), 0);
 
@@ -226,14 +231,16 @@ fn an_f_in_three_strokes_forms_upright_with_its_ink_where_the_robots_stand() {
     let (state, _, text) = status(&other);
     assert_eq!(state, "idle", "{text}");
     assert_eq!(text, "12 robots ready: draw a shape, then press Done");
-    drop(other);
+    other.close(true).expect("the second tab closes");
+    // Back to the first tab (a hidden tab draws nothing).
+    tab.activate().expect("the first tab comes to the front");
 
     // The next stroke starts a new drawing.
     page::stroke(&tab, Pointer::Mouse, &[(0.2, 0.3), (0.3, 0.6)]);
     assert_eq!(stroke_count(&tab), 1);
     assert_eq!(eval(&tab, "window.__sketch.formedInk"), Value::Null);
+    preview(&tab);
     assert!(page::ink_pixels(&tab) > 0);
-    click(&tab, "#clear");
 }
 
 #[test]

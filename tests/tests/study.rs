@@ -5,7 +5,7 @@
 
 mod page;
 
-use e2e::{coordinator, read_json, scratch};
+use e2e::{coordinator, read_json, scratch, serial};
 use page::{
     Pointer, Server, browser, click, draw_letter_a, eval, eval_async, open, preview, stroke,
     wait_for, wait_state,
@@ -23,6 +23,7 @@ fn visible(tab: &headless_chrome::Tab, id: &str) -> bool {
 
 #[test]
 fn a_participant_draws_answers_and_the_report_adds_it_up() {
+    let _g = serial();
     let dir = scratch("study");
     let study_dir = dir.join("study");
     let server = Server::start(&[
@@ -205,4 +206,131 @@ fn a_participant_draws_answers_and_the_report_adds_it_up() {
     }
     let fig = std::fs::read(&figure).expect("the figure is written");
     assert!(fig.starts_with(b"\x89PNG"));
+}
+
+/// Reloads the tab and waits for the page's script to start again.
+fn reload(tab: &headless_chrome::Tab) {
+    eval(tab, "(window.__before_reload = true, true)");
+    tab.reload(false, None).expect("the page reloads");
+    tab.wait_until_navigated().expect("navigation completes");
+    wait_for(
+        tab,
+        "!window.__before_reload && window.__sketch && window.__sketch.cfg !== null",
+        20,
+    );
+}
+
+#[test]
+fn a_reload_keeps_the_participant_and_the_missing_answer_is_named() {
+    let _g = serial();
+    let dir = scratch("study-reload");
+    let study_dir = dir.join("study");
+    let server = Server::start(&[
+        "--robots",
+        "6",
+        "--seed",
+        "2",
+        "--study",
+        study_dir.to_str().unwrap(),
+    ]);
+    let chrome = browser();
+    let tab = open(&chrome, &server.url);
+    click(&tab, "#start");
+    wait_for(&tab, "!document.getElementById('draw').hidden", 10);
+    assert_eq!(eval(&tab, "window.__sketch.study.participant"), "P01");
+    stroke(&tab, Pointer::Mouse, &[(0.25, 0.75), (0.75, 0.75)]);
+    stroke(&tab, Pointer::Mouse, &[(0.75, 0.75), (0.5, 0.3)]);
+    stroke(&tab, Pointer::Mouse, &[(0.5, 0.3), (0.25, 0.75)]);
+    preview(&tab);
+    click(&tab, "#done");
+    wait_for(&tab, "window.__sketch.ownEpoch >= 1", 30);
+
+    // A reload while drawing: the same participant, still drawing, with
+    // their drawing counted (Finish is on).
+    reload(&tab);
+    wait_for(&tab, "!document.getElementById('draw').hidden", 10);
+    assert!(!visible(&tab, "intro"), "back at the instructions");
+    assert_eq!(eval(&tab, "window.__sketch.study.participant"), "P01");
+    assert_eq!(eval(&tab, "window.__sketch.study.drawings"), 1);
+    assert_eq!(
+        eval(&tab, "document.getElementById('finish').disabled"),
+        false
+    );
+
+    // Nine answers: Send stays off and says which statement is missing.
+    click(&tab, "#finish");
+    wait_for(&tab, "!document.getElementById('survey').hidden", 10);
+    for (k, a) in ANSWERS.iter().enumerate().take(9) {
+        click(&tab, &format!("#sus-{}-{a}", k + 1));
+    }
+    assert_eq!(
+        eval(&tab, "document.getElementById('submit-sus').disabled"),
+        true
+    );
+    assert_eq!(
+        eval(&tab, "document.getElementById('sus-missing').textContent"),
+        "No answer yet: statement 10"
+    );
+    // Sent anyway (the form submitted by hand): the server names the item.
+    eval(
+        &tab,
+        "(document.getElementById('sus').requestSubmit(), true)",
+    );
+    wait_for(
+        &tab,
+        "document.getElementById('sus-error').textContent.length > 0",
+        10,
+    );
+    let error = eval(&tab, "document.getElementById('sus-error').textContent");
+    let error = error.as_str().unwrap();
+    assert!(
+        error.starts_with("Statement 10 (") && error.contains("has no answer yet"),
+        "{error}"
+    );
+
+    // A reload in the questionnaire keeps it and the answers given.
+    reload(&tab);
+    wait_for(&tab, "!document.getElementById('survey').hidden", 10);
+    let kept = eval(&tab, "answers()");
+    let mut expected: Vec<u8> = ANSWERS[..9].to_vec();
+    expected.push(0);
+    assert_eq!(kept, serde_json::json!(expected));
+    click(&tab, &format!("#sus-10-{}", ANSWERS[9]));
+    assert_eq!(
+        eval(
+            &tab,
+            "document.getElementById('sus-missing').textContent.trim()"
+        ),
+        ""
+    );
+    click(&tab, "#submit-sus");
+    wait_for(&tab, "!document.getElementById('thanks').hidden", 10);
+    reload(&tab);
+    wait_for(&tab, "!document.getElementById('thanks').hidden", 10);
+
+    // The next participant starts and leaves without drawing: nothing of
+    // theirs is stored or counted.
+    click(&tab, "#next");
+    wait_for(&tab, "!document.getElementById('intro').hidden", 10);
+    click(&tab, "#start");
+    wait_for(&tab, "!document.getElementById('draw').hidden", 10);
+    assert_eq!(eval(&tab, "window.__sketch.study.participant"), "P02");
+    drop(tab);
+    drop(chrome);
+    drop(server);
+    let entries: Vec<String> = std::fs::read_dir(&study_dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(entries, vec!["P01".to_string()]);
+    let out = coordinator(
+        &["study", "report", study_dir.to_str().unwrap()],
+        Duration::from_secs(60),
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    assert!(
+        text.contains("1 participant, 1 answered the questionnaire"),
+        "{text}"
+    );
 }
