@@ -34,3 +34,4 @@ pub mod scaling;
 pub mod sketch;
 pub mod strokes;
 pub mod targets;
+pub mod text;

@@ -147,7 +147,8 @@ pub struct DemoArgs {
     pub run: RunOptions,
 }
 
-/// Runs a sketch (the file `sketch.sketch`, or `bytes` when given);
+/// Runs a sketch (the file `sketch.sketch` or the text `sketch.text`, or
+/// `bytes` when given);
 /// exit status 0 only when the formation converged.
 pub fn run_sketch(
     sketch: &SketchArgs,
@@ -321,7 +322,10 @@ fn check_files(sketch: &SketchArgs, opts: &RunOptions) -> anyhow::Result<()> {
 /// `coordinator demo`: the bundled house, all 20 robots in the shape.
 pub fn demo(args: &DemoArgs) -> anyhow::Result<Ending> {
     let sketch = SketchArgs {
-        sketch: PathBuf::from("<bundled house, examples/sketches/big_house.png>"),
+        sketch: Some(PathBuf::from(
+            "<bundled house, examples/sketches/big_house.png>",
+        )),
+        text: None,
         robots: args.robots,
         // Corners, then points along the strokes, 0.3 m apart: 20 on this
         // house (0.35 m, the paper's, gives 17).

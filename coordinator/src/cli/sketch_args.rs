@@ -17,9 +17,14 @@ use swarm_msgs::{Arena, Law};
 /// How a sketch becomes targets and a formation.
 #[derive(Debug, Clone, Args)]
 pub struct SketchArgs {
-    /// The sketch: a PNG or JPEG, dark strokes on a light background.
+    /// The sketch: a PNG or JPEG, dark strokes on a light background (or
+    /// give --text).
+    #[arg(long, conflicts_with = "text")]
+    pub sketch: Option<PathBuf>,
+    /// Typed text instead of a sketch, set in the bundled font as large as
+    /// the canvas allows (`\n` breaks lines), e.g. --text "GT".
     #[arg(long)]
-    pub sketch: PathBuf,
+    pub text: Option<String>,
     /// Robots available (N): at most this many targets.
     #[arg(long, default_value_t = 20)]
     pub robots: usize,
@@ -56,6 +61,10 @@ impl SketchArgs {
 
     /// Checks the numbers a user can get wrong before anything starts.
     pub fn validate(&self) -> anyhow::Result<()> {
+        anyhow::ensure!(
+            self.text.is_some() || self.sketch.is_some(),
+            "no drawing: give --sketch FILE (a PNG or JPEG) or --text TEXT"
+        );
         anyhow::ensure!(
             self.robots >= 1,
             "--robots must be at least 1 (it is the number of robots available)"
@@ -105,21 +114,36 @@ impl SketchArgs {
         self.extract_from(&self.read()?)
     }
 
-    /// The sketch file's bytes, read within the decoder's file-size limit.
+    /// The sketch file's bytes, read within the decoder's file-size limit;
+    /// for `--text`, the text set on a canvas, as PNG.
     pub fn read(&self) -> anyhow::Result<Vec<u8>> {
         self.validate()?;
+        if let Some(text) = &self.text {
+            let img = planner::text::render_text(text).context("in --text")?;
+            let mut png = Vec::new();
+            img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)?;
+            return Ok(png);
+        }
         let limits = DecodeLimits::default();
-        Ok(read_bounded(
-            &self.sketch,
-            limits.max_file_bytes,
-            "the sketch",
-        )?)
+        let Some(path) = &self.sketch else {
+            anyhow::bail!("no drawing: give --sketch FILE (a PNG or JPEG) or --text TEXT");
+        };
+        Ok(read_bounded(path, limits.max_file_bytes, "the sketch")?)
+    }
+
+    /// What the drawing is, for messages: the file or the text.
+    pub fn source(&self) -> String {
+        match (&self.text, &self.sketch) {
+            (Some(t), _) => format!("--text {t:?}"),
+            (None, Some(p)) => p.display().to_string(),
+            (None, None) => "(none given)".to_string(),
+        }
     }
 
     /// Extracts the targets of a sketch given as PNG or JPEG bytes.
     pub fn extract_from(&self, bytes: &[u8]) -> anyhow::Result<(GrayImage, Extraction)> {
         self.validate()?;
         sketch_to_targets(bytes, &DecodeLimits::default(), &self.target_params()?)
-            .with_context(|| format!("in the sketch {}", self.sketch.display()))
+            .with_context(|| format!("in the sketch {}", self.source()))
     }
 }
