@@ -71,7 +71,7 @@ pub fn render_text(text: &str) -> Result<GrayImage, TextError> {
     let shift = point((cw - (x0 + x1)) / 2.0, (ch - (y0 + y1)) / 2.0);
     let mut img = GrayImage::from_pixel(CANVAS.0, CANVAS.1, Luma([255]));
     for mut glyph in glyphs {
-        glyph.position = glyph.position + shift;
+        glyph.position += shift;
         let Some(outline) = font.outline_glyph(glyph) else {
             continue;
         };
