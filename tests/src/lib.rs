@@ -14,6 +14,7 @@ mod drain;
 pub mod guard;
 pub mod paths;
 pub mod procs;
+pub mod python;
 pub mod report;
 pub mod run;
 pub mod watch;

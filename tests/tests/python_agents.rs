@@ -13,6 +13,7 @@
 //! that), or `SKETCHSWARM_PYTHON`. Without it every test here FAILS with
 //! what to do: none is skipped.
 
+use e2e::python::{agent_cmd, cmdline, command_agents, python};
 use e2e::{
     Run, Snapshots, assert_formed_by, assert_reformed_without, assert_success, letter_a,
     run_report, scratch, serial, signal, swarm_process, wait_until,
@@ -20,7 +21,6 @@ use e2e::{
 use iceoryx2::prelude::ZeroCopySend;
 use serde_json::Value;
 use std::mem::{align_of, offset_of, size_of};
-use std::path::PathBuf;
 use std::process::Command;
 use std::time::Duration;
 use swarm_msgs::{
@@ -28,54 +28,6 @@ use swarm_msgs::{
 };
 
 const RUN_LIMIT: Duration = Duration::from_secs(240);
-
-/// The repository this test runs in (`cargo test` sets
-/// CARGO_MANIFEST_DIR for the test process; the compile-time value can be
-/// another checkout's when a target directory is shared).
-fn repo_root() -> PathBuf {
-    std::env::var_os("CARGO_MANIFEST_DIR")
-        .map(PathBuf::from)
-        .and_then(|d| d.parent().map(PathBuf::from))
-        .unwrap_or_else(e2e::repo_root)
-}
-
-/// The Python that runs the agents, checked to import iceoryx2 0.10.0.
-fn python() -> PathBuf {
-    let path = std::env::var_os("SKETCHSWARM_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| repo_root().join(".venv/bin/python"));
-    assert!(
-        path.is_file(),
-        "no Python for the Python agents at {}: run examples/python/setup_venv.sh (scripts/test.sh \
-         does; it needs python3-venv and PyPI), or set SKETCHSWARM_PYTHON to a python with \
-         iceoryx2==0.10.0 installed",
-        path.display()
-    );
-    let out = Command::new(&path)
-        .args([
-            "-c",
-            "import importlib.metadata as m; import iceoryx2; print(m.version('iceoryx2'))",
-        ])
-        .output()
-        .expect("the Python starts");
-    let version = String::from_utf8_lossy(&out.stdout).trim().to_string();
-    assert!(
-        out.status.success() && version == "0.10.0",
-        "{} cannot import iceoryx2 0.10.0 (found {version:?}; {}): run examples/python/setup_venv.sh",
-        path.display(),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    path
-}
-
-/// `--agent-cmd` for the example `examples/python/NAME`.
-fn agent_cmd(name: &str) -> String {
-    format!(
-        "{} {}",
-        python().display(),
-        repo_root().join("examples/python").join(name).display()
-    )
-}
 
 /// (name, iceoryx2 type name, size, alignment, [(field, offset, size)])
 /// of a Rust payload.
@@ -129,7 +81,7 @@ fn rust_layouts() -> Vec<RustLayout> {
 #[test]
 fn the_python_payloads_are_the_rust_ones_byte_for_byte() {
     let out = Command::new(python())
-        .env("PYTHONPATH", repo_root().join("python"))
+        .env("PYTHONPATH", e2e::repo_root().join("python"))
         .args([
             "-c",
             "import json, sketchswarm.payloads as p; print(json.dumps(p.layout()))",
@@ -174,38 +126,6 @@ fn max_apart(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
             (r[3] - s[3]).hypot(r[4] - s[4])
         })
         .fold(0.0, f64::max)
-}
-
-/// Pids of the live processes whose environment holds
-/// `SKETCHSWARM_SWARM=swarm` (and `SKETCHSWARM_ROBOT=k` when given): the
-/// processes `--agent-cmd` started.
-fn command_agents(swarm: &str, k: Option<usize>) -> Vec<u32> {
-    let mut out = Vec::new();
-    for entry in std::fs::read_dir("/proc").unwrap().flatten() {
-        let Ok(pid) = entry.file_name().to_string_lossy().parse::<u32>() else {
-            continue;
-        };
-        let Ok(env) = std::fs::read(entry.path().join("environ")) else {
-            continue;
-        };
-        let vars: Vec<&[u8]> = env.split(|b| *b == 0).collect();
-        let has = |s: &str| vars.contains(&s.as_bytes());
-        let zombie = std::fs::read_to_string(entry.path().join("stat"))
-            .is_ok_and(|s| s.split(") ").nth(1).is_some_and(|s| s.starts_with('Z')));
-        if !zombie
-            && has(&format!("SKETCHSWARM_SWARM={swarm}"))
-            && k.is_none_or(|k| has(&format!("SKETCHSWARM_ROBOT={k}")))
-        {
-            out.push(pid);
-        }
-    }
-    out
-}
-
-/// The program a pid runs, as its command line says.
-fn cmdline(pid: u64) -> String {
-    String::from_utf8_lossy(&std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default())
-        .replace('\0', " ")
 }
 
 /// A lockstep letter "a" with 7 robots in swarm `swarm`, `extra` added;

@@ -1,5 +1,6 @@
 //! The `coordinator` command line: one file per subcommand.
 
+pub mod agent_args;
 pub mod attach_cmd;
 pub mod completions_cmd;
 pub mod echo_cmd;

@@ -16,7 +16,7 @@ use swarm_msgs::{Arena, Law};
 
 #[derive(Debug, Clone, Args)]
 #[command(
-    after_help = "Examples:\n  coordinator serve                 # then open http://127.0.0.1:8080/\n  coordinator serve --robots 20 --study study-dir"
+    after_help = "Examples:\n  coordinator serve                 # then open http://127.0.0.1:8080/\n  coordinator serve --robots 20 --study study-dir\n  coordinator serve --agent-cmd \"$PWD/.venv/bin/python examples/python/paper_law.py\"   # Python agents behind the page"
 )]
 pub struct ServeArgs {
     /// Robots in the swarm (N): at most this many targets per drawing.
@@ -49,6 +49,8 @@ pub struct ServeArgs {
     /// mirrored) or paper (the paper's).
     #[arg(long, value_enum, default_value_t = Law::Guarded)]
     pub law: Law,
+    #[command(flatten)]
+    pub agents: super::agent_args::AgentArgs,
 }
 
 impl ServeArgs {
@@ -95,7 +97,7 @@ impl ServeArgs {
                     mode: "realtime".into(),
                     domain: None,
                     remote: Vec::new(),
-                    agents: Default::default(),
+                    agents: self.agents.programs(self.robots, &[])?,
                 },
                 formation,
                 hold_s: 1.0,

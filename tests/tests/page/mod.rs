@@ -10,6 +10,8 @@ use headless_chrome::protocol::cdp::Input;
 use headless_chrome::{Browser, LaunchOptions, Tab};
 use serde_json::Value;
 use std::ffi::OsStr;
+use std::io::{Read, Write};
+use std::net::TcpStream;
 use std::process::{Command, Stdio};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -470,4 +472,40 @@ pub fn watch_requests(tab: &Tab, prefix: &str) {
             "(() => {{ window.__sent = {{count: 0, body: null}}; const real = window.fetch; window.fetch = (path, init) => {{ if (String(path).startsWith('{prefix}')) {{ window.__sent.count += 1; window.__sent.body = init && init.body; }} return real(path, init); }}; return true; }})()"
         ),
     );
+}
+
+/// `METHOD path` with `headers` and `body` to the server at `url`: the
+/// status and the body.
+pub fn request(
+    url: &str,
+    method: &str,
+    path: &str,
+    headers: &[(&str, &str)],
+    body: &[u8],
+) -> (u16, String) {
+    let addr = url.trim_start_matches("http://").trim_end_matches('/');
+    let mut tcp = TcpStream::connect(addr).unwrap();
+    tcp.set_read_timeout(Some(Duration::from_secs(40))).unwrap();
+    tcp.set_write_timeout(Some(Duration::from_secs(10)))
+        .unwrap();
+    let mut head = format!(
+        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\nContent-Length: {}\r\n",
+        body.len()
+    );
+    for (name, value) in headers {
+        head += &format!("{name}: {value}\r\n");
+    }
+    head += "\r\n";
+    tcp.write_all(head.as_bytes()).unwrap();
+    tcp.write_all(body).unwrap();
+    let mut out = Vec::new();
+    tcp.read_to_end(&mut out)
+        .expect("the server answered within 40 s");
+    let text = String::from_utf8_lossy(&out).into_owned();
+    let status = text
+        .get(9..12)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("not an HTTP answer: {text}"));
+    let body = text.split_once("\r\n\r\n").map_or("", |(_, b)| b);
+    (status, body.to_string())
 }
