@@ -8,7 +8,6 @@ mod page;
 use e2e::{read_json, scratch, serial};
 use page::{Server, request};
 use serde_json::Value;
-use std::time::Duration;
 
 const FOREIGN: &str = "http://evil.example";
 
