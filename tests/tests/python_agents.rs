@@ -302,6 +302,61 @@ fn a_python_agent_killed_is_a_dead_robot_and_the_others_reform() {
     assert!(fault["reconverged_sim_s"].is_f64(), "{fault:#}");
 }
 
+/// With --respawn, a Python agent SIGKILLed is started again, as the same
+/// command, and the whole swarm forms.
+#[test]
+fn a_python_agent_killed_under_respawn_comes_back_as_python() {
+    let _serial = serial();
+    let swarm = format!("pyrespawn-{}", std::process::id());
+    let (sketch, cmd) = (letter_a(), agent_cmd("guarded_law.py"));
+    let args = [
+        "run",
+        "--sketch",
+        &sketch,
+        "--robots",
+        "7",
+        "--mode",
+        "realtime",
+        "--max-sim-time",
+        "90",
+        "--seed",
+        "4",
+        "--swarm",
+        &swarm,
+        "--agent-cmd",
+        &cmd,
+        "--respawn",
+    ];
+    let run = Run::start(&swarm, &args);
+    assert!(
+        wait_until(Duration::from_secs(30), || command_agents(&swarm, None)
+            .len()
+            == 7),
+        "the 7 Python agents did not start"
+    );
+    Snapshots::open(&swarm, Duration::from_secs(30)).wait_moving(0.05, Duration::from_secs(30));
+    let first = command_agents(&swarm, Some(2));
+    assert_eq!(first.len(), 1, "robot 2's process: {first:?}");
+    signal(first[0], libc::SIGKILL);
+    assert!(
+        wait_until(Duration::from_secs(30), || {
+            let now = command_agents(&swarm, Some(2));
+            now.len() == 1 && now[0] != first[0] && cmdline(u64::from(now[0])).contains("python")
+        }),
+        "robot 2's Python agent was not started again"
+    );
+    let (r, out) = run.finish(RUN_LIMIT);
+    assert_success(&out);
+    assert_formed_by(&r, 7);
+    let respawned: Vec<&Value> = r["faults"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|f| f["robot"] == 2 && f["respawned"] == true)
+        .collect();
+    assert_eq!(respawned.len(), 1, "{r:#}");
+}
+
 #[test]
 fn a_python_agent_that_sends_nan_is_refused_and_counted() {
     let _serial = serial();
