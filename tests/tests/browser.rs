@@ -190,8 +190,9 @@ fn draw_press_done_and_watch_the_swarm_form_then_reform() {
             true,
         )
         .expect("a screenshot");
-    // In the scratch directory: the tracked docs/sketch_page.png is
-    // updated by hand (copy this file), never by a test run.
+    // In the scratch directory: the tracked docs/page_desktop.png and
+    // docs/page_phone.png come from tests/tests/page_shots.rs, run by
+    // hand, never from a test run.
     let path = e2e::scratch("browser-shot").join("sketch_page.png");
     std::fs::write(&path, &shot).expect("the scratch directory is writable");
     assert!(shot.starts_with(b"\x89PNG"));
