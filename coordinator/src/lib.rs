@@ -7,6 +7,7 @@ pub mod cli;
 pub mod figure;
 pub mod output;
 pub mod runtime;
+pub mod scenario;
 pub mod stats;
 pub mod study;
 pub mod trials;

@@ -1,7 +1,7 @@
 //! `coordinator`: plan a formation from a sketch, run a swarm, serve the
 //! sketch page. This file only wires the subcommands together.
 
-use clap::Parser;
+use clap::{CommandFactory, FromArgMatches};
 use coordinator::cli::{
     Cli, Command, Ending, attach_cmd, completions_cmd, echo_cmd, hz_cmd, inspect_cmd, list_cmd,
     plan_cmd, run_cmd, serve_cmd, stop_cmd, study_cmd, trials_cmd,
@@ -10,14 +10,16 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     swarm_msgs::process::init_logging();
-    let cli = Cli::parse();
+    // The matches too: `run --scenario` tells a flag given from a default.
+    let matches = Cli::command().get_matches();
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     if cli.command.only_prints() {
         coordinator::cli::die_on_closed_pipe();
     }
     let done = |()| Ending::Done;
     let result = match &cli.command {
         Command::Plan(args) => plan_cmd::run(args).map(done),
-        Command::Run(args) => run_cmd::run_sketch(&args.sketch, &args.run, None),
+        Command::Run(args) => run_cmd::run_cmd(args, matches.subcommand_matches("run")),
         Command::Demo(args) => run_cmd::demo(args),
         Command::Attach(args) => attach_cmd::run(args),
         Command::Inspect(args) => inspect_cmd::run(args).map(done),

@@ -48,6 +48,11 @@ struct Args {
     /// iceoryx2 domain (a separate shared-memory namespace).
     #[arg(long)]
     domain: Option<String>,
+    /// Pause at the first step whose simulated time reaches each of these
+    /// seconds (e.g. 2.5,4), as if the coordinator had said Pause; its Run
+    /// goes on (a scenario's fault schedule is applied there).
+    #[arg(long, value_delimiter = ',', value_name = "SECONDS")]
+    pause_at: Vec<f64>,
 }
 
 const EXIT_HELP: &str = "\
@@ -78,6 +83,10 @@ fn run(args: Args) -> anyhow::Result<Exit> {
         args.robots
     );
     let arena = args.arena.arena()?;
+    anyhow::ensure!(
+        args.pause_at.iter().all(|t| t.is_finite() && *t >= 0.0),
+        "--pause-at takes simulated times in seconds, 0 or more"
+    );
     let params = RobotSpec::default();
     let poses = match &args.initial {
         Some(path) => {
@@ -104,6 +113,7 @@ fn run(args: Args) -> anyhow::Result<Exit> {
         deadline: Duration::from_millis(args.deadline_ms),
         max_steps: args.max_steps,
         start_running: args.run,
+        pause_at: args.pause_at,
         ..RunnerConfig::default()
     };
     let stop = Arc::new(AtomicBool::new(false));

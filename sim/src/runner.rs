@@ -41,6 +41,10 @@ pub struct RunnerConfig {
     pub max_steps: Option<u64>,
     /// Start running without waiting for a Run from the coordinator.
     pub start_running: bool,
+    /// Simulated times at which the sim pauses itself, as if told to, at
+    /// the first step whose time reaches each (a scenario's fault
+    /// schedule: the coordinator acts there and sends Run again). Sorted.
+    pub pause_at: Vec<f64>,
 }
 
 impl Default for RunnerConfig {
@@ -54,6 +58,7 @@ impl Default for RunnerConfig {
             sensing_radius: 0.5,
             max_steps: None,
             start_running: false,
+            pause_at: Vec::new(),
         }
     }
 }
@@ -91,6 +96,10 @@ pub enum Exit {
 const ORPHAN_CHECK: Duration = Duration::from_secs(2);
 const ORPHAN_LOOKS: u32 = 3;
 
+/// Slack of a scheduled pause time against the step's time, seconds (the
+/// coordinator compares with the same slack).
+pub const PAUSE_EPS: f64 = 1e-9;
+
 /// Lockstep: an agent not waited for is waited for again once it answers
 /// a step at most this many steps old.
 const REJOIN_STEPS: u64 = 30;
@@ -116,8 +125,9 @@ pub struct Runner {
 }
 
 impl Runner {
-    pub fn new(world: World, ports: Ports, cfg: RunnerConfig) -> Self {
+    pub fn new(world: World, ports: Ports, mut cfg: RunnerConfig) -> Self {
         let n = world.len();
+        cfg.pause_at.sort_by(f64::total_cmp);
         let paused = !cfg.start_running;
         Self {
             world,
@@ -154,6 +164,7 @@ impl Runner {
             {
                 return Exit::MaxSteps;
             }
+            self.pause_if_scheduled();
             let published = Instant::now();
             self.last_period_us = self
                 .last_published
@@ -181,6 +192,29 @@ impl Runner {
             }
             if !self.paused {
                 self.integrate();
+            }
+        }
+    }
+
+    /// Pauses at the first step whose time reaches the next of
+    /// [`RunnerConfig::pause_at`] (before publishing it), so the
+    /// coordinator sees that step paused, whatever its own pace.
+    fn pause_if_scheduled(&mut self) {
+        let t = self.world.time_s();
+        let due = self
+            .cfg
+            .pause_at
+            .iter()
+            .take_while(|&&at| at <= t + PAUSE_EPS)
+            .count();
+        if due > 0 {
+            self.cfg.pause_at.drain(..due);
+            if !self.paused {
+                tracing::info!(
+                    "paused at step {} (t = {t:.3} s) as scheduled",
+                    self.world.step_count()
+                );
+                self.paused = true;
             }
         }
     }
@@ -232,11 +266,30 @@ impl Runner {
             self.apply_retired(&c);
         }
         match last {
-            Some(SimCommand::Run) => self.paused = false,
+            Some(SimCommand::Run) => {
+                if self.paused {
+                    self.rejoin_all();
+                }
+                self.paused = false;
+            }
             Some(SimCommand::Pause) => self.paused = true,
             _ => {}
         }
         last
+    }
+
+    /// On leaving a pause: every agent of the swarm that ever answered is
+    /// waited for again. While paused, one that was slow to answer for a
+    /// moment (a busy machine) stops being waited for; without this the
+    /// first step after the pause would go on without its command, and a
+    /// lockstep run would depend on the machine's load. One that died is
+    /// dropped again at the deadline (its node is gone).
+    fn rejoin_all(&mut self) {
+        for a in &mut self.agents {
+            if !a.retired && a.last_step.is_some() {
+                a.responsive = true;
+            }
+        }
     }
 
     /// Takes the robots `control` marks out of the swarm (and back in).

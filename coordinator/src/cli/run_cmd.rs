@@ -7,7 +7,10 @@ use crate::output;
 use crate::runtime::launch::{AgentPrograms, LaunchConfig};
 use crate::runtime::mcap_recorder::RecordingHeader;
 use crate::runtime::run::{Experiment, RunConfig, RunOutcome, run};
-use clap::{Args, ValueEnum};
+use crate::scenario::{self, Scenario};
+use clap::parser::ValueSource;
+use clap::{ArgMatches, Args, ValueEnum};
+use planner::formation::FormationParams;
 use planner::graph::GraphKind;
 use std::path::PathBuf;
 use swarm_msgs::cli::ArenaArg;
@@ -129,13 +132,90 @@ fn command_robots(opts: &RunOptions, robots: usize) -> anyhow::Result<Vec<usize>
 
 #[derive(Debug, Clone, Args)]
 #[command(
-    after_help = "Examples:\n  coordinator run --sketch examples/sketches/letter_a.png --robots 7\n  coordinator run --sketch house.png --mode realtime --figure run.png --report run.json\n  coordinator run --sketch house.png --respawn --record run.csv\n  coordinator run --sketch examples/sketches/letter_a.png --robots 7 --agent-law rendezvous --max-sim-time 20\n  coordinator run --sketch examples/sketches/letter_a.png --robots 7 --law paper --agent-cmd \"$PWD/.venv/bin/python examples/python/paper_law.py\" --agent-robots 0,3,5"
+    after_help = "Examples:\n  coordinator run --sketch examples/sketches/letter_a.png --robots 7\n  coordinator run --scenario examples/scenarios/letter_a_faults.toml --report run.json\n  coordinator run --again run.json --record again.mcap\n  coordinator run --sketch house.png --mode realtime --figure run.png --report run.json\n  coordinator run --sketch house.png --respawn --record run.csv\n  coordinator run --sketch examples/sketches/letter_a.png --robots 7 --agent-law rendezvous --max-sim-time 20\n  coordinator run --sketch examples/sketches/letter_a.png --robots 7 --law paper --agent-cmd \"$PWD/.venv/bin/python examples/python/paper_law.py\" --agent-robots 0,3,5"
 )]
 pub struct RunArgs {
     #[command(flatten)]
     pub sketch: SketchArgs,
     #[command(flatten)]
     pub run: RunOptions,
+    /// One TOML file fixing the experiment (sketch, robots, arena, d_min,
+    /// targets, upright, seed or initial poses, mode, law, graph, gains,
+    /// hold, time limit, respawn, outputs) and a fault schedule
+    /// (`[[fault]] at = 2.5  kill = [3, 7]`, simulated seconds; in lockstep
+    /// the same file gives the same run): see docs/scenario.md. A flag
+    /// given on the command line overrides the file's value (a switch,
+    /// e.g. --upright, can only turn its option on).
+    #[arg(long, value_name = "FILE.toml", conflicts_with = "again")]
+    pub scenario: Option<PathBuf>,
+    /// Repeat the run a report describes (its embedded scenario): the
+    /// sketch is read from the same path and must be unchanged (its
+    /// SHA-256 is checked). Its outputs are not reused: give --report,
+    /// --record or --figure again. Flags override as with --scenario.
+    #[arg(long, value_name = "REPORT.json")]
+    pub again: Option<PathBuf>,
+}
+
+/// `coordinator run`: the sketch and options from the flags, a scenario
+/// file, or a report's embedded scenario (`matches`: the subcommand's,
+/// to tell a flag given from a default).
+pub fn run_cmd(args: &RunArgs, matches: Option<&ArgMatches>) -> anyhow::Result<Ending> {
+    let given = |id: &str| {
+        matches.is_some_and(|m| {
+            m.try_get_raw(id).is_ok() && m.value_source(id) == Some(ValueSource::CommandLine)
+        })
+    };
+    let (base, expect_sha, origin) = if let Some(path) = &args.scenario {
+        let loaded = Scenario::read(path)?;
+        (loaded.scenario, None, loaded.origin)
+    } else if let Some(path) = &args.again {
+        let (s, sha) = scenario::from_report(path)?;
+        (s, Some(sha), path.display().to_string())
+    } else {
+        anyhow::ensure!(
+            given("sketch") || given("text"),
+            "give the sketch: --sketch FILE.png (or --scenario FILE.toml, or --again REPORT.json)"
+        );
+        (Scenario::default(), None, String::new())
+    };
+    anyhow::ensure!(
+        given("sketch") || given("text") || base.sketch.is_some(),
+        "the scenario {origin} names no sketch: add sketch = \"FILE.png\" (relative to the scenario file) or give --sketch FILE"
+    );
+    let mut sketch = args.sketch.clone();
+    let mut opts = args.run.clone();
+    base.apply(&mut sketch, &mut opts, given);
+    let bytes = sketch.read()?;
+    if let Some(sha) = expect_sha.filter(|_| !given("sketch")) {
+        let now = sha256_hex(&bytes);
+        anyhow::ensure!(
+            sha.is_empty() || now == sha,
+            "the sketch {} changed since the report {origin} was written (SHA-256 {now} now, {sha} then): \
+             put the drawing of that run back, or run the sketch as it is now with --sketch FILE or --scenario FILE.toml",
+            sketch.source()
+        );
+    }
+    let params = base.formation_params(&sketch)?;
+    base.check_faults(sketch.robots, opts.max_sim_time)?;
+    if !base.faults.is_empty() && opts.mode == ModeArg::Realtime {
+        eprintln!(
+            "warning: the fault schedule is applied at simulated times, but a realtime run is not repeatable step for step: use mode = \"lockstep\""
+        );
+    }
+    let resolved = base.resolved(&sketch, &opts, &params);
+    let plan = Plan {
+        params,
+        scenario: Some(resolved),
+        faults: base.schedule(),
+    };
+    run_planned(&sketch, &opts, &bytes, plan)
+}
+
+/// The planner's parameters and the scenario of a run.
+struct Plan {
+    params: FormationParams,
+    scenario: Option<Scenario>,
+    faults: Vec<crate::runtime::schedule::ScheduledFault>,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -163,6 +243,20 @@ pub fn run_sketch(
             &read
         }
     };
+    let plan = Plan {
+        params: sketch.formation_params()?,
+        scenario: None,
+        faults: Vec::new(),
+    };
+    run_planned(sketch, opts, bytes, plan)
+}
+
+fn run_planned(
+    sketch: &SketchArgs,
+    opts: &RunOptions,
+    bytes: &[u8],
+    plan: Plan,
+) -> anyhow::Result<Ending> {
     let (gray, extraction) = sketch.extract_from(bytes)?;
     anyhow::ensure!(
         opts.hold < opts.max_sim_time,
@@ -211,7 +305,7 @@ pub fn run_sketch(
                 robots: command_robots(opts, sketch.robots)?,
             },
         },
-        formation: sketch.formation_params()?,
+        formation: plan.params,
         max_sim_time_s: opts.max_sim_time,
         hold_s: opts.hold,
         record: opts.record.clone(),
@@ -219,12 +313,18 @@ pub fn run_sketch(
         respawn: opts.respawn,
         experiment: Experiment {
             header: RecordingHeader {
+                scenario_toml: plan
+                    .scenario
+                    .as_ref()
+                    .map(Scenario::to_toml)
+                    .unwrap_or_default(),
                 version: crate::cli::VERSION.to_string(),
                 sketch_sha256: sha256_hex(bytes),
                 sketch: bytes.to_vec(),
                 ..RecordingHeader::default()
             },
-            scenario: None,
+            scenario: plan.scenario.as_ref().map(Scenario::to_json),
+            faults: plan.faults,
         },
     };
     let outcome = run(&extraction, &cfg)?;

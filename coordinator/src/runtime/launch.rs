@@ -108,6 +108,16 @@ impl Swarm {
         cfg: &LaunchConfig,
         initial: Option<&std::path::Path>,
     ) -> Result<ChildProcess, LaunchError> {
+        Self::spawn_sim_pausing(cfg, initial, &[])
+    }
+
+    /// [`Self::spawn_sim`], the sim pausing itself at the simulated times
+    /// `pause_at` (`sim --pause-at`: a fault schedule's moments).
+    fn spawn_sim_pausing(
+        cfg: &LaunchConfig,
+        initial: Option<&std::path::Path>,
+        pause_at: &[f64],
+    ) -> Result<ChildProcess, LaunchError> {
         let mut args = Self::common_args(cfg);
         args.extend([
             "--robots".into(),
@@ -119,6 +129,10 @@ impl Swarm {
         ]);
         if let Some(path) = initial.or(cfg.initial.as_deref()) {
             args.extend(["--initial".into(), path.display().to_string()]);
+        }
+        if !pause_at.is_empty() {
+            let times: Vec<String> = pause_at.iter().map(f64::to_string).collect();
+            args.extend(["--pause-at".into(), times.join(",")]);
         }
         Ok(ChildProcess::spawn("sim".into(), &program("sim")?, &args)?)
     }
@@ -185,11 +199,16 @@ impl Swarm {
 
     /// Starts the sim and the agents.
     pub fn spawn(cfg: &LaunchConfig) -> Result<Self, LaunchError> {
+        Self::spawn_pausing(cfg, &[])
+    }
+
+    /// [`Self::spawn`] with a sim that pauses itself at `pause_at`.
+    pub fn spawn_pausing(cfg: &LaunchConfig, pause_at: &[f64]) -> Result<Self, LaunchError> {
         // Fail before starting anything if a program is missing.
         program("sim")?;
         program("agent")?;
         let remote = RemoteHost::start(&cfg.swarm, cfg.domain.as_deref(), &cfg.remote)?;
-        let sim = Self::spawn_sim(cfg, None)?;
+        let sim = Self::spawn_sim_pausing(cfg, None, pause_at)?;
         let agents = (0..cfg.robots)
             .map(|k| Self::spawn_agent(cfg, k))
             .collect::<Result<Vec<_>, _>>()?;

@@ -20,6 +20,7 @@ pub mod recovery;
 pub mod remote;
 pub mod report;
 pub mod run;
+pub mod schedule;
 pub mod session;
 pub mod swarms;
 pub mod topic;

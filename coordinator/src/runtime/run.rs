@@ -49,6 +49,8 @@ pub struct Experiment {
     pub header: RecordingHeader,
     /// The resolved scenario, for the report (null without one).
     pub scenario: Option<serde_json::Value>,
+    /// The scenario's fault schedule (see [`super::schedule`]).
+    pub faults: Vec<super::schedule::ScheduledFault>,
 }
 
 /// What a run produced.
@@ -75,7 +77,11 @@ pub fn run(extraction: &Extraction, cfg: &RunConfig) -> anyhow::Result<RunOutcom
     // Opened before anything starts: a path that cannot be written is said
     // at once, not after the run.
     let recorder = open_recorder(cfg)?;
-    let mut session = Session::start(cfg.launch.clone(), cfg.formation)?;
+    let mut session = Session::start_scheduled(
+        cfg.launch.clone(),
+        cfg.formation,
+        cfg.experiment.faults.clone(),
+    )?;
     session.set_respawn(cfg.respawn);
     session.form(&extraction.targets)?;
     supervise(session, cfg, wall, recorder)

@@ -16,6 +16,7 @@ use super::faults::{DetectedBy, FaultRecord};
 use super::launch::{LaunchConfig, LaunchError, Swarm};
 use super::ports::{Ports, Snapshot};
 use super::recovery::{DeadAgent, Recovery, SimState};
+use super::schedule::{Schedule, ScheduledFault};
 use planner::formation::{Formation, FormationError, FormationParams, plan_formation};
 use std::ops::ControlFlow;
 use std::sync::Arc;
@@ -60,6 +61,12 @@ pub enum Ended {
     Replan(String),
 }
 
+/// Paused steps a lockstep formation waits after every agent acted on it
+/// (see [`Session::wait_for_epoch`]); the sim re-publishes one every 50 ms.
+const SETTLE_STEPS: u32 = 4;
+/// ... and at least this long.
+const SETTLE_TIME: Duration = Duration::from_millis(300);
+
 /// What [`Session::on_fault`] calls with every fault as it is recorded.
 type FaultHook = Box<dyn FnMut(&FaultRecord) + Send>;
 
@@ -89,12 +96,26 @@ pub struct Session {
     fault_hook: Option<FaultHook>,
     /// Faults already told to the hook.
     faults_told: usize,
+    /// The scenario's faults not applied yet.
+    schedule: Schedule,
 }
 
 impl Session {
     /// Opens the coordinator's ports, starts the sim and the agents, and
     /// waits until every agent answers.
     pub fn start(launch: LaunchConfig, params: FormationParams) -> Result<Self, SessionError> {
+        Self::start_scheduled(launch, params, Vec::new())
+    }
+
+    /// [`Session::start`] with a fault schedule: the sim pauses itself at
+    /// each entry's time and [`Session::supervise`] applies it there
+    /// (see [`super::schedule`]).
+    pub fn start_scheduled(
+        launch: LaunchConfig,
+        params: FormationParams,
+        faults: Vec<ScheduledFault>,
+    ) -> Result<Self, SessionError> {
+        let schedule = Schedule::new(faults);
         let started = Instant::now();
         let stop = stop_on_signal()?;
         let names = Names::new(&launch.swarm)?;
@@ -103,7 +124,7 @@ impl Session {
         // Ports first: the coordinator owns the assignment services (one
         // publisher each), so a second coordinator on this swarm fails here.
         let ports = Ports::open(&names, launch.robots, launch.domain.as_deref())?;
-        let mut swarm = Swarm::spawn(&launch)?;
+        let mut swarm = Swarm::spawn_pausing(&launch, &schedule.times())?;
         let startup = Duration::from_secs(15) + Duration::from_millis(40 * launch.robots as u64);
         let last = swarm.wait_ready(&ports, startup)?;
         let mut alive = vec![true; launch.robots];
@@ -117,9 +138,11 @@ impl Session {
                 faults.push(FaultRecord::startup(k, agent.exit_time(), started));
             }
         }
-        Self::assemble(
+        let mut session = Self::assemble(
             ports, swarm, launch, params, last, alive, faults, started, stop,
-        )
+        )?;
+        session.schedule = schedule;
+        Ok(session)
     }
 
     /// Takes over the running swarm `launch.swarm`, whose coordinator died:
@@ -193,6 +216,7 @@ impl Session {
             startup: started.elapsed(),
             fault_hook: None,
             faults_told: 0,
+            schedule: Schedule::default(),
         })
     }
 
@@ -206,6 +230,23 @@ impl Session {
     /// Plans the requested shape again for the robots alive now (the dead
     /// ones stay where they stopped, as obstacles) and hands it out.
     pub fn reform(&mut self) -> Result<&Formation, SessionError> {
+        // A paused lockstep sim (the first formation) waits for every live
+        // agent, so the first step is the same whatever the machine's pace.
+        let held = self.launch.mode == "lockstep" && self.last.status.paused == 1;
+        self.reform_then(held)?;
+        // Not past a scheduled pause the sim is holding (it is applied
+        // when supervision sees it).
+        if !(self.last.status.paused == 1 && self.schedule.due(self.last.status.time_s)) {
+            self.ports.control(SimCommand::Run);
+        }
+        Ok(self.formation.as_ref().expect("just formed"))
+    }
+
+    /// Plans and hands out the shape (see [`Session::reform`]) and waits
+    /// until every responsive agent acts on it or, with `every_agent`,
+    /// until every live agent does (a restarted one too); leaves the sim
+    /// as it is.
+    fn reform_then(&mut self, every_agent: bool) -> Result<(), SessionError> {
         loop {
             if !self.alive.contains(&true) {
                 return Err(SessionError::NoRobotsAlive);
@@ -224,16 +265,17 @@ impl Session {
             for a in &assignments {
                 self.ports.assign(a);
             }
-            if self.wait_for_epoch(self.epoch, &assignments)? {
-                self.ports.control(SimCommand::Run);
-                return Ok(self.formation.insert(formation));
+            if self.wait_for_epoch(self.epoch, &assignments, every_agent)? {
+                self.formation = Some(formation);
+                return Ok(());
             }
             // An agent died while the assignments went out (one that could
             // not open its ports, say): plan again without it.
         }
     }
 
-    /// Waits until every responsive agent echoes `epoch` in its commands.
+    /// Waits until every responsive agent (with `every_agent`: every live
+    /// one) echoes `epoch` in its commands.
     /// Re-sends the assignments every half second meanwhile: iceoryx2 hands
     /// its history to a new subscriber (a restarted agent) only when the
     /// publisher sends again.
@@ -241,7 +283,12 @@ impl Session {
         &mut self,
         epoch: u64,
         assignments: &[swarm_msgs::Assignment],
+        every_agent: bool,
     ) -> Result<bool, SessionError> {
+        let live = self.alive.iter().filter(|a| **a).count() as u32;
+        let lockstep = self.launch.mode == "lockstep";
+        let mut settle = SETTLE_STEPS;
+        let mut acked_at: Option<Instant> = None;
         let start = Instant::now();
         let limit = Duration::from_secs(10);
         let mut resent = Instant::now();
@@ -264,10 +311,25 @@ impl Session {
                 return Ok(false);
             }
             if let Some(s) = self.ports.next_snapshot(Duration::from_millis(50)) {
-                let acked = s.status.min_epoch >= epoch && s.status.epoch_lagging == 0;
+                let acked = s.status.min_epoch >= epoch
+                    && s.status.epoch_lagging == 0
+                    && (!every_agent || s.status.responsive >= live);
+                let paused = s.status.paused == 1;
                 self.last = s;
                 if acked {
-                    return Ok(true);
+                    // A paused lockstep sim: a few more paused steps, so
+                    // that every agent answers again with its new
+                    // neighbours' poses in (an agent subscribes to them
+                    // when its assignment arrives, and its first answer
+                    // may miss them): the step after the pause then takes
+                    // the same commands whatever the machine's pace.
+                    let since = *acked_at.get_or_insert_with(Instant::now);
+                    if !paused || !lockstep || (settle == 0 && since.elapsed() >= SETTLE_TIME) {
+                        return Ok(true);
+                    }
+                    settle = settle.saturating_sub(1);
+                } else {
+                    acked_at = None;
                 }
             }
         }
@@ -297,7 +359,16 @@ impl Session {
                 continue;
             }
             for snap in self.ports.snapshots(Duration::from_millis(100)) {
-                if snap.poses.len() != self.launch.robots || snap.status.paused == 1 {
+                if snap.poses.len() != self.launch.robots {
+                    continue;
+                }
+                if snap.status.paused == 1 {
+                    if self.formation.is_some() && self.schedule.due(snap.status.time_s) {
+                        self.last = snap;
+                        if let Err(e) = self.apply_scheduled() {
+                            return Err(Ended::Replan(e.to_string()));
+                        }
+                    }
                     continue;
                 }
                 if self.last.status.step + 1 < snap.status.step && self.last.status.paused == 0 {
@@ -317,6 +388,69 @@ impl Session {
                 }
             }
         }
+    }
+
+    /// Applies the schedule's entries due at the step the sim paused at
+    /// (`self.last`): SIGKILLs their agents, waits until each is detected
+    /// dead (recorded as any fault), starts the `respawn` ones again,
+    /// re-forms from this step's poses, waits for every live agent to act
+    /// on it, and lets the sim run.
+    fn apply_scheduled(&mut self) -> Result<(), SessionError> {
+        let t = self.last.status.time_s;
+        let (kill, respawn) = self.schedule.take_due(t);
+        // Held paused whatever control goes out meanwhile (a retirement
+        // re-sends the command in force).
+        self.ports.control(SimCommand::Pause);
+        let robots = self.launch.robots;
+        let kill: Vec<usize> = kill
+            .into_iter()
+            .filter(|&k| {
+                let ok = k < robots && self.alive[k] && k < self.swarm.agents.len();
+                if !ok {
+                    eprintln!("scheduled kill of robot {k} at {t:.3} s: its agent is not running; nothing to kill");
+                }
+                ok
+            })
+            .collect();
+        eprintln!(
+            "t = {t:.3} s (step {}): scheduled kill {kill:?}, respawn {respawn:?}",
+            self.last.status.step
+        );
+        for &k in &kill {
+            self.swarm.agents[k].signal(libc::SIGKILL);
+        }
+        let limit = Instant::now() + Duration::from_secs(10);
+        while kill.iter().any(|&k| self.alive[k]) {
+            if Instant::now() > limit {
+                eprintln!("warning: a scheduled kill was not detected within 10 s; going on");
+                break;
+            }
+            let dead = self
+                .recovery
+                .dead_agents(&mut self.swarm, &self.ports, &self.alive);
+            if dead.is_empty() {
+                std::thread::sleep(Duration::from_millis(5));
+            } else {
+                self.note_dead(&dead)?;
+            }
+        }
+        for k in respawn {
+            if k >= robots || self.alive[k] || k >= self.swarm.agents.len() {
+                eprintln!(
+                    "scheduled respawn of robot {k} at {t:.3} s: its agent runs; nothing to start"
+                );
+                continue;
+            }
+            self.swarm.respawn_agent(k)?;
+            self.alive[k] = true;
+            self.ports.retire(k, false);
+            eprintln!("agent {k} started again as scheduled; it rejoins the formation");
+        }
+        self.reform_then(true)?;
+        if !self.schedule.due(t) {
+            self.ports.control(SimCommand::Run);
+        }
+        Ok(())
     }
 
     /// Looks for dead processes and acts on them (see [`super::recovery`]).

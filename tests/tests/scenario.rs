@@ -1,0 +1,230 @@
+//! Scenario files end to end (`coordinator run --scenario FILE.toml`,
+//! `--again REPORT.json`), real processes: a fault schedule applied at
+//! simulated times in lockstep gives the same run twice; a bad key is
+//! refused naming it and its line; a report repeats its run; a changed
+//! sketch is refused.
+
+use e2e::{coordinator, faults, letter_a, read_json, run_report, serial};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+const LIMIT: Duration = Duration::from_secs(120);
+
+/// A scenario of the letter "a" with 8 robots in lockstep: robots 3 and 7
+/// killed at 2.5 s, robot 3 started again at 6 s.
+fn scenario(dir: &Path, sketch: &str) -> PathBuf {
+    let text = format!(
+        r#"sketch = "{sketch}"
+robots = 8
+seed = 4
+mode = "lockstep"
+max_sim_time = 60
+
+[[fault]]
+at = 2.5
+kill = [3, 7]
+
+[[fault]]
+at = 6.0
+respawn = [3]
+"#
+    );
+    let path = dir.join("exp.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn path_str(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// The lines of a trajectory CSV.
+fn rows(path: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(path).expect("the trajectory was written");
+    text.lines().map(str::to_string).collect()
+}
+
+/// The agent faults of a report: (robot, simulated time detected), sorted.
+fn agent_faults(r: &Value) -> Vec<(u64, f64)> {
+    let mut v: Vec<(u64, f64)> = faults(r, "agent")
+        .iter()
+        .map(|f| {
+            (
+                f["robot"].as_u64().unwrap(),
+                f["detected_sim_s"].as_f64().unwrap(),
+            )
+        })
+        .collect();
+    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    v
+}
+
+#[test]
+fn the_same_scenario_with_a_fault_schedule_gives_the_same_run_twice() {
+    let _g = serial();
+    let dir = e2e::scratch("scenario-twice");
+    let exp = scenario(&dir, &letter_a());
+    let mut reports = Vec::new();
+    let mut csvs = Vec::new();
+    for i in 0..2 {
+        let csv = dir.join(format!("run{i}.csv"));
+        let swarm = format!("scen2x{i}");
+        let args = [
+            "--scenario",
+            path_str(&exp),
+            "--swarm",
+            &swarm,
+            "--record",
+            path_str(&csv),
+        ];
+        let (r, out) = run_report(&format!("scenario-twice-{i}"), &args, LIMIT);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{stderr}");
+        assert!(stderr.contains("scheduled kill [3, 7]"), "{stderr}");
+        reports.push(r);
+        csvs.push(rows(&csv));
+    }
+    let (a, b) = (&reports[0], &reports[1]);
+    // The schedule took effect: robots 3 and 7 died at the first step at
+    // or after 2.5 s (step 76, 2.508 s), 3 came back and holds a target.
+    let fa = agent_faults(a);
+    assert_eq!(fa.len(), 2, "{a:#}");
+    assert_eq!((fa[0].0, fa[1].0), (3, 7), "{fa:?}");
+    for (_, t) in &fa {
+        assert!((2.5..2.54).contains(t), "{fa:?}");
+    }
+    assert_eq!(
+        a["epoch"], 3,
+        "formed, re-formed at 2.5 s and at 6 s: {a:#}"
+    );
+    assert!(
+        e2e::assignment(a).contains(&3),
+        "robot 3 was started again and rejoined: {a:#}"
+    );
+    assert!(!e2e::assignment(a).contains(&7), "{a:#}");
+    // ... and the second run is the first, step for step.
+    assert_eq!(fa, agent_faults(b));
+    for key in [
+        "steps",
+        "final_positions",
+        "assignment",
+        "epoch",
+        "sim_time_s",
+    ] {
+        assert_eq!(a[key], b[key], "{key} differs");
+    }
+    assert_eq!(csvs[0].len(), csvs[1].len(), "trajectory lengths");
+    assert!(csvs[0] == csvs[1], "the trajectories differ");
+    // The report embeds the resolved scenario: the schedule, the sketch
+    // by absolute path, every value in force.
+    let s = &a["scenario"];
+    assert_eq!(s["robots"], 8);
+    assert_eq!(s["fault"][0]["kill"], serde_json::json!([3, 7]));
+    assert_eq!(s["mode"], "lockstep");
+    assert!(
+        Path::new(s["sketch"].as_str().unwrap()).is_absolute(),
+        "{s}"
+    );
+    assert!(s["gains"]["guarded"].is_f64(), "{s}");
+}
+
+#[test]
+fn a_scenario_with_a_bad_key_or_value_is_refused_naming_it() {
+    let dir = e2e::scratch("scenario-bad");
+    let sketch = letter_a();
+    // (file, what the message must say, whether it names a line)
+    for (text, says, line) in [
+        (format!("sketch = \"{sketch}\"\nrobts = 7\n"), "robts", true),
+        (
+            format!("sketch = \"{sketch}\"\n[[fault]]\nat = 1\nkil = [2]\n"),
+            "kil",
+            true,
+        ),
+        (
+            format!("sketch = \"{sketch}\"\nd_min = -0.3\n"),
+            "d_min = -0.3",
+            true,
+        ),
+        (
+            format!("sketch = \"{sketch}\"\nrobots = 7\n[[fault]]\nat = 1\nkill = [9]\n"),
+            "kill = [9]",
+            false,
+        ),
+        (
+            "sketch = \"nowhere.png\"\n".to_string(),
+            "nowhere.png",
+            true,
+        ),
+    ] {
+        let path = dir.join("bad.toml");
+        std::fs::write(&path, &text).unwrap();
+        let out = coordinator(
+            &["run", "--scenario", path_str(&path)],
+            Duration::from_secs(30),
+        );
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{text}: {stderr}");
+        assert!(stderr.contains(says), "{text}: {stderr}");
+        assert!(
+            !line || stderr.contains("line "),
+            "{text}: no line named: {stderr}"
+        );
+    }
+}
+
+#[test]
+fn again_repeats_a_run_from_its_report_and_refuses_a_changed_sketch() {
+    let _g = serial();
+    let dir = e2e::scratch("scenario-again");
+    let sketch = dir.join("drawing.png");
+    std::fs::copy(letter_a(), &sketch).unwrap();
+    let exp = scenario(&dir, "drawing.png");
+    let args = ["--scenario", path_str(&exp), "--swarm", "again0"];
+    let (first, out) = run_report("scenario-again-0", &args, LIMIT);
+    assert_eq!(out.status.code(), Some(0));
+    let first_report = dir.join("first.json");
+    std::fs::write(&first_report, serde_json::to_vec(&first).unwrap()).unwrap();
+
+    // From the report alone (the scenario file is gone, and another
+    // directory is current): the same run.
+    std::fs::remove_file(&exp).unwrap();
+    let args = ["--again", path_str(&first_report), "--swarm", "again1"];
+    let (again, out) = run_report("scenario-again-1", &args, LIMIT);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    for key in ["steps", "final_positions", "assignment", "epoch"] {
+        assert_eq!(first[key], again[key], "{key} differs");
+    }
+    assert_eq!(agent_faults(&first), agent_faults(&again));
+    assert_eq!(first["sketch_sha256"], again["sketch_sha256"]);
+    // A flag overrides the report's scenario.
+    let args = [
+        "--again",
+        path_str(&first_report),
+        "--swarm",
+        "again2",
+        "--max-sim-time",
+        "3",
+    ];
+    let (short, _) = run_report("scenario-again-2", &args, LIMIT);
+    assert_eq!(short["scenario"]["max_sim_time"], 3.0, "{short:#}");
+    assert_eq!(short["converged"], false);
+
+    // The drawing changed since: refused, saying so.
+    let mut bytes = std::fs::read(&sketch).unwrap();
+    bytes.extend_from_slice(b"changed");
+    std::fs::write(&sketch, bytes).unwrap();
+    let out = coordinator(
+        &["run", "--again", path_str(&first_report)],
+        Duration::from_secs(30),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("changed since the report"), "{stderr}");
+    let report = read_json(&first_report);
+    assert!(
+        stderr.contains(report["sketch_sha256"].as_str().unwrap()),
+        "{stderr}"
+    );
+}
