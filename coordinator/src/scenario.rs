@@ -412,7 +412,11 @@ impl Scenario {
             "law",
             e(&self.law).and_then(|s| Law::from_str(&s, false).ok())
         );
-        set!(run.agent_law, "agent_law", self.agent_law.clone().map(Some));
+        set!(
+            run.agents.agent_law,
+            "agent_law",
+            self.agent_law.clone().map(Some)
+        );
         set!(run.seed, "seed", self.seed);
         set!(run.initial, "initial", self.initial.clone().map(Some));
         set!(
@@ -504,7 +508,7 @@ impl Scenario {
             sigma: sketch.sigma,
             graph: name(sketch.graph.to_possible_value()),
             law: name(sketch.law.to_possible_value()),
-            agent_law: run.agent_law.clone(),
+            agent_law: run.agents.agent_law.clone(),
             seed: Some(run.seed),
             initial: run.initial.as_deref().map(abs),
             mode: name(run.mode.to_possible_value()),

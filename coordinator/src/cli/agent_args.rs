@@ -1,6 +1,6 @@
 //! Which program drives each robot: the Rust agent with a law of its own
 //! (`--agent-law`), or a user's command, e.g. a Python agent (`--agent-cmd`
-//! for the robots `--agent-robots` names). Shared by `run` and `serve`.
+//! for the robots `--agent-robots` names), for `run` and `serve` alike.
 
 use crate::runtime::launch::AgentPrograms;
 use clap::Args;

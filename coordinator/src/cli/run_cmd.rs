@@ -4,7 +4,7 @@ use super::Ending;
 use super::sketch_args::SketchArgs;
 use super::values;
 use crate::output;
-use crate::runtime::launch::{AgentPrograms, LaunchConfig};
+use crate::runtime::launch::LaunchConfig;
 use crate::runtime::mcap_recorder::RecordingHeader;
 use crate::runtime::run::{Experiment, RunConfig, RunOutcome, run};
 use crate::scenario::{self, Scenario};
@@ -66,68 +66,10 @@ pub struct RunOptions {
     /// iceoryx2 domain, reached through a Zenoh bridge on 127.0.0.1.
     #[arg(long, value_delimiter = ',')]
     pub remote: Vec<usize>,
-    /// Every Rust agent runs this formation law (`agent --law NAME`)
-    /// instead of the one each assignment names (`--law paper|guarded`
-    /// still picks the planner's method): paper, guarded, rendezvous (the
-    /// example law, examples/laws/rendezvous.rs) or assigned (the default).
-    #[arg(long, value_name = "NAME", value_parser = agent::laws::known_name)]
-    pub agent_law: Option<String>,
-    /// Run this command as the robots' processes instead of the Rust agent
-    /// (e.g. "$PWD/.venv/bin/python examples/python/paper_law.py"): started
-    /// as `sh -c 'exec CMD'` (one program and its arguments) with
-    /// SKETCHSWARM_SWARM, SKETCHSWARM_ROBOT, SKETCHSWARM_ARENA ("W H") and
-    /// PYTHONPATH (the repository's python/ first) set; see docs/python.md.
-    #[arg(long, value_name = "CMD")]
-    pub agent_cmd: Option<String>,
-    /// The robots --agent-cmd drives (e.g. 0,3,5, or all); the others run
-    /// the Rust agent. Default: all.
-    #[arg(long, value_name = "K1,K2,...|all", requires = "agent_cmd", value_parser = agent_robots)]
-    pub agent_robots: Option<AgentRobots>,
-}
-
-/// `--agent-robots`: every robot, or a list.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum AgentRobots {
-    All,
-    Some(Vec<usize>),
-}
-
-fn agent_robots(s: &str) -> Result<AgentRobots, String> {
-    if s == "all" {
-        return Ok(AgentRobots::All);
-    }
-    s.split(',')
-        .map(|k| {
-            k.trim()
-                .parse::<usize>()
-                .map_err(|_| format!("{k:?} is not a robot id: give ids like 0,3,5 (or all)"))
-        })
-        .collect::<Result<Vec<_>, _>>()
-        .map(AgentRobots::Some)
-}
-
-/// The robots `--agent-cmd` drives (empty: all), checked against
-/// `--robots` and `--remote`.
-fn command_robots(opts: &RunOptions, robots: usize) -> anyhow::Result<Vec<usize>> {
-    let listed = match &opts.agent_robots {
-        Some(AgentRobots::Some(list)) => list.clone(),
-        _ => Vec::new(),
-    };
-    if let Some(k) = listed.iter().find(|&&k| k >= robots) {
-        anyhow::bail!(
-            "--agent-robots {k}: the swarm has robots 0 to {}; give ids below --robots {robots}",
-            robots - 1
-        );
-    }
-    if opts.agent_cmd.is_some() {
-        let driven = |k: &usize| listed.is_empty() || listed.contains(k);
-        if let Some(k) = opts.remote.iter().find(|k| driven(k)) {
-            anyhow::bail!(
-                "robot {k} is both --remote and driven by --agent-cmd: a command runs on this host; leave it out of one of them"
-            );
-        }
-    }
-    Ok(listed)
+    /// Which program drives each robot (--agent-law, --agent-cmd,
+    /// --agent-robots).
+    #[command(flatten)]
+    pub agents: super::agent_args::AgentArgs,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -299,11 +241,7 @@ fn run_planned(
             .to_string(),
             domain: None,
             remote: opts.remote.clone(),
-            agents: AgentPrograms {
-                law: opts.agent_law.clone(),
-                command: opts.agent_cmd.clone(),
-                robots: command_robots(opts, sketch.robots)?,
-            },
+            agents: opts.agents.programs(sketch.robots, &opts.remote)?,
         },
         formation: plan.params,
         max_sim_time_s: opts.max_sim_time,
