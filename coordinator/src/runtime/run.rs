@@ -159,6 +159,12 @@ fn supervise(
         }
     }
 
+    let last_fault_s = cfg
+        .experiment
+        .faults
+        .iter()
+        .map(|f| f.at_s)
+        .fold(f64::NEG_INFINITY, f64::max);
     let bar = progress_bar();
     let mut watch = ConvergenceWatch::new(EDGE_TOLERANCE_M, cfg.hold_s);
     let mut latencies = Vec::new();
@@ -205,7 +211,11 @@ fn supervise(
         cost.on_step(snap, || pids.clone());
         let (time_s, step) = (snap.status.time_s, snap.status.step);
         last = snap.clone();
-        if let Some(t) = watch.update(time_s, err) {
+        // Not done before the fault schedule is through: a scenario's
+        // faults always happen.
+        if let Some(t) = watch.update(time_s, err)
+            && time_s + super::schedule::AT_EPS >= last_fault_s
+        {
             converged_at = Some(t);
             if let Some(rec) = recorder.as_ref() {
                 rec.event(coordinator_event(
