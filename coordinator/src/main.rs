@@ -4,7 +4,7 @@
 use clap::{CommandFactory, FromArgMatches};
 use coordinator::cli::{
     Cli, Command, Ending, attach_cmd, completions_cmd, echo_cmd, hz_cmd, inspect_cmd, list_cmd,
-    plan_cmd, run_cmd, serve_cmd, stop_cmd, study_cmd, trials_cmd,
+    plan_cmd, replay_cmd, run_cmd, serve_cmd, stop_cmd, study_cmd, trials_cmd,
 };
 use std::process::ExitCode;
 
@@ -21,6 +21,7 @@ fn main() -> ExitCode {
         Command::Plan(args) => plan_cmd::run(args).map(done),
         Command::Run(args) => run_cmd::run_cmd(args, matches.subcommand_matches("run")),
         Command::Demo(args) => run_cmd::demo(args),
+        Command::Replay(args) => replay_cmd::run(args).map(done),
         Command::Attach(args) => attach_cmd::run(args),
         Command::Inspect(args) => inspect_cmd::run(args).map(done),
         Command::Trials(args) => {

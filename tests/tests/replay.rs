@@ -91,3 +91,64 @@ fn a_coordinator_killed_mid_run_leaves_an_mcap_readable_to_about_a_second_before
         killed_at - last_pose_s
     );
 }
+
+/// `coordinator replay RUN.mcap --figure OUT.png --at T` draws the moment
+/// at T: the formation in force then, the robots stopped by then.
+#[test]
+fn replay_draws_the_moment_asked_for() {
+    let _g = serial();
+    let dir = e2e::scratch("replay-figure");
+    let mcap_path = dir.join("run.mcap");
+    let scenario = e2e::repo_root().join("examples/scenarios/letter_a_faults.toml");
+    let args = [
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--swarm",
+        "replayfig",
+        "--record",
+        mcap_path.to_str().unwrap(),
+    ];
+    let (r, out) = e2e::run_report("replay-figure-run", &args, Duration::from_secs(120));
+    e2e::assert_success(&out);
+    let end = r["sim_time_s"].as_f64().unwrap();
+    let replay = |at: Option<&str>, name: &str| {
+        let png = dir.join(name);
+        let mut args = vec![
+            "replay",
+            mcap_path.to_str().unwrap(),
+            "--figure",
+            png.to_str().unwrap(),
+        ];
+        if let Some(at) = at {
+            args.extend(["--at", at]);
+        }
+        let out = e2e::coordinator(&args, Duration::from_secs(60));
+        let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+        assert_eq!(out.status.code(), Some(0), "{stderr}");
+        let bytes = std::fs::read(&png).expect("the figure was written");
+        assert!(bytes.starts_with(b"\x89PNG"), "not a PNG");
+        stderr
+    };
+    // Before the kills at 2.5 s: the first formation, nobody stopped.
+    let before = replay(Some("1.0"), "at1.png");
+    assert!(
+        before.contains("at 0.990 s (assignment 1, 7 robots in the shape, 0 stopped)"),
+        "{before}"
+    );
+    // After them: robots 3 and 7 stopped, the second formation.
+    let after = replay(Some("3"), "at3.png");
+    assert!(
+        after.contains("(assignment 2,") && after.contains(", 2 stopped)"),
+        "{after}"
+    );
+    // The end (no --at): robot 3 back, the third formation, the report's time.
+    let last = replay(None, "end.png");
+    assert!(
+        last.contains("(assignment 3,") && last.contains(", 1 stopped)"),
+        "{last}"
+    );
+    assert!(
+        last.contains(&format!("at {end:.3} s")),
+        "{last} (report: {end})"
+    );
+}

@@ -9,6 +9,7 @@ pub mod hz_cmd;
 pub mod inspect_cmd;
 pub mod list_cmd;
 pub mod plan_cmd;
+pub mod replay_cmd;
 pub mod run_cmd;
 pub mod serve_cmd;
 pub mod sketch_args;
@@ -64,6 +65,8 @@ pub enum Command {
     Run(run_cmd::RunArgs),
     /// The bundled house, formed by 20 robots: nothing to download or draw.
     Demo(run_cmd::DemoArgs),
+    /// Draw one moment of a recorded run (RUN.mcap) with the run figure.
+    Replay(replay_cmd::ReplayArgs),
     /// Take over a running swarm whose coordinator died and supervise it.
     Attach(attach_cmd::AttachArgs),
     /// List a running swarm's services and the processes attached to each.
@@ -93,6 +96,7 @@ impl Command {
         matches!(
             self,
             Command::Plan(_)
+                | Command::Replay(_)
                 | Command::Inspect(_)
                 | Command::List(_)
                 | Command::Study(_)
