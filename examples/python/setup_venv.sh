@@ -13,7 +13,8 @@ fi
 if ! python3 -c 'import venv, ensurepip' 2>/dev/null; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
     echo "examples/python/setup_venv.sh: installing Debian's python3-venv" >&2
-    DEBIAN_FRONTEND=noninteractive apt-get install -y python3-venv
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update -qq && apt-get install -y python3-venv
   else
     echo "examples/python/setup_venv.sh: python3 cannot make a venv: run  sudo apt-get install -y python3-venv  and then this script again" >&2
     exit 2
