@@ -3,7 +3,7 @@
 //! run's options, the gains) and a fault schedule applied at simulated
 //! times. docs/scenario.md lists every key.
 //!
-//! Every key is optional but `sketch`; a key left out takes the command
+//! Every key is optional but `sketch` (or `text`); a key left out takes the command
 //! line's default, and a flag given on the command line overrides the
 //! file. Unknown keys and bad values are refused while the file is read,
 //! with the line they are on. The resolved scenario (every value in force,
@@ -32,6 +32,9 @@ pub struct Scenario {
     /// The sketch image (PNG or JPEG), relative to the scenario file.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sketch: Option<PathBuf>,
+    /// Typed text instead of a sketch (`--text`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub text: Option<String>,
     #[serde(
         default,
         deserialize_with = "robots",
@@ -323,6 +326,10 @@ impl Scenario {
             .map_err(|_| anyhow::anyhow!("the scenario {} is not UTF-8 text", path.display()))?;
         let origin = path.display().to_string();
         let mut scenario = Self::from_toml(&text, &origin)?;
+        anyhow::ensure!(
+            !(scenario.sketch.is_some() && scenario.text.is_some()),
+            "in the scenario {origin}: both sketch and text are given: keep one of them"
+        );
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let dir = if dir.as_os_str().is_empty() {
             PathBuf::from(".")
@@ -391,7 +398,12 @@ impl Scenario {
             };
         }
         let e = |s: &Option<String>| s.as_deref().map(|s| s.to_string());
-        set!(sketch.sketch, "sketch", self.sketch.clone().map(Some));
+        // The drawing: a file or a text, whichever the command line gives
+        // wins over both of the file's.
+        if !given("sketch") && !given("text") {
+            set!(sketch.sketch, "sketch", self.sketch.clone().map(Some));
+            set!(sketch.text, "text", self.text.clone().map(Some));
+        }
         set!(sketch.robots, "robots", self.robots);
         set!(sketch.arena.size, "size", self.arena.map(|a| a.to_vec()));
         set!(sketch.d_min, "d_min", self.d_min);
@@ -499,7 +511,12 @@ impl Scenario {
         };
         let name = |v: Option<clap::builder::PossibleValue>| v.map(|p| p.get_name().to_string());
         Scenario {
-            sketch: sketch.sketch.as_deref().map(abs),
+            sketch: sketch
+                .text
+                .is_none()
+                .then(|| sketch.sketch.as_deref().map(abs))
+                .flatten(),
+            text: sketch.text.clone(),
             robots: Some(sketch.robots),
             arena: sketch.arena.size.get(..2).map(|a| [a[0], a[1]]),
             d_min: Some(sketch.d_min),
@@ -573,6 +590,7 @@ mod tests {
         let s = Scenario::from_toml(
             r#"
 sketch = "a.png"
+text = "GT"
 robots = 7
 arena = [3.2, 2]
 d_min = 0.35

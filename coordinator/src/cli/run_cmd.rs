@@ -121,14 +121,14 @@ pub fn run_cmd(args: &RunArgs, matches: Option<&ArgMatches>) -> anyhow::Result<E
         (Scenario::default(), None, String::new())
     };
     anyhow::ensure!(
-        given("sketch") || given("text") || base.sketch.is_some(),
-        "the scenario {origin} names no sketch: add sketch = \"FILE.png\" (relative to the scenario file) or give --sketch FILE"
+        given("sketch") || given("text") || base.sketch.is_some() || base.text.is_some(),
+        "the scenario {origin} names no sketch: add sketch = \"FILE.png\" (relative to the scenario file) or text = \"GT\", or give --sketch FILE"
     );
     let mut sketch = args.sketch.clone();
     let mut opts = args.run.clone();
     base.apply(&mut sketch, &mut opts, given);
     let bytes = sketch.read()?;
-    if let Some(sha) = expect_sha.filter(|_| !given("sketch")) {
+    if let Some(sha) = expect_sha.filter(|_| !given("sketch") && !given("text")) {
         let now = sha256_hex(&bytes);
         anyhow::ensure!(
             sha.is_empty() || now == sha,
