@@ -1,6 +1,6 @@
 //! The README's measuring scripts, run short on this build: a chaos trial
-//! (`scripts/chaos.sh`: a random agent SIGKILLed in a realtime run, the
-//! survivors must re-form) and a stress pass (`scripts/stress.sh`: a
+//! (`scripts/chaos.sh`: a scenario that SIGKILLs a random agent at a
+//! random simulated time in a lockstep run, the survivors must re-form) and a stress pass (`scripts/stress.sh`: a
 //! lockstep and a realtime run with the wake-up chain bound, its table and
 //! figure). Each is bounded; `SKETCHSWARM_BIN_DIR` points them at the
 //! binaries under test instead of a release build.
