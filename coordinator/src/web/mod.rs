@@ -18,6 +18,8 @@ pub mod routes;
 pub mod state;
 pub mod study_routes;
 pub mod swarm;
+#[cfg(test)]
+mod test_pen;
 pub mod tracker;
 pub mod upload;
 

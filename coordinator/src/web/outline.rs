@@ -149,22 +149,9 @@ pub fn outline(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::web::test_pen::line as pen;
     use image::{GrayImage, Luma};
     use swarm_msgs::Arena;
-
-    fn pen(img: &mut GrayImage, a: (f32, f32), b: (f32, f32)) {
-        for dx in -3..=3 {
-            for dy in -3..=3 {
-                let (ox, oy) = (dx as f32, dy as f32);
-                imageproc::drawing::draw_line_segment_mut(
-                    img,
-                    (a.0 + ox, a.1 + oy),
-                    (b.0 + ox, b.1 + oy),
-                    Luma([0]),
-                );
-            }
-        }
-    }
 
     /// A 1120 x 640 drawing (the page's, 400 px per metre) and its scaling.
     fn canvas() -> (GrayImage, PixelToWorkspace) {

@@ -132,6 +132,7 @@ pub fn plan_upload(bytes: &[u8], planner: &Planner) -> Result<Plan, ApiError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::web::test_pen::line;
     use axum::http::StatusCode;
     use image::{GrayImage, Luma};
 
@@ -147,21 +148,6 @@ mod tests {
         let mut out = std::io::Cursor::new(Vec::new());
         img.write_to(&mut out, image::ImageFormat::Png).unwrap();
         out.into_inner()
-    }
-
-    fn line(img: &mut GrayImage, a: (f32, f32), b: (f32, f32)) {
-        // A 7 px square pen.
-        for dx in -3..=3 {
-            for dy in -3..=3 {
-                let (ox, oy) = (dx as f32, dy as f32);
-                imageproc::drawing::draw_line_segment_mut(
-                    img,
-                    (a.0 + ox, a.1 + oy),
-                    (b.0 + ox, b.1 + oy),
-                    Luma([0]),
-                );
-            }
-        }
     }
 
     #[test]
