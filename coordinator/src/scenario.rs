@@ -165,7 +165,8 @@ pub struct Gains {
 }
 
 /// One `[[fault]]`: at simulated time `at`, kill these robots' agents
-/// (SIGKILL) and start these again.
+/// (SIGKILL) and start these again; or crash the sim (`kill_sim`) or the
+/// coordinator itself (`kill_coordinator`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Fault {
@@ -176,6 +177,10 @@ pub struct Fault {
     pub kill: Vec<usize>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub respawn: Vec<usize>,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub kill_sim: bool,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub kill_coordinator: bool,
 }
 
 fn number<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
@@ -470,8 +475,8 @@ impl Scenario {
                 }
             }
             anyhow::ensure!(
-                !f.kill.is_empty() || !f.respawn.is_empty(),
-                "{which} kills and restarts nobody: give kill = [ids] or respawn = [ids]"
+                !f.kill.is_empty() || !f.respawn.is_empty() || f.kill_sim || f.kill_coordinator,
+                "{which} kills and restarts nobody: give kill = [ids], respawn = [ids], kill_sim = true or kill_coordinator = true"
             );
             if f.at >= max_sim_time {
                 eprintln!(
@@ -490,6 +495,8 @@ impl Scenario {
                 at_s: f.at,
                 kill: f.kill.clone(),
                 respawn: f.respawn.clone(),
+                kill_sim: f.kill_sim,
+                kill_coordinator: f.kill_coordinator,
             })
             .collect()
     }

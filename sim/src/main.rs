@@ -53,6 +53,11 @@ struct Args {
     /// goes on (a scenario's fault schedule is applied there).
     #[arg(long, value_delimiter = ',', value_name = "SECONDS")]
     pause_at: Vec<f64>,
+    /// Continue an earlier sim's clock: the first step is this one (its
+    /// time is step x dt). A sim restarted after a crash gets it, so a
+    /// fault schedule's later times still mean the same moments.
+    #[arg(long, default_value_t = 0)]
+    start_step: u64,
 }
 
 const EXIT_HELP: &str = "\
@@ -106,7 +111,8 @@ fn run(args: Args) -> anyhow::Result<Exit> {
         args.robots,
         poses.len()
     );
-    let world = World::new(arena, params, &poses)?;
+    let mut world = World::new(arena, params, &poses)?;
+    world.start_at_step(args.start_step);
     let ports = Ports::open(&names, args.robots, args.domain.as_deref())?;
     let cfg = RunnerConfig {
         mode: args.mode,

@@ -294,6 +294,17 @@ impl World {
         self.robots.is_empty()
     }
 
+    /// Continues the clock of an earlier world: the next step published is
+    /// `step` (a restarted sim, `sim --start-step`, so simulated times keep
+    /// meaning what they meant). Every robot's command is stamped at that
+    /// step, so one that hears nothing halts after the timeout as at a start.
+    pub fn start_at_step(&mut self, step: u64) {
+        self.step = step;
+        for c in &mut self.commands {
+            c.stamp = step;
+        }
+    }
+
     /// Steps taken since the start.
     pub fn step_count(&self) -> u64 {
         self.step

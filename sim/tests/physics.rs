@@ -112,6 +112,19 @@ fn straight_at_full_speed_for_one_second_moves_point_two_metres() {
 }
 
 #[test]
+fn a_world_started_at_a_later_step_keeps_the_clock_and_the_command_timeout() {
+    let mut w = world(&[[-1.0, 0.0, 0.0]]);
+    w.start_at_step(300);
+    assert_eq!(w.step_count(), 300);
+    assert!((w.time_s() - 300.0 * w.params().dt).abs() < 1e-12);
+    // A command given now drives the next steps as at a start.
+    assert_eq!(w.set_command(0, 0.2, 0.0), CommandOutcome::Accepted);
+    w.step();
+    assert_eq!(w.step_count(), 301);
+    assert!(w.robots()[0].x > -1.0, "the command drove step 300");
+}
+
+#[test]
 fn turning_follows_the_arc_within_euler_error() {
     let mut w = world(&[[0.0, 0.0, 0.0]]);
     for _ in 0..30 {

@@ -2,7 +2,8 @@
 //! `--again REPORT.json`), real processes: a fault schedule applied at
 //! simulated times in lockstep gives the same run twice; a bad key is
 //! refused naming it and its line; a report repeats its run; a changed
-//! sketch is refused.
+//! sketch is refused; a scheduled sim crash keeps the clock, and a
+//! scheduled coordinator crash leaves a swarm that `attach` takes over.
 
 use e2e::{coordinator, faults, letter_a, read_json, run_report, serial};
 use serde_json::Value;
@@ -81,7 +82,7 @@ fn the_same_scenario_with_a_fault_schedule_gives_the_same_run_twice() {
         let (r, out) = run_report(&format!("scenario-twice-{i}"), &args, LIMIT);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(0), "{stderr}");
-        assert!(stderr.contains("scheduled kill [3, 7]"), "{stderr}");
+        assert!(stderr.contains("scheduled: kill agents [3, 7]"), "{stderr}");
         reports.push(r);
         csvs.push(rows(&csv));
     }
@@ -227,4 +228,120 @@ fn again_repeats_a_run_from_its_report_and_refuses_a_changed_sketch() {
         stderr.contains(report["sketch_sha256"].as_str().unwrap()),
         "{stderr}"
     );
+}
+
+/// The events of a recording: (simulated time, kind, process, text).
+fn events(mcap_bytes: &[u8]) -> Vec<(f64, String, String, String)> {
+    let mut v = Vec::new();
+    for m in mcap::MessageStream::new(mcap_bytes).expect("an MCAP file") {
+        let Ok(m) = m else { break };
+        if m.channel.topic == "/events" {
+            let e: Value = serde_json::from_slice(&m.data).expect("a JSON event");
+            v.push((
+                e["time_s"].as_f64().unwrap(),
+                e["kind"].as_str().unwrap().to_string(),
+                e["process"].as_str().unwrap().to_string(),
+                e["text"].as_str().unwrap_or_default().to_string(),
+            ));
+        }
+    }
+    v
+}
+
+#[test]
+fn a_scheduled_sim_crash_keeps_the_clock_and_a_coordinator_crash_is_taken_over() {
+    use std::os::unix::process::ExitStatusExt;
+    let _g = serial();
+    let dir = e2e::scratch("scenario-crashes");
+    let exp = dir.join("crashes.toml");
+    std::fs::write(
+        &exp,
+        format!(
+            r#"sketch = "{}"
+robots = 8
+seed = 4
+mode = "lockstep"
+max_sim_time = 60
+
+[[fault]]
+at = 1.5
+kill_sim = true
+
+[[fault]]
+at = 3.0
+kill_coordinator = true
+"#,
+            letter_a()
+        ),
+    )
+    .unwrap();
+    let mcap_path = dir.join("run.mcap");
+    let swarm = "scencrash";
+    let mut run = e2e::Run::start(
+        "scenario-crashes-run",
+        &[
+            "run",
+            "--scenario",
+            path_str(&exp),
+            "--swarm",
+            swarm,
+            "--record",
+            path_str(&mcap_path),
+        ],
+    );
+    let mut status = None;
+    assert!(
+        e2e::wait_until(LIMIT, || {
+            status = run.guard.try_wait();
+            status.is_some()
+        }),
+        "the coordinator did not end at its scheduled crash"
+    );
+    let status = status.unwrap();
+    let stderr: Vec<String> = run.guard.stderr_lines().try_iter().collect();
+    let stderr = stderr.join("\n");
+    assert_eq!(status.signal(), Some(libc::SIGKILL), "{status:?}\n{stderr}");
+    // The first step at or after 1.5 s: dt is 0.033 s.
+    assert!(
+        stderr.contains("the sim started again at step 46 "),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("coordinator attach --swarm scencrash"),
+        "{stderr}"
+    );
+
+    // The recording holds both moments, the sim's death as a fault, and
+    // poses past the sim's restart on the same clock (step 46).
+    let bytes = std::fs::read(&mcap_path).expect("the recording exists");
+    let ev = events(&bytes);
+    let scheduled: Vec<_> = ev.iter().filter(|e| e.1 == "scheduled").collect();
+    assert_eq!(scheduled.len(), 2, "{ev:?}");
+    assert!(
+        (1.5..1.54).contains(&scheduled[0].0) && scheduled[0].3.contains("kill the sim"),
+        "{ev:?}"
+    );
+    assert!(
+        (3.0..3.04).contains(&scheduled[1].0) && scheduled[1].3.contains("kill the coordinator"),
+        "{ev:?}"
+    );
+    assert!(
+        ev.iter()
+            .any(|e| e.1 == "fault" && e.2 == "sim" && (1.5..1.54).contains(&e.0)),
+        "{ev:?}"
+    );
+
+    // The swarm held at 3 s; a new coordinator takes it over, lets the sim
+    // run and forms the letter on the same clock.
+    let (r, out) =
+        e2e::Run::start("scenario-crashes-attach", &["attach", "--swarm", swarm]).finish(LIMIT);
+    let attach_err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{attach_err}");
+    assert_eq!(r["converged"], true, "{r:#}");
+    assert_eq!(r["reflected"], false, "{r:#}");
+    assert!(
+        r["sim_time_s"].as_f64().unwrap() > 3.0,
+        "the clock went on from the crash: {r:#}"
+    );
+    drop(run);
 }

@@ -108,15 +108,17 @@ impl Swarm {
         cfg: &LaunchConfig,
         initial: Option<&std::path::Path>,
     ) -> Result<ChildProcess, LaunchError> {
-        Self::spawn_sim_pausing(cfg, initial, &[])
+        Self::spawn_sim_pausing(cfg, initial, &[], 0)
     }
 
     /// [`Self::spawn_sim`], the sim pausing itself at the simulated times
     /// `pause_at` (`sim --pause-at`: a fault schedule's moments).
+    /// `start_step` continues an earlier sim's clock (`sim --start-step`).
     fn spawn_sim_pausing(
         cfg: &LaunchConfig,
         initial: Option<&std::path::Path>,
         pause_at: &[f64],
+        start_step: u64,
     ) -> Result<ChildProcess, LaunchError> {
         let mut args = Self::common_args(cfg);
         args.extend([
@@ -133,6 +135,9 @@ impl Swarm {
         if !pause_at.is_empty() {
             let times: Vec<String> = pause_at.iter().map(f64::to_string).collect();
             args.extend(["--pause-at".into(), times.join(",")]);
+        }
+        if start_step > 0 {
+            args.extend(["--start-step".into(), start_step.to_string()]);
         }
         Ok(ChildProcess::spawn("sim".into(), &program("sim")?, &args)?)
     }
@@ -208,7 +213,7 @@ impl Swarm {
         program("sim")?;
         program("agent")?;
         let remote = RemoteHost::start(&cfg.swarm, cfg.domain.as_deref(), &cfg.remote)?;
-        let sim = Self::spawn_sim_pausing(cfg, None, pause_at)?;
+        let sim = Self::spawn_sim_pausing(cfg, None, pause_at, 0)?;
         let agents = (0..cfg.robots)
             .map(|k| Self::spawn_agent(cfg, k))
             .collect::<Result<Vec<_>, _>>()?;
@@ -238,9 +243,16 @@ impl Swarm {
         Ok(())
     }
 
-    /// Replaces the sim with a fresh process starting from `initial`.
-    pub fn respawn_sim(&mut self, initial: &std::path::Path) -> Result<(), LaunchError> {
-        let new = Self::spawn_sim(&self.cfg, Some(initial))?;
+    /// Replaces the sim with a fresh process starting from `initial` at
+    /// step `start_step` (the old one's clock goes on), pausing at the
+    /// schedule's moments still ahead, `pause_at`.
+    pub fn respawn_sim(
+        &mut self,
+        initial: &std::path::Path,
+        start_step: u64,
+        pause_at: &[f64],
+    ) -> Result<(), LaunchError> {
+        let new = Self::spawn_sim_pausing(&self.cfg, Some(initial), pause_at, start_step)?;
         let mut old = std::mem::replace(&mut self.sim, new);
         old.stop(Duration::from_millis(100));
         Ok(())

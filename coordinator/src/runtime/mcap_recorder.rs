@@ -401,6 +401,13 @@ impl McapRecorder {
         );
     }
 
+    /// Closes the open chunk now, so that everything recorded so far is
+    /// in the file (a coordinator about to die on purpose: a scenario's
+    /// `kill_coordinator`).
+    pub fn flush_now(&self) {
+        lock(&self.state).flush();
+    }
+
     /// Why the recording stopped early, if it did.
     pub fn error(&self) -> Option<String> {
         lock(&self.state).error.clone()

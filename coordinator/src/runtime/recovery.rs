@@ -106,6 +106,16 @@ impl Recovery {
                 dead.push((k, true, DetectedBy::Reap));
             }
         }
+        // Agents on hosts (`--hosts`): what their host reported, or all
+        // of a host lost.
+        if let Some(hosts) = swarm.hosts.as_mut() {
+            hosts.supervise();
+            for k in hosts.take_dead() {
+                if k < alive.len() && alive[k] && !dead.iter().any(|(d, ..)| *d == k) {
+                    dead.push((k, true, DetectedBy::Host));
+                }
+            }
+        }
         dead.into_iter()
             .map(|(robot, cleaned, by)| DeadAgent {
                 robot,
@@ -146,48 +156,63 @@ impl Recovery {
     }
 
     /// After the sim died: saves the last poses and restarts it from them
-    /// (`--respawn`), or says how to start one by hand.
+    /// (`--respawn`), or says how to start one by hand. Either way the new
+    /// sim goes on from the last step seen (`sim --start-step`), so
+    /// simulated times, and the schedule's moments still ahead
+    /// (`pause_at`), keep their meaning.
     pub fn restart_sim(
         &mut self,
         swarm: &mut Swarm,
         launch: &LaunchConfig,
         last: &Snapshot,
+        pause_at: &[f64],
         status: &str,
     ) -> Result<(), LaunchError> {
-        let poses = std::env::temp_dir().join(format!("sketchswarm-{}-poses.csv", launch.swarm));
-        let mut csv = String::from("x,y,theta\n");
-        for p in &last.poses {
-            csv.push_str(&format!("{},{},{}\n", p.x, p.y, p.theta));
-        }
-        // A name of our own in the temporary directory: a fresh file renamed
-        // over it, never written through a link someone planted there.
-        let wrote = match crate::output::write_private(&poses, "the last poses", csv.as_bytes()) {
-            Ok(()) => true,
-            Err(e) => {
-                eprintln!("{e}");
-                false
+        let poses = save_last_poses(launch, last);
+        match poses {
+            Some(poses) if self.respawn => {
+                eprintln!("the sim exited ({status}); restarting it from the last poses");
+                swarm.respawn_sim(&poses, last.status.step, pause_at)?;
             }
-        };
-        if self.respawn && wrote {
-            eprintln!("the sim exited ({status}); restarting it from the last poses");
-            swarm.respawn_sim(&poses)?;
-        } else {
-            // The same world as ours: swarm, domain, arena, mode.
-            let domain = launch
-                .domain
-                .as_ref()
-                .map_or(String::new(), |d| format!(" --domain {d}"));
-            eprintln!(
-                "the sim exited ({status}); the agents hold still. Start a sim to go on: \
-                 sim --swarm {}{domain} --robots {} --arena {} {} --mode {} --initial {}",
-                launch.swarm,
-                launch.robots,
-                launch.arena.width(),
-                launch.arena.height(),
-                launch.mode,
-                poses.display()
-            );
+            _ => {
+                // The same world as ours: swarm, domain, arena, mode, clock.
+                let domain = launch
+                    .domain
+                    .as_ref()
+                    .map_or(String::new(), |d| format!(" --domain {d}"));
+                let initial =
+                    poses.map_or(String::new(), |p| format!(" --initial {}", p.display()));
+                eprintln!(
+                    "the sim exited ({status}); the agents hold still. Start a sim to go on: \
+                     sim --swarm {}{domain} --robots {} --arena {} {} --mode {}{initial} --start-step {}",
+                    launch.swarm,
+                    launch.robots,
+                    launch.arena.width(),
+                    launch.arena.height(),
+                    launch.mode,
+                    last.status.step
+                );
+            }
         }
         Ok(())
+    }
+}
+
+/// Writes the last poses where a restarted sim reads them (`sim
+/// --initial`): a name of our own in the temporary directory, a fresh file
+/// renamed over it, never written through a link someone planted there.
+/// None (the reason printed) when it cannot be written.
+pub fn save_last_poses(launch: &LaunchConfig, last: &Snapshot) -> Option<std::path::PathBuf> {
+    let poses = std::env::temp_dir().join(format!("sketchswarm-{}-poses.csv", launch.swarm));
+    let mut csv = String::from("x,y,theta\n");
+    for p in &last.poses {
+        csv.push_str(&format!("{},{},{}\n", p.x, p.y, p.theta));
+    }
+    match crate::output::write_private(&poses, "the last poses", csv.as_bytes()) {
+        Ok(()) => Some(poses),
+        Err(e) => {
+            eprintln!("{e}");
+            None
+        }
     }
 }

@@ -157,6 +157,17 @@ fn supervise(
                 }
             });
         }
+        if let Some(mcap) = rec.mcap() {
+            session.on_scheduled(move |m| {
+                mcap.event(Event {
+                    step: m.step,
+                    ..coordinator_event("scheduled", m.time_s, m.due.describe())
+                });
+                if m.due.kill_coordinator {
+                    mcap.flush_now();
+                }
+            });
+        }
     }
 
     let last_fault_s = cfg

@@ -5,6 +5,13 @@
 //! of `respawn` again, re-forms from that step's poses and lets the sim
 //! run. Nothing of it depends on the coordinator's pace, so in lockstep
 //! the same schedule gives the same run, step for step.
+//!
+//! Two entries stand for crashes of the runtime itself: `kill_sim`
+//! SIGKILLs the sim, which the coordinator starts again from the last
+//! poses at the next step (`sim --start-step`, so the clock and the later
+//! entries keep their meaning); `kill_coordinator` makes the coordinator
+//! SIGKILL itself, leaving the agents holding and the sim paused for
+//! `coordinator attach` to take over.
 
 use serde::{Deserialize, Serialize};
 
@@ -20,6 +27,47 @@ pub struct ScheduledFault {
     pub kill: Vec<usize>,
     /// Robots whose agent (killed before) is started again.
     pub respawn: Vec<usize>,
+    /// SIGKILL the sim (started again from the last poses).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub kill_sim: bool,
+    /// The coordinator SIGKILLs itself (after the recording is flushed).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub kill_coordinator: bool,
+}
+
+/// What is due at one moment, every entry of it merged.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Due {
+    /// Robots to SIGKILL, each once, in order.
+    pub kill: Vec<usize>,
+    /// Robots to start again, each once, in order.
+    pub respawn: Vec<usize>,
+    pub kill_sim: bool,
+    pub kill_coordinator: bool,
+}
+
+impl Due {
+    /// The moment in words, for the log and the recording's events.
+    pub fn describe(&self) -> String {
+        let mut parts = Vec::new();
+        if !self.kill.is_empty() {
+            parts.push(format!("kill agents {:?}", self.kill));
+        }
+        if !self.respawn.is_empty() {
+            parts.push(format!("start agents {:?} again", self.respawn));
+        }
+        if self.kill_sim {
+            parts.push("kill the sim".to_string());
+        }
+        if self.kill_coordinator {
+            parts.push("kill the coordinator".to_string());
+        }
+        if parts.is_empty() {
+            "nothing".to_string()
+        } else {
+            parts.join(", ")
+        }
+    }
 }
 
 /// The entries not applied yet, earliest first.
@@ -46,24 +94,25 @@ impl Schedule {
         self.pending.first().is_some_and(|f| f.at_s <= t + AT_EPS)
     }
 
-    /// Removes and returns every entry due at `t`, merged: the robots to
-    /// kill and to start again, each once, in order.
-    pub fn take_due(&mut self, t: f64) -> (Vec<usize>, Vec<usize>) {
+    /// Removes and returns every entry due at `t`, merged.
+    pub fn take_due(&mut self, t: f64) -> Due {
         let n = self
             .pending
             .iter()
             .take_while(|f| f.at_s <= t + AT_EPS)
             .count();
-        let (mut kill, mut respawn) = (Vec::new(), Vec::new());
+        let mut due = Due::default();
         for f in self.pending.drain(..n) {
-            kill.extend(f.kill);
-            respawn.extend(f.respawn);
+            due.kill.extend(f.kill);
+            due.respawn.extend(f.respawn);
+            due.kill_sim |= f.kill_sim;
+            due.kill_coordinator |= f.kill_coordinator;
         }
-        kill.sort_unstable();
-        kill.dedup();
-        respawn.sort_unstable();
-        respawn.dedup();
-        (kill, respawn)
+        due.kill.sort_unstable();
+        due.kill.dedup();
+        due.respawn.sort_unstable();
+        due.respawn.dedup();
+        due
     }
 
     pub fn is_empty(&self) -> bool {
@@ -80,6 +129,8 @@ mod tests {
             at_s,
             kill: kill.to_vec(),
             respawn: Vec::new(),
+            kill_sim: false,
+            kill_coordinator: false,
         }
     }
 
@@ -89,9 +140,21 @@ mod tests {
         assert_eq!(s.times(), vec![2.5, 4.0]);
         assert!(!s.due(2.4));
         assert!(s.due(2.5));
-        assert_eq!(s.take_due(2.5), (vec![2, 3, 7], vec![]));
+        assert_eq!(s.take_due(2.5).kill, vec![2, 3, 7]);
         assert!(!s.due(3.9) && s.due(4.2));
-        assert_eq!(s.take_due(4.2).0, vec![1]);
+        assert_eq!(s.take_due(4.2).kill, vec![1]);
         assert!(s.is_empty());
+    }
+
+    #[test]
+    fn crashes_of_the_runtime_merge_into_their_moment() {
+        let mut sim = f(3.0, &[]);
+        sim.kill_sim = true;
+        let mut s = Schedule::new(vec![sim, f(3.0, &[4]), f(5.0, &[])]);
+        let due = s.take_due(3.0);
+        assert!(due.kill_sim && !due.kill_coordinator);
+        assert_eq!(due.kill, vec![4]);
+        assert_eq!(due.describe(), "kill agents [4], kill the sim");
+        assert_eq!(s.times(), vec![5.0]);
     }
 }

@@ -100,6 +100,11 @@ pub struct Session {
     faults_told: usize,
     /// The scenario's faults not applied yet.
     schedule: Schedule,
+    /// Told of every scheduled moment as it is applied.
+    scheduled_hook: Option<scheduled::ScheduledHook>,
+    /// A session attached to a swarm whose coordinator died: it lets the
+    /// sim run past pauses the dead coordinator's schedule left in it.
+    adopted: bool,
 }
 
 impl Session {
@@ -181,6 +186,10 @@ impl Session {
         session.targets = formation.placed.clone();
         session.epoch = formation.epoch;
         session.formation = Some(formation);
+        session.adopted = true;
+        if session.last.status.paused == 1 {
+            session.resume_adopted(session.last.clone());
+        }
         Ok(session)
     }
 
@@ -219,6 +228,8 @@ impl Session {
             fault_hook: None,
             faults_told: 0,
             schedule: Schedule::default(),
+            scheduled_hook: None,
+            adopted: false,
         })
     }
 
@@ -365,11 +376,8 @@ impl Session {
                     continue;
                 }
                 if snap.status.paused == 1 {
-                    if self.formation.is_some() && self.schedule.due(snap.status.time_s) {
-                        self.last = snap;
-                        if let Err(e) = self.apply_scheduled() {
-                            return Err(Ended::Replan(e.to_string()));
-                        }
+                    if let Err(e) = self.on_paused(snap) {
+                        return Err(Ended::Replan(e.to_string()));
                     }
                     continue;
                 }
@@ -496,8 +504,13 @@ impl Session {
                     )
                 });
                 self.tell_faults();
-                self.recovery
-                    .restart_sim(&mut self.swarm, &self.launch, &self.last, &status)?;
+                self.recovery.restart_sim(
+                    &mut self.swarm,
+                    &self.launch,
+                    &self.last,
+                    &self.schedule.times(),
+                    &status,
+                )?;
                 Ok(())
             }
         }
