@@ -22,5 +22,6 @@ pub mod report;
 pub mod run;
 pub mod schedule;
 pub mod session;
+pub mod storyboard;
 pub mod swarms;
 pub mod topic;

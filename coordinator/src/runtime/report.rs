@@ -72,6 +72,77 @@ pub struct RunReport {
     pub sketch_sha256: String,
     #[serde(flatten)]
     pub cost: super::cost::CostFigures,
+    /// A storyboard's frames, one entry each in the order formed (with
+    /// `--loop`, every pass); empty for one drawing. The fields above are
+    /// the whole run's (`converged`: every frame formed), their shape
+    /// fields the last frame's.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub frames: Vec<FrameReport>,
+}
+
+/// One frame of a storyboard run (docs/storyboard.md).
+#[derive(Debug, Clone, Serialize, Default, PartialEq)]
+pub struct FrameReport {
+    /// Its place in the storyboard, from 0, and the pass (from 0; more
+    /// than one with `--loop`).
+    pub frame: usize,
+    pub pass: usize,
+    /// The sketch file or the text it was made from.
+    pub drawing: String,
+    /// Every edge within 0.025 m for the hold time.
+    pub converged: bool,
+    /// The run's time limit (or a signal) ended it before it formed: the
+    /// last frame of a `--loop` run.
+    pub cut_short: bool,
+    pub targets: usize,
+    /// Simulated time when its assignment went out, seconds.
+    pub started_s: f64,
+    /// Simulated seconds from then until the criterion was first met for
+    /// good (None: not formed).
+    pub time_to_form_s: Option<f64>,
+    /// Simulated time when the next frame started (or the run ended).
+    pub ended_s: f64,
+    pub max_edge_error_m: f64,
+    /// The realized shape against the drawing, when the frame ended.
+    pub rotation_deg: f64,
+    pub translation_m: Vec2,
+    pub reflected: bool,
+    /// Contacts during this frame.
+    pub contacts: u64,
+    /// Robots of the previous frame's shape that are in this one's too
+    /// (the continuity of the transition; the first frame: 0).
+    pub kept_in_shape: usize,
+    /// The assignment epoch it went out as.
+    pub epoch: u64,
+}
+
+impl FrameReport {
+    /// The line `run` prints for the frame.
+    pub fn summary(&self) -> String {
+        let formed = match (self.converged, self.cut_short, self.time_to_form_s) {
+            (true, _, Some(t)) => format!("formed in {t:.1} s"),
+            (_, true, _) => "cut short by the time limit".to_string(),
+            _ => "NOT formed".to_string(),
+        };
+        format!(
+            "frame {}{} ({}): {formed}, {} targets, rotation {:.2} deg, translation ({:+.3}, {:+.3}) m, max edge error {:.4} m, reflected {}, contacts {}, {} kept in the shape",
+            self.frame + 1,
+            if self.pass > 0 {
+                format!(" pass {}", self.pass + 1)
+            } else {
+                String::new()
+            },
+            self.drawing,
+            self.targets,
+            self.rotation_deg,
+            self.translation_m.x,
+            self.translation_m.y,
+            self.max_edge_error_m,
+            self.reflected,
+            self.contacts,
+            self.kept_in_shape
+        )
+    }
 }
 
 pub use crate::output::WriteError;
@@ -83,8 +154,20 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
 }
 
 impl RunReport {
-    /// The one line `run`, `demo` and `attach` print at the end.
+    /// What `run`, `demo` and `attach` print at the end: one line, after
+    /// one line per frame of a storyboard.
     pub fn summary(&self) -> String {
+        let mut out = String::new();
+        for f in &self.frames {
+            out.push_str(&f.summary());
+            out.push('\n');
+        }
+        out.push_str(&self.whole());
+        out
+    }
+
+    /// The one line of the whole run.
+    fn whole(&self) -> String {
         format!(
             "{}: {} robots, {} targets, {:.1} s simulated in {:.1} s, rotation {:.2} deg, translation ({:+.3}, {:+.3}) m, max edge error {:.4} m, reflected {}, contacts {}",
             if self.converged {

@@ -5,10 +5,11 @@
 //! and assignments; [`classify`] tells correct, mirrored, wrong-shape and
 //! timed-out trials apart; [`batch`] spreads trials over the cores;
 //! [`table`] summarises and prints; [`sketches`] finds and reads the
-//! sketches.
+//! sketches; [`storyboard`] forms sequences of frames with one swarm.
 
 pub mod batch;
 pub mod classify;
 pub mod simulate;
 pub mod sketches;
+pub mod storyboard;
 pub mod table;

@@ -147,6 +147,28 @@ pub fn run_formation_observed(
     cfg: &SimConfig,
     observe_poses: &mut dyn FnMut(&[Pose]),
 ) -> Result<TrialRun, SimError> {
+    let mut controllers = controllers_for(world, &formation);
+    run_epoch(world, &mut controllers, formation, 1, cfg, observe_poses)
+}
+
+/// One controller per robot of `world`, as every agent starts.
+pub fn controllers_for(world: &World, formation: &Formation) -> Vec<Controller> {
+    vec![Controller::new(ControllerParams::for_arena(formation.arena)); world.len()]
+}
+
+/// Steps `world` under `formation`, sent as assignment `epoch` to the
+/// robots' `controllers` (kept from epoch to epoch, as every agent keeps
+/// its own), until the criterion holds, the robots are stuck, or
+/// `cfg.max_sim_time_s` has passed since this call began. The counters
+/// in the result are the world's and the controllers' totals so far.
+pub fn run_epoch(
+    world: &mut World,
+    controllers: &mut [Controller],
+    formation: Formation,
+    epoch: u64,
+    cfg: &SimConfig,
+    observe_poses: &mut dyn FnMut(&[Pose]),
+) -> Result<TrialRun, SimError> {
     let positive = |v: f64| v.is_finite() && v > 0.0;
     if !(positive(cfg.max_sim_time_s) && cfg.hold_s.is_finite() && cfg.hold_s >= 0.0) {
         return Err(SimError::Config {
@@ -155,8 +177,7 @@ pub fn run_formation_observed(
         });
     }
     let n = world.len();
-    let assignments = formation.assignments(1, n);
-    let mut controllers = vec![Controller::new(ControllerParams::for_arena(formation.arena)); n];
+    let assignments = formation.assignments(epoch, n);
     let mut watch = ConvergenceWatch::new(EDGE_TOLERANCE_M, cfg.hold_s);
     let mut poses: Vec<Pose> = Vec::with_capacity(n);
     let mut proximity = Vec::with_capacity(n);
@@ -165,6 +186,7 @@ pub fn run_formation_observed(
     let mut positions = vec![Vec2::zeros(); formation.robot_for_target.len()];
     let mut stuck = StuckWatch::new(cfg, world.params().dt);
     let mut infeasible_steps = 0;
+    let deadline_s = world.time_s() + cfg.max_sim_time_s;
     let (converged_at, stuck_now, err) = loop {
         // What the sim publishes at this step.
         observe(world, cfg.sensing_radius, &mut poses, &mut proximity)?;
@@ -178,7 +200,7 @@ pub fn run_formation_observed(
         if let Some(t) = watch.update(time_s, err) {
             break (Some(t), false, err);
         }
-        if time_s >= cfg.max_sim_time_s {
+        if time_s >= deadline_s {
             break (None, false, err);
         }
         if stuck.update(&positions) {
