@@ -12,7 +12,7 @@ use super::report::RunReport;
 use super::session::{Ended, Session};
 use crate::stats::percentile_u64;
 use indicatif::{ProgressBar, ProgressStyle};
-use planner::align::align_with_triangles;
+use planner::align::{Alignment, align_with_triangles};
 use planner::formation::{Formation, FormationParams};
 use planner::graph::FormationGraph;
 use planner::targets::Extraction;
@@ -61,6 +61,8 @@ pub struct RunOutcome {
     pub paths: Vec<Vec<Vec2>>,
     /// Every robot's last pose, in robot order.
     pub last_poses: Vec<swarm_msgs::Pose>,
+    /// The recording, until [`RunOutcome::close_recording`] ends it.
+    recorder: Option<Recording>,
 }
 
 fn positions_of(snapshot: &Snapshot, robots: &[usize]) -> Vec<Vec2> {
@@ -87,7 +89,8 @@ pub fn run(extraction: &Extraction, cfg: &RunConfig) -> anyhow::Result<RunOutcom
     supervise(session, cfg, wall, recorder)
 }
 
-fn open_recorder(cfg: &RunConfig) -> anyhow::Result<Option<Recording>> {
+/// The `--record` file of `cfg`, opened (None without one).
+pub fn open_recorder(cfg: &RunConfig) -> anyhow::Result<Option<Recording>> {
     let header = RecordingHeader {
         robots: cfg.launch.robots,
         diameter: swarm_msgs::RobotSpec::default().diameter,
@@ -135,197 +138,341 @@ fn supervise(
     mut session: Session,
     cfg: &RunConfig,
     wall: Instant,
-    mut recorder: Option<Recording>,
+    recorder: Option<Recording>,
 ) -> anyhow::Result<RunOutcome> {
-    let formation = session
-        .formation()
-        .cloned()
-        .expect("form() leaves a formation in force");
-    let robots = cfg.launch.robots;
-    if let Some(rec) = recorder.as_ref() {
-        let t = session.last().status.time_s;
-        rec.event(coordinator_event(
-            "start",
-            t,
-            format!("swarm {} of {robots} robots started", cfg.launch.swarm),
-        ));
-        rec.formation(t, &formation, &stopped_in(&formation, robots));
-        if let Some(mcap) = rec.mcap() {
-            session.on_fault(move |f| {
-                for e in Event::of_fault(f, 0, 0) {
-                    mcap.event(e);
-                }
-            });
-        }
-        if let Some(mcap) = rec.mcap() {
-            session.on_scheduled(move |m| {
-                mcap.event(Event {
-                    step: m.step,
-                    ..coordinator_event("scheduled", m.time_s, m.due.describe())
+    let mut watcher = Watcher::new(&mut session, cfg, wall, recorder);
+    let ended = watcher.until_formed(&mut session, true);
+    let mut outcome = watcher.finish(session, ended);
+    outcome.close_recording();
+    Ok(outcome)
+}
+
+/// How [`Watcher::until_formed`] ended without a signal or a lost sim.
+#[derive(Debug, Clone)]
+pub struct Formed {
+    /// Why it ended, in plain words.
+    pub text: String,
+    /// When the criterion was first met for good (None: out of time).
+    pub converged_at: Option<f64>,
+}
+
+/// The supervisor of a run: follows the formation in force step by step
+/// (its criterion, the recording, the paths for the figure, the step
+/// latencies and the processes' cost) for one formation or, frame after
+/// frame, for a storyboard ([`super::storyboard`]), and builds the report
+/// at the end.
+pub struct Watcher<'a> {
+    cfg: &'a RunConfig,
+    wall: Instant,
+    recorder: Option<Recording>,
+    bar: ProgressBar,
+    watch: ConvergenceWatch,
+    latencies: Vec<u64>,
+    cost: CostMeter,
+    pids: Vec<u32>,
+    /// Every assigned robot's path since the formation in force began.
+    paths: Vec<Vec<Vec2>>,
+    /// The newest snapshot evaluated.
+    last: Snapshot,
+    /// The formation the run started with (the report's, if none is left).
+    first: Formation,
+    /// The epoch in force and the one the current formation started with
+    /// (a fault re-forms it under a later epoch).
+    epoch: u64,
+    frame_epoch: u64,
+    epoch_since: f64,
+    last_fault_s: f64,
+    converged_at: Option<f64>,
+}
+
+impl<'a> Watcher<'a> {
+    /// Starts watching `session`'s formation in force (it must have one).
+    pub fn new(
+        session: &mut Session,
+        cfg: &'a RunConfig,
+        wall: Instant,
+        recorder: Option<Recording>,
+    ) -> Self {
+        let formation = session
+            .formation()
+            .cloned()
+            .expect("form() leaves a formation in force");
+        let robots = cfg.launch.robots;
+        if let Some(rec) = recorder.as_ref() {
+            let t = session.last().status.time_s;
+            rec.event(coordinator_event(
+                "start",
+                t,
+                format!("swarm {} of {robots} robots started", cfg.launch.swarm),
+            ));
+            rec.formation(t, &formation, &stopped_in(&formation, robots));
+            if let Some(mcap) = rec.mcap() {
+                session.on_fault(move |f| {
+                    for e in Event::of_fault(f, 0, 0) {
+                        mcap.event(e);
+                    }
                 });
-                if m.due.kill_coordinator {
-                    mcap.flush_now();
-                }
-            });
+            }
+            if let Some(mcap) = rec.mcap() {
+                session.on_scheduled(move |m| {
+                    mcap.event(Event {
+                        step: m.step,
+                        ..coordinator_event("scheduled", m.time_s, m.due.describe())
+                    });
+                    if m.due.kill_coordinator {
+                        mcap.flush_now();
+                    }
+                });
+            }
+        }
+        let last_fault_s = cfg
+            .experiment
+            .faults
+            .iter()
+            .map(|f| f.at_s)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let pids = {
+            let mut p = session.agent_pids();
+            p.push(session.sim_pid());
+            p
+        };
+        Self {
+            cfg,
+            wall,
+            recorder,
+            bar: progress_bar(),
+            watch: ConvergenceWatch::new(EDGE_TOLERANCE_M, cfg.hold_s),
+            latencies: Vec::new(),
+            cost: CostMeter::new(),
+            pids,
+            paths: vec![Vec::new(); formation.robot_for_target.len()],
+            last: session.last().clone(),
+            epoch: formation.epoch,
+            frame_epoch: formation.epoch,
+            epoch_since: session.last().status.time_s,
+            first: formation,
+            last_fault_s,
+            converged_at: None,
         }
     }
 
-    let last_fault_s = cfg
-        .experiment
-        .faults
-        .iter()
-        .map(|f| f.at_s)
-        .fold(f64::NEG_INFINITY, f64::max);
-    let bar = progress_bar();
-    let mut watch = ConvergenceWatch::new(EDGE_TOLERANCE_M, cfg.hold_s);
-    let mut latencies = Vec::new();
-    let mut cost = CostMeter::new();
-    let pids = {
-        let mut p = session.agent_pids();
-        p.push(session.sim_pid());
-        p
-    };
-    let mut paths: Vec<Vec<Vec2>> = vec![Vec::new(); formation.robot_for_target.len()];
-    let mut converged_at = None;
-    let mut last = session.last().clone();
-    let mut epoch = formation.epoch;
-    let first_epoch = formation.epoch;
-    let mut epoch_since = session.last().status.time_s;
-    let ended = loop {
-        let r = session.supervise(|snap, f| {
-        if f.epoch != epoch {
-            // Re-formed after a fault: the criterion starts over.
-            epoch = f.epoch;
-            epoch_since = snap.status.time_s;
-            watch.reset();
-            paths = vec![Vec::new(); f.robot_for_target.len()];
-            if let Some(rec) = recorder.as_ref() {
-                rec.formation(snap.status.time_s, f, &stopped_in(f, robots));
-            }
+    /// The caller formed a new shape (the next frame of a storyboard): the
+    /// criterion, the paths and the stuck clock start over for it.
+    pub fn begin(&mut self, session: &Session) {
+        let Some(f) = session.formation() else {
+            return;
+        };
+        self.epoch = f.epoch;
+        self.frame_epoch = f.epoch;
+        self.epoch_since = session.last().status.time_s;
+        self.watch.reset();
+        self.converged_at = None;
+        self.paths = vec![Vec::new(); f.robot_for_target.len()];
+        if let Some(rec) = self.recorder.as_ref() {
+            rec.formation(self.epoch_since, f, &stopped_in(f, self.cfg.launch.robots));
         }
-        // After a fault the survivors can wedge behind a stopped robot:
-        // if they have not formed within STUCK_S, plan again from here.
-        if f.epoch > first_epoch && snap.status.time_s - epoch_since > STUCK_S {
-            return ControlFlow::Break(None);
+    }
+
+    /// The newest snapshot evaluated.
+    pub fn last(&self) -> &Snapshot {
+        &self.last
+    }
+
+    /// Every assigned robot's path since the formation in force began, in
+    /// target order (sampled every third step).
+    pub fn paths(&self) -> &[Vec<Vec2>] {
+        &self.paths
+    }
+
+    /// Writes a coordinator event at simulated time `time_s` into the
+    /// recording (if any).
+    pub fn event(&self, kind: &str, time_s: f64, text: String) {
+        if let Some(rec) = self.recorder.as_ref() {
+            rec.event(coordinator_event(kind, time_s, text));
         }
-        let positions = positions_of(snap, &f.robot_for_target);
-        let err = max_edge_error(&positions, &f.edges);
-        if let Some(rec) = recorder.as_mut() {
-            rec.step(&snap.poses);
-        }
-        if snap.status.step % 3 == 0 {
-            for (path, p) in paths.iter_mut().zip(&positions) {
-                path.push(*p);
-            }
-        }
-        latencies.push(snap.status.step_latency_us);
-        cost.on_step(snap, || pids.clone());
-        let (time_s, step) = (snap.status.time_s, snap.status.step);
-        last = snap.clone();
-        // Not done before the fault schedule is through: a scenario's
-        // faults always happen.
-        if let Some(t) = watch.update(time_s, err)
-            && time_s + super::schedule::AT_EPS >= last_fault_s
-        {
-            converged_at = Some(t);
-            if let Some(rec) = recorder.as_ref() {
-                rec.event(coordinator_event(
-                    "converged",
-                    time_s,
-                    format!("every edge within {EDGE_TOLERANCE_M} m for {} s", cfg.hold_s),
-                ));
-            }
-            return ControlFlow::Break(Some(format!("formed in {t:.1} s of simulated time")));
-        }
-        if time_s >= cfg.max_sim_time_s {
-            return ControlFlow::Break(Some(format!(
-                "not formed within {:.0} s (worst edge {err:.3} m)",
-                cfg.max_sim_time_s
-            )));
-        }
-        if step % 10 == 0 {
-            let in_place = targets_within_tolerance(&positions, &f.edges, EDGE_TOLERANCE_M);
-            bar.set_message(format!(
-                "step {step}  t = {time_s:.1} s  worst edge {err:.3} m  {in_place}/{} robots in place",
-                f.robot_for_target.len()
-            ));
-        }
-        ControlFlow::Continue(())
-        });
-        match r {
-            Ok(Some(text)) => break Ok(text),
-            Ok(None) => {
-                tracing::warn!("the re-formed swarm is stuck; planning again from where it stands");
-                epoch_since = session.last().status.time_s;
-                if let Some(rec) = recorder.as_ref() {
-                    rec.event(coordinator_event(
-                        "replan",
-                        epoch_since,
-                        format!("not formed within {STUCK_S} s after a fault: planning again"),
+    }
+
+    /// Supervises until the formation in force meets the criterion for the
+    /// hold time (with `after_faults`, not before the fault schedule is
+    /// through: a scenario's faults always happen) or the run's time
+    /// limit; re-plans a re-formed swarm stuck for [`STUCK_S`].
+    pub fn until_formed(
+        &mut self,
+        session: &mut Session,
+        after_faults: bool,
+    ) -> Result<Formed, Ended> {
+        let cfg = self.cfg;
+        let robots = cfg.launch.robots;
+        let last_fault_s = if after_faults {
+            self.last_fault_s
+        } else {
+            f64::NEG_INFINITY
+        };
+        self.converged_at = None;
+        loop {
+            let r = session.supervise(|snap, f| {
+                if f.epoch != self.epoch {
+                    // Re-formed after a fault: the criterion starts over.
+                    self.epoch = f.epoch;
+                    self.epoch_since = snap.status.time_s;
+                    self.watch.reset();
+                    self.paths = vec![Vec::new(); f.robot_for_target.len()];
+                    if let Some(rec) = self.recorder.as_ref() {
+                        rec.formation(snap.status.time_s, f, &stopped_in(f, robots));
+                    }
+                }
+                // After a fault the survivors can wedge behind a stopped
+                // robot: if they have not formed within STUCK_S, plan
+                // again from here.
+                if f.epoch > self.frame_epoch && snap.status.time_s - self.epoch_since > STUCK_S {
+                    return ControlFlow::Break(None);
+                }
+                let positions = positions_of(snap, &f.robot_for_target);
+                let err = max_edge_error(&positions, &f.edges);
+                if let Some(rec) = self.recorder.as_mut() {
+                    rec.step(&snap.poses);
+                }
+                if snap.status.step % 3 == 0 {
+                    for (path, p) in self.paths.iter_mut().zip(&positions) {
+                        path.push(*p);
+                    }
+                }
+                self.latencies.push(snap.status.step_latency_us);
+                let pids = &self.pids;
+                self.cost.on_step(snap, || pids.clone());
+                let (time_s, step) = (snap.status.time_s, snap.status.step);
+                self.last = snap.clone();
+                if let Some(t) = self.watch.update(time_s, err)
+                    && time_s + super::schedule::AT_EPS >= last_fault_s
+                {
+                    self.converged_at = Some(t);
+                    if let Some(rec) = self.recorder.as_ref() {
+                        rec.event(coordinator_event(
+                            "converged",
+                            time_s,
+                            format!("every edge within {EDGE_TOLERANCE_M} m for {} s", cfg.hold_s),
+                        ));
+                    }
+                    return ControlFlow::Break(Some(format!(
+                        "formed in {t:.1} s of simulated time"
+                    )));
+                }
+                if time_s >= cfg.max_sim_time_s {
+                    return ControlFlow::Break(Some(format!(
+                        "not formed within {:.0} s (worst edge {err:.3} m)",
+                        cfg.max_sim_time_s
+                    )));
+                }
+                if step % 10 == 0 {
+                    let in_place =
+                        targets_within_tolerance(&positions, &f.edges, EDGE_TOLERANCE_M);
+                    self.bar.set_message(format!(
+                        "step {step}  t = {time_s:.1} s  worst edge {err:.3} m  {in_place}/{} robots in place",
+                        f.robot_for_target.len()
                     ));
                 }
-                if let Err(e) = session.reform() {
-                    break Err(Ended::Replan(e.to_string()));
+                ControlFlow::Continue(())
+            });
+            match r {
+                Ok(Some(text)) => {
+                    return Ok(Formed {
+                        text,
+                        converged_at: self.converged_at,
+                    });
                 }
+                Ok(None) => {
+                    tracing::warn!(
+                        "the re-formed swarm is stuck; planning again from where it stands"
+                    );
+                    self.epoch_since = session.last().status.time_s;
+                    self.event(
+                        "replan",
+                        self.epoch_since,
+                        format!("not formed within {STUCK_S} s after a fault: planning again"),
+                    );
+                    if let Err(e) = session.reform() {
+                        return Err(Ended::Replan(e.to_string()));
+                    }
+                }
+                Err(e) => return Err(e),
             }
-            Err(e) => break Err(e),
         }
-    };
-    bar.finish_and_clear();
-    let interrupted = matches!(ended, Err(Ended::Signal));
-    let outcome = match ended {
-        Ok(text) => text,
-        Err(Ended::Signal) => "stopped by a signal".to_string(),
-        Err(Ended::SimExited(status)) => format!("the sim exited ({status})"),
-        Err(Ended::Replan(why)) => format!("the swarm could not re-form after a fault: {why}"),
-    };
-    if let Some(t) = converged_at {
-        session.mark_reconverged(t);
     }
-    // Report on the formation in force at the end (a fault re-forms it).
-    let formation = session.formation().cloned().unwrap_or(formation);
-    let faults = session.faults().to_vec();
-    let sim_pid = session.sim_pid();
-    let agent_pids = session.agent_pids();
-    let cost = cost.finish(sim_pid, &agent_pids);
-    let startup_s = session.startup().as_secs_f64();
-    session.shutdown();
 
-    let last_poses = last.poses.clone();
-    let mut report = build_report(
-        &formation,
-        cfg,
-        &last,
-        converged_at,
-        outcome,
-        wall,
-        sim_pid,
-        agent_pids,
-        &mut latencies,
-    );
-    report.faults = faults;
-    report.interrupted = interrupted;
-    report.epoch = formation.epoch;
-    report.startup_s = startup_s;
-    report.cost = cost;
-    report.scenario = cfg.experiment.scenario.clone();
-    report.version = crate::cli::VERSION.to_string();
-    report.sketch_sha256 = cfg.experiment.header.sketch_sha256.clone();
-    if let Some(rec) = recorder {
-        rec.event(coordinator_event(
-            "end",
-            report.sim_time_s,
-            report.outcome.clone(),
-        ));
-        let json = serde_json::to_vec_pretty(&report).expect("a report always serializes");
-        report.recording_error = rec.finish(Some(&json)).err();
+    /// Shuts the swarm down and builds the report of the formation in
+    /// force, `ended` being how the last [`Watcher::until_formed`] ended.
+    pub fn finish(self, mut session: Session, ended: Result<Formed, Ended>) -> RunOutcome {
+        let cfg = self.cfg;
+        self.bar.finish_and_clear();
+        let interrupted = matches!(ended, Err(Ended::Signal));
+        let (outcome, converged_at) = match ended {
+            Ok(f) => (f.text, f.converged_at),
+            Err(Ended::Signal) => ("stopped by a signal".to_string(), None),
+            Err(Ended::SimExited(status)) => (format!("the sim exited ({status})"), None),
+            Err(Ended::Replan(why)) => (
+                format!("the swarm could not re-form after a fault: {why}"),
+                None,
+            ),
+        };
+        if let Some(t) = converged_at {
+            session.mark_reconverged(t);
+        }
+        // Report on the formation in force at the end (a fault re-forms it).
+        let formation = session.formation().cloned().unwrap_or(self.first);
+        let faults = session.faults().to_vec();
+        let sim_pid = session.sim_pid();
+        let agent_pids = session.agent_pids();
+        let cost = self.cost.finish(sim_pid, &agent_pids);
+        let startup_s = session.startup().as_secs_f64();
+        session.shutdown();
+
+        let last = self.last;
+        let mut latencies = self.latencies;
+        let last_poses = last.poses.clone();
+        let mut report = build_report(
+            &formation,
+            cfg,
+            &last,
+            converged_at,
+            outcome,
+            self.wall,
+            sim_pid,
+            agent_pids,
+            &mut latencies,
+        );
+        report.faults = faults;
+        report.interrupted = interrupted;
+        report.epoch = formation.epoch;
+        report.startup_s = startup_s;
+        report.cost = cost;
+        report.scenario = cfg.experiment.scenario.clone();
+        report.version = crate::cli::VERSION.to_string();
+        report.sketch_sha256 = cfg.experiment.header.sketch_sha256.clone();
+        RunOutcome {
+            report,
+            formation,
+            paths: self.paths,
+            last_poses,
+            recorder: self.recorder,
+        }
     }
-    Ok(RunOutcome {
-        report,
-        formation,
-        paths,
-        last_poses,
-    })
+}
+
+impl RunOutcome {
+    /// Ends the recording (if any) with the `end` event and the report
+    /// attached; a recording that could not be written is said in the
+    /// report's `recording_error`. Call once the report is final.
+    pub fn close_recording(&mut self) {
+        if let Some(rec) = self.recorder.take() {
+            rec.event(coordinator_event(
+                "end",
+                self.report.sim_time_s,
+                self.report.outcome.clone(),
+            ));
+            let json = serde_json::to_vec_pretty(&self.report).expect("a report always serializes");
+            self.report.recording_error = rec.finish(Some(&json)).err();
+        }
+    }
 }
 
 fn progress_bar() -> ProgressBar {
@@ -336,6 +483,22 @@ fn progress_bar() -> ProgressBar {
     );
     bar.enable_steady_tick(Duration::from_millis(200));
     bar
+}
+
+/// Where the robots of `formation` stand in `snapshot` (in target order)
+/// and how that shape is turned, shifted and possibly mirrored against the
+/// drawing (the rigid fit over the graph's triangles).
+pub fn realized_shape(
+    formation: &Formation,
+    snapshot: &Snapshot,
+) -> (Vec<Vec2>, Option<Alignment>) {
+    let positions = positions_of(snapshot, &formation.robot_for_target);
+    let graph = FormationGraph {
+        n: formation.targets.len(),
+        edges: formation.edges.clone(),
+    };
+    let alignment = align_with_triangles(&formation.targets, &positions, &graph.triangles()).ok();
+    (positions, alignment)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -350,13 +513,8 @@ fn build_report(
     agent_pids: Vec<u32>,
     latencies: &mut [u64],
 ) -> RunReport {
-    let final_positions = positions_of(last, &formation.robot_for_target);
+    let (final_positions, alignment) = realized_shape(formation, last);
     let targets = &formation.targets;
-    let graph = FormationGraph {
-        n: targets.len(),
-        edges: formation.edges.clone(),
-    };
-    let alignment = align_with_triangles(targets, &final_positions, &graph.triangles()).ok();
     RunReport {
         converged: converged_at.is_some(),
         robots: cfg.launch.robots,

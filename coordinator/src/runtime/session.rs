@@ -72,6 +72,30 @@ const SETTLE_TIME: Duration = Duration::from_millis(300);
 /// What [`Session::on_fault`] calls with every fault as it is recorded.
 type FaultHook = Box<dyn FnMut(&FaultRecord) + Send>;
 
+/// How the session plans a formation: the requested targets, every robot's
+/// position, the stopped robots, the parameters, and the formation in
+/// force (if any). By default [`plan_formation`], which does not look at
+/// the formation in force; a storyboard plans with continuity between
+/// frames ([`super::storyboard::continuity::plan_transition`]).
+pub type PlanFn = fn(
+    &[Vec2],
+    &[Vec2],
+    &[usize],
+    &FormationParams,
+    Option<&Formation>,
+) -> Result<Formation, FormationError>;
+
+/// [`plan_formation`] as a [`PlanFn`].
+fn plan_fresh(
+    targets: &[Vec2],
+    positions: &[Vec2],
+    stopped: &[usize],
+    params: &FormationParams,
+    _in_force: Option<&Formation>,
+) -> Result<Formation, FormationError> {
+    plan_formation(targets, positions, stopped, params)
+}
+
 /// The coordinator's side of a running swarm.
 pub struct Session {
     ports: Ports,
@@ -105,6 +129,8 @@ pub struct Session {
     /// A session attached to a swarm whose coordinator died: it lets the
     /// sim run past pauses the dead coordinator's schedule left in it.
     adopted: bool,
+    /// How every formation is planned (see [`PlanFn`]).
+    plan: PlanFn,
 }
 
 impl Session {
@@ -230,6 +256,7 @@ impl Session {
             schedule: Schedule::default(),
             scheduled_hook: None,
             adopted: false,
+            plan: plan_fresh,
         })
     }
 
@@ -271,7 +298,13 @@ impl Session {
                 .map(|p| Vec2::new(p.x, p.y))
                 .collect();
             let stopped: Vec<usize> = (0..positions.len()).filter(|&k| !self.alive[k]).collect();
-            let mut formation = plan_formation(&self.targets, &positions, &stopped, &self.params)?;
+            let mut formation = (self.plan)(
+                &self.targets,
+                &positions,
+                &stopped,
+                &self.params,
+                self.formation.as_ref(),
+            )?;
             self.epoch += 1;
             formation.epoch = self.epoch;
             let assignments = formation.assignments(self.epoch, self.launch.robots);
@@ -586,6 +619,11 @@ impl Session {
     /// upright option, per drawing).
     pub fn set_formation_params(&mut self, params: FormationParams) {
         self.params = params;
+    }
+
+    /// Plans every later formation with `plan` (see [`PlanFn`]).
+    pub fn set_planner(&mut self, plan: PlanFn) {
+        self.plan = plan;
     }
 
     /// Restart dead agents (and a dead sim) instead of forming without them.
