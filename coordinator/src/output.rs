@@ -660,3 +660,13 @@ pub(crate) mod full_disk {
         }
     }
 }
+
+/// SHA-256 of `bytes`, lowercase hex: how reports and recordings name the
+/// sketch file they came from (`sketch_sha256`).
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::{Digest, Sha256};
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}

@@ -112,6 +112,18 @@ pub struct Formation {
     pub max_speed: f64,
 }
 
+impl Formation {
+    /// The robots of a swarm of `robots` that neither hold a target nor
+    /// park: their agents are gone (stopped robots, obstacles).
+    pub fn stopped_robots(&self, robots: usize) -> Vec<usize> {
+        (0..robots)
+            .filter(|r| {
+                !self.robot_for_target.contains(r) && !self.parking.iter().any(|(p, _)| p == r)
+            })
+            .collect()
+    }
+}
+
 fn arena_size<S: Serializer>(arena: &Arena, s: S) -> Result<S::Ok, S::Error> {
     [arena.width(), arena.height()].serialize(s)
 }

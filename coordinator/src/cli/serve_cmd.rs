@@ -16,7 +16,7 @@ use swarm_msgs::{Arena, Law};
 
 #[derive(Debug, Clone, Args)]
 #[command(
-    after_help = "Examples:\n  coordinator serve                 # then open http://127.0.0.1:8080/\n  coordinator serve --robots 20 --study study-dir\n  coordinator serve --agent-cmd \"$PWD/.venv/bin/python examples/python/paper_law.py\"   # Python agents behind the page"
+    after_help = "Examples:\n  coordinator serve                 # then open http://127.0.0.1:8080/\n  coordinator serve --robots 20 --study study-dir\n  coordinator serve --record runs/   # one MCAP per formation: coordinator replay runs/formation-0001.mcap\n  coordinator serve --agent-cmd \"$PWD/.venv/bin/python examples/python/paper_law.py\"   # Python agents behind the page"
 )]
 pub struct ServeArgs {
     /// Robots in the swarm (N): at most this many targets per drawing.
@@ -49,6 +49,11 @@ pub struct ServeArgs {
     /// mirrored) or paper (the paper's).
     #[arg(long, value_enum, default_value_t = Law::Guarded)]
     pub law: Law,
+    /// Record every formation into this directory, one MCAP file each
+    /// (formation-0001.mcap, ...): `coordinator replay` and Foxglove open
+    /// them. Made if missing.
+    #[arg(long, value_name = "DIR")]
+    pub record: Option<PathBuf>,
     #[command(flatten)]
     pub agents: super::agent_args::AgentArgs,
 }
@@ -102,6 +107,7 @@ impl ServeArgs {
                 formation,
                 hold_s: 1.0,
                 max_form_time_s: self.max_form_time,
+                record_dir: self.record.clone(),
             },
             planner: Planner {
                 targets,
@@ -118,6 +124,14 @@ impl ServeArgs {
 /// stdout once the page can be opened.
 pub fn run(args: &ServeArgs) -> anyhow::Result<()> {
     let cfg = args.config()?;
+    if let Some(dir) = &args.record {
+        // Said now, not after the first drawing.
+        crate::web::recordings::Recordings::open(dir)?;
+        eprintln!(
+            "recording every formation into {} (one MCAP file each)",
+            dir.display()
+        );
+    }
     eprintln!(
         "starting {} robots (one sim and {} agent processes, realtime)...",
         args.robots, args.robots

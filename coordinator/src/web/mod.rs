@@ -14,6 +14,7 @@ pub mod api_error;
 pub mod assets;
 pub mod live;
 pub mod outline;
+pub mod recordings;
 pub mod routes;
 pub mod state;
 pub mod study_routes;

@@ -18,6 +18,7 @@
 
 use super::api_error::ApiError;
 use super::state::AppState;
+use super::recordings::Drawing;
 use super::swarm::SwarmCommand;
 use super::upload::{DrawOptions, Plan, plan_upload};
 use super::{MAX_BODY_BYTES, MAX_CONCURRENT_PLANS, assets, study_routes};
@@ -301,6 +302,11 @@ async fn form(
             targets: plan.targets.clone(),
             outline: plan.outline.clone(),
             upright: options.upright,
+            drawing: Box::new(Drawing {
+                image: bytes.to_vec(),
+                planner: options.apply(&app.planner)?,
+                upright: options.upright,
+            }),
             report: files.as_ref().map(|f| f.run.clone()),
             reply,
         })

@@ -9,6 +9,7 @@
 
 use super::api_error::ApiError;
 use super::live::{Frame, LiveState, idle_text};
+use super::recordings::{Drawing, Recordings};
 use super::tracker::{FormationReport, Tracker};
 use crate::runtime::launch::LaunchConfig;
 use crate::runtime::report::write_atomically;
@@ -34,6 +35,8 @@ pub struct SwarmConfig {
     pub hold_s: f64,
     /// Give a formation up as stuck after this long, simulated seconds.
     pub max_form_time_s: f64,
+    /// `serve --record DIR`: one MCAP recording per formation in DIR.
+    pub record_dir: Option<PathBuf>,
 }
 
 /// A formation that was sent to the robots.
@@ -57,6 +60,8 @@ pub enum SwarmCommand {
         outline: Vec<[usize; 2]>,
         /// Shift the shape only, never turn it.
         upright: bool,
+        /// The drawing itself, for `serve --record`.
+        drawing: Box<Drawing>,
         report: Option<PathBuf>,
         reply: oneshot::Sender<Result<Formed, ApiError>>,
     },
@@ -153,13 +158,23 @@ pub fn start(cfg: SwarmConfig, stop: Arc<AtomicBool>) -> Result<SwarmHandle, Ses
         .spawn(move || {
             // The session (iceoryx2 ports, child processes) lives and dies
             // on this thread.
-            let session = match Session::start(cfg.launch.clone(), cfg.formation) {
+            let mut session = match Session::start(cfg.launch.clone(), cfg.formation) {
                 Ok(s) => s,
                 Err(e) => {
                     let _ = ready_tx.send(Err(e));
                     return;
                 }
             };
+            // The directory was checked at start-up (serve_cmd); one that
+            // went away since is said here and the page runs unrecorded.
+            let recordings = cfg.record_dir.as_deref().and_then(|d| {
+                Recordings::open(d)
+                    .map_err(|e| tracing::error!("{e}; the formations are not recorded"))
+                    .ok()
+            });
+            if let Some(r) = &recordings {
+                session.on_fault(r.fault_sink());
+            }
             let robots = cfg.launch.robots;
             let view = Frame::new(
                 0,
@@ -187,6 +202,7 @@ pub fn start(cfg: SwarmConfig, stop: Arc<AtomicBool>) -> Result<SwarmHandle, Ses
                 tracker: None,
                 report_path: None,
                 drawn: Drawn::default(),
+                recordings,
             }
             .run();
         })
@@ -224,6 +240,7 @@ struct SwarmLoop {
     tracker: Option<Tracker>,
     report_path: Option<PathBuf>,
     drawn: Drawn,
+    recordings: Option<Recordings>,
 }
 
 impl SwarmLoop {
@@ -299,6 +316,7 @@ impl SwarmLoop {
             report_path,
             cfg,
             drawn,
+            recordings,
         } = self;
         let (hold_s, max_form_time_s) = (&cfg.hold_s, &cfg.max_form_time_s);
         session.supervise(|snap, formation| {
@@ -318,6 +336,13 @@ impl SwarmLoop {
                     keep_report(live, &r);
                 }
                 *tr = Tracker::new(tr.epoch, formation, snap, *hold_s, *max_form_time_s);
+                if let Some(rec) = recordings.as_ref() {
+                    rec.formation(
+                        snap.status.time_s,
+                        formation,
+                        &formation.stopped_robots(snap.poses.len()),
+                    );
+                }
                 let json = formation_json(tr.epoch, Some(formation), drawn);
                 live.send_if_modified(|l| {
                     let mut next = (**l).clone();
@@ -326,11 +351,17 @@ impl SwarmLoop {
                     false
                 });
             }
+            if let Some(rec) = recordings.as_ref() {
+                rec.step(&snap.poses);
+            }
             if let Some(tr) = tracker.as_mut() {
                 let (verdict, report) = tr.step(snap);
                 if let Some(r) = report {
                     write_report(report_path.as_ref(), &r);
                     keep_report(live, &r);
+                    if let Some(rec) = recordings.as_ref() {
+                        rec.report(snap.status.time_s, &r);
+                    }
                 }
                 let frame = Frame::new(
                     tr.epoch,
@@ -350,6 +381,7 @@ impl SwarmLoop {
             targets,
             outline,
             upright,
+            drawing,
             report,
             reply,
         } = cmd;
@@ -370,6 +402,16 @@ impl SwarmLoop {
                     self.cfg.max_form_time_s,
                 ));
                 self.report_path = report;
+                if let Some(rec) = self.recordings.as_mut() {
+                    let last = self.session.last();
+                    rec.start(
+                        &drawing,
+                        self.cfg.launch.robots,
+                        last.status.time_s,
+                        &formation,
+                        &formation.stopped_robots(last.poses.len()),
+                    );
+                }
                 self.drawn = Drawn { targets, outline };
                 let view = formation_view(epoch, Some(&formation), &self.drawn);
                 let json = Arc::new(view.to_string());
@@ -398,6 +440,12 @@ impl SwarmLoop {
         {
             write_report(self.report_path.as_ref(), &r);
             keep_report(&self.live, &r);
+            if let Some(rec) = self.recordings.as_ref() {
+                rec.report(self.session.last().status.time_s, &r);
+            }
+        }
+        if let Some(rec) = self.recordings.as_ref() {
+            rec.finish();
         }
         self.report_path = None;
     }
