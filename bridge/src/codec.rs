@@ -6,7 +6,7 @@
 //! against the key, finite numbers, a valid assignment. A refused message
 //! is dropped and logged with a running count.
 
-use crate::link::{self, Kind};
+use crate::keyspace::Kind;
 use crate::shared::Shared;
 use serde::Serialize;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -41,7 +41,7 @@ pub fn encode<T: Serialize>(value: &T) -> Vec<u8> {
 /// side heard.
 pub fn accept(shared: &Shared, sample: &zenoh::sample::Sample) -> Option<(u32, Message)> {
     let key = sample.key_expr().as_str();
-    let (k, kind) = link::parse_key(&shared.names, key)?;
+    let (k, kind) = shared.keys.parse(key)?;
     if kind.destination() != shared.side {
         return None;
     }

@@ -21,12 +21,16 @@
 
 mod codec;
 mod domain;
-mod link;
+pub mod keyspace;
+pub mod link;
 mod remote_side;
+pub mod security;
 mod shared;
 mod sim_side;
 
-pub use link::{Endpoints, LinkError};
+pub use keyspace::{HostNameError, Keyspace, check_host_name};
+pub use link::{Endpoints, LinkError, LinkOptions, Mode};
+pub use security::{KeysError, TlsFiles};
 
 use shared::Shared;
 use std::sync::Arc;
@@ -83,8 +87,12 @@ pub struct Config {
     pub remote: Vec<u32>,
     /// iceoryx2 domain of this host's swarm (None: the default domain).
     pub domain: Option<String>,
-    /// Where this side meets the other one: at least one endpoint.
-    pub endpoints: Endpoints,
+    /// Where this side meets the other one (at least one endpoint), as a
+    /// peer or a router's client, with or without TLS.
+    pub link: LinkOptions,
+    /// The host this pair serves among several (`coordinator run
+    /// --listen`): its keys live under `sketchswarm/<swarm>/host/NAME`.
+    pub host: Option<String>,
     /// Seconds of silence from the other side after which side B exits
     /// (and side A too, once no coordinator is left).
     pub peer_timeout_s: f64,
@@ -108,6 +116,8 @@ pub enum BridgeError {
     Ports(#[from] PortsError),
     #[error(transparent)]
     Link(#[from] LinkError),
+    #[error(transparent)]
+    HostName(#[from] HostNameError),
     #[error("the bridge's WaitSet failed: {0}. Check `ulimit -n`")]
     WaitSet(String),
     /// The SIGINT/SIGTERM handlers could not be installed.
@@ -126,9 +136,14 @@ impl From<IpcError> for BridgeError {
 /// the peer time-out). Logs how many messages from the link were refused.
 pub fn run(config: Config) -> Result<Ended, BridgeError> {
     let names = Names::new(&config.swarm)?;
-    if config.endpoints.connect.is_empty() && config.endpoints.listen.is_empty() {
+    let endpoints = &config.link.endpoints;
+    if endpoints.connect.is_empty() && endpoints.listen.is_empty() {
         return Err(BridgeError::NoEndpoint);
     }
+    if let Some(h) = &config.host {
+        check_host_name(h)?;
+    }
+    let keys = Keyspace::new(&names, config.host.as_deref());
     if !(config.peer_timeout_s.is_finite() && config.peer_timeout_s > 0.0) {
         return Err(BridgeError::PeerTimeout);
     }
@@ -145,10 +160,11 @@ pub fn run(config: Config) -> Result<Ended, BridgeError> {
         &names.bridge_node(side.tag(), "out"),
         config.domain.as_deref(),
     )?;
-    let session = link::open(&config.endpoints)?;
+    let session = link::open(&config.link)?;
     let shared = Arc::new(Shared::new(
         side,
         names,
+        keys,
         config.domain,
         remote,
         session,

@@ -1,16 +1,16 @@
-//! The Zenoh end of the bridge: opening the session between the two
-//! hosts, the key expressions, publishing ([`Outbox`]) and receiving
-//! ([`subscribe`], [`receive`]). A key expression is the name of the
-//! iceoryx2 service it carries (`sketchswarm/<swarm>/robot/3/pose`), so one
-//! name means the same traffic on both transports.
+//! The Zenoh end of the bridge: opening a session ([`open`]: as a peer, a
+//! client of a router, or the router itself; over TCP, or mutual TLS),
+//! publishing ([`Outbox`]) and receiving ([`subscribe`], [`receive`]).
+//! The key expressions are in `keyspace.rs`, the TLS files in
+//! `security.rs`. `coordinator run --listen` and `coordinator host` open
+//! their sessions with this too.
 
-use crate::Side;
 use crate::codec;
+use crate::keyspace::{Keyspace, Kind};
+use crate::security::{TlsFiles, is_tls};
 use serde::Serialize;
 use std::collections::HashMap;
 use std::time::Duration;
-use swarm_msgs::Names;
-use swarm_msgs::limits::MAX_ROBOTS;
 use zenoh::Wait;
 use zenoh::handlers::FifoChannelHandler;
 use zenoh::sample::Sample;
@@ -19,9 +19,13 @@ use zenoh::sample::Sample;
 #[derive(Debug, thiserror::Error)]
 pub enum LinkError {
     #[error(
-        "bad Zenoh endpoint {0:?}: write it as tcp/HOST:PORT, e.g. --listen tcp/127.0.0.1:7447"
+        "bad Zenoh endpoint {0:?}: write it as tcp/HOST:PORT or tls/HOST:PORT, e.g. --listen tcp/127.0.0.1:7447"
     )]
     Endpoint(String),
+    #[error(
+        "the endpoint {0} is TLS: give the keys with --keys DIR (made by `coordinator keys init DIR`)"
+    )]
+    TlsWithoutKeys(String),
     #[error(
         "cannot open the Zenoh session: {0}. If it says the address is in use, another bridge listens on that port: stop it or pick another --listen port"
     )]
@@ -41,9 +45,45 @@ pub struct Endpoints {
     pub listen: Vec<String>,
 }
 
+/// What a session is in Zenoh's terms.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Mode {
+    /// Talks to the peers it is connected to (the two bridges of
+    /// `coordinator run --remote`).
+    #[default]
+    Peer,
+    /// Reaches everyone through the router it connects to (the bridges and
+    /// hosts of `coordinator run --listen`).
+    Client,
+    /// Joins the clients connected to it (`coordinator run --listen`).
+    Router,
+}
+
+impl Mode {
+    fn json(self) -> &'static str {
+        match self {
+            Self::Peer => r#""peer""#,
+            Self::Client => r#""client""#,
+            Self::Router => r#""router""#,
+        }
+    }
+}
+
+/// How a session is opened: where, as what, with which keys.
+#[derive(Debug, Clone, Default)]
+pub struct LinkOptions {
+    pub endpoints: Endpoints,
+    pub mode: Mode,
+    /// Mutual TLS files (needed by any `tls/` endpoint).
+    pub tls: Option<TlsFiles>,
+}
+
 fn json_list(items: &[String]) -> Result<String, LinkError> {
     for e in items {
-        let ok = e.strip_prefix("tcp/").is_some_and(|a| a.contains(':'));
+        let ok = e
+            .strip_prefix("tcp/")
+            .or_else(|| e.strip_prefix("tls/"))
+            .is_some_and(|a| a.contains(':'));
         if !ok {
             return Err(LinkError::Endpoint(e.clone()));
         }
@@ -52,17 +92,40 @@ fn json_list(items: &[String]) -> Result<String, LinkError> {
     Ok(format!("[{}]", quoted.join(",")))
 }
 
-/// Opens a peer-to-peer Zenoh session to exactly the given endpoints: no
-/// multicast or gossip discovery (two bridges of different swarms on one
-/// network never meet), and a lost link is retried every 0.1 to 0.5 s.
-pub fn open(endpoints: &Endpoints) -> Result<zenoh::Session, LinkError> {
+/// Opens a Zenoh session to exactly the given endpoints: no multicast or
+/// gossip discovery (two swarms on one network never meet), a lost link
+/// retried every 0.1 to 0.5 s, and mutual TLS when `link.tls` is given
+/// (a `tls/` endpoint needs it).
+pub fn open(link: &LinkOptions) -> Result<zenoh::Session, LinkError> {
+    let endpoints = &link.endpoints;
+    if link.tls.is_none()
+        && let Some(e) = endpoints
+            .connect
+            .iter()
+            .chain(&endpoints.listen)
+            .find(|e| is_tls(e))
+    {
+        return Err(LinkError::TlsWithoutKeys(e.clone()));
+    }
     let mut cfg = zenoh::Config::default();
     let set = |cfg: &mut zenoh::Config, key: &'static str, value: &str| {
         cfg.insert_json5(key, value)
             .map_err(|e| LinkError::Config(key, e.to_string()))
     };
-    set(&mut cfg, "mode", r#""peer""#)?;
+    set(&mut cfg, "mode", link.mode.json())?;
     set(&mut cfg, "scouting/multicast/enabled", "false")?;
+    set(&mut cfg, "scouting/gossip/enabled", "false")?;
+    if let Some(tls) = &link.tls {
+        for (key, value) in tls.zenoh_entries() {
+            set(&mut cfg, key, &value)?;
+        }
+    }
+    if link.mode == Mode::Client {
+        // A client whose router is not up yet (or gone) keeps trying, in
+        // the background, instead of failing to open.
+        set(&mut cfg, "connect/timeout_ms", "-1")?;
+        set(&mut cfg, "connect/exit_on_failure", "false")?;
+    }
     set(
         &mut cfg,
         "connect/endpoints",
@@ -81,82 +144,6 @@ pub fn open(endpoints: &Endpoints) -> Result<zenoh::Session, LinkError> {
     zenoh::open(cfg)
         .wait()
         .map_err(|e| LinkError::Open(e.to_string()))
-}
-
-/// What a key expression carries.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Kind {
-    Pose,
-    Proximity,
-    Tick,
-    Command,
-    Assignment,
-    Held,
-}
-
-impl Kind {
-    fn from_suffix(s: &str) -> Option<Self> {
-        Some(match s {
-            "pose" => Self::Pose,
-            "proximity" => Self::Proximity,
-            "tick" => Self::Tick,
-            "cmd" => Self::Command,
-            "assignment" => Self::Assignment,
-            "held" => Self::Held,
-            _ => return None,
-        })
-    }
-
-    /// The side this kind travels to: a remote agent's commands and echoes
-    /// to side A, what the agent needs to side B.
-    pub fn destination(self) -> Side {
-        match self {
-            Self::Command | Self::Held => Side::A,
-            Self::Pose | Self::Proximity | Self::Tick | Self::Assignment => Side::B,
-        }
-    }
-
-    /// The service (and key expression) of this kind for robot `k`.
-    pub fn key(self, names: &Names, k: u32) -> String {
-        match self {
-            Self::Pose => names.pose(k),
-            Self::Proximity => names.proximity(k),
-            Self::Tick => names.tick(k),
-            Self::Command => names.command(k),
-            Self::Assignment => names.assignment(k),
-            Self::Held => names.held(k),
-        }
-    }
-}
-
-/// Every robot's services of one kind: `sketchswarm/<swarm>/robot/*/<kind>`.
-pub fn all_robots(names: &Names, what: &str) -> String {
-    format!(
-        "{}/{}/robot/*/{what}",
-        swarm_msgs::names::PREFIX,
-        names.swarm()
-    )
-}
-
-/// Every robot service of the swarm: `sketchswarm/<swarm>/robot/**`.
-pub fn every_robot_service(names: &Names) -> String {
-    format!("{}/{}/robot/**", swarm_msgs::names::PREFIX, names.swarm())
-}
-
-/// Splits `sketchswarm/<swarm>/robot/K/<kind>` of this swarm into (K,
-/// kind); None for anything else (another swarm, a robot id out of range).
-pub fn parse_key(names: &Names, key: &str) -> Option<(u32, Kind)> {
-    let rest = key
-        .strip_prefix(swarm_msgs::names::PREFIX)?
-        .strip_prefix('/')?
-        .strip_prefix(names.swarm())?
-        .strip_prefix("/robot/")?;
-    let (robot, kind) = rest.split_once('/')?;
-    let robot: u32 = robot.parse().ok()?;
-    if robot as usize >= MAX_ROBOTS {
-        return None;
-    }
-    Some((robot, Kind::from_suffix(kind)?))
 }
 
 /// How long a blocking Zenoh receive waits before the loop looks at its
@@ -196,22 +183,22 @@ pub fn drain<E>(inbox: &Inbox, mut each: impl FnMut(Sample) -> Result<(), E>) ->
 /// Zenoh publishers, declared on first use, one per key expression.
 pub struct Outbox<'a> {
     session: &'a zenoh::Session,
-    names: &'a Names,
+    keys: &'a Keyspace,
     publishers: HashMap<String, zenoh::pubsub::Publisher<'static>>,
 }
 
 impl<'a> Outbox<'a> {
-    pub fn new(session: &'a zenoh::Session, names: &'a Names) -> Self {
+    pub fn new(session: &'a zenoh::Session, keys: &'a Keyspace) -> Self {
         Self {
             session,
-            names,
+            keys,
             publishers: HashMap::new(),
         }
     }
 
     /// Sends robot `robot`'s `value` of `kind` to the other side.
     pub fn send<T: Serialize>(&mut self, kind: Kind, robot: u32, value: &T) {
-        self.put(kind.key(self.names, robot), codec::encode(value));
+        self.put(self.keys.key(kind, robot), codec::encode(value));
     }
 
     /// Puts `bytes` on `key`. A failed put is logged, not fatal: the next
@@ -241,22 +228,23 @@ mod tests {
     use super::*;
 
     #[test]
-    fn keys_are_the_service_names() {
-        let n = Names::new("s1").unwrap();
-        assert_eq!(Kind::Pose.key(&n, 3), "sketchswarm/s1/robot/3/pose");
-        assert_eq!(
-            parse_key(&n, "sketchswarm/s1/robot/3/cmd"),
-            Some((3, Kind::Command))
-        );
-        assert_eq!(parse_key(&n, "sketchswarm/s2/robot/3/cmd"), None);
-        assert_eq!(parse_key(&n, "sketchswarm/s1/robot/99999/cmd"), None);
-        assert_eq!(parse_key(&n, "sketchswarm/s1/robot/3/other"), None);
+    fn endpoints_must_be_tcp_or_tls() {
+        assert!(json_list(&["tcp/127.0.0.1:7447".into()]).is_ok());
+        assert!(json_list(&["tls/192.0.2.1:7447".into()]).is_ok());
+        assert!(json_list(&["udp/127.0.0.1:7447".into()]).is_err());
+        assert!(json_list(&["127.0.0.1".into()]).is_err());
     }
 
     #[test]
-    fn endpoints_must_be_tcp() {
-        assert!(json_list(&["tcp/127.0.0.1:7447".into()]).is_ok());
-        assert!(json_list(&["udp/127.0.0.1:7447".into()]).is_err());
-        assert!(json_list(&["127.0.0.1".into()]).is_err());
+    fn a_tls_endpoint_needs_keys() {
+        let link = LinkOptions {
+            endpoints: Endpoints {
+                connect: vec!["tls/127.0.0.1:1".into()],
+                listen: Vec::new(),
+            },
+            ..LinkOptions::default()
+        };
+        let e = open(&link).unwrap_err().to_string();
+        assert!(e.contains("--keys") && e.contains("keys init"), "{e}");
     }
 }

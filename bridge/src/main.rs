@@ -2,7 +2,7 @@
 //! services to agents on another host (see the library, and the README's
 //! "Agents on another host"). Parses the command line and runs the library.
 
-use bridge::{Config, Endpoints, Side};
+use bridge::{Config, Endpoints, LinkOptions, Mode, Side, TlsFiles};
 use clap::Parser;
 
 /// Bridges a swarm's robot services between this host's iceoryx2 and Zenoh.
@@ -27,6 +27,18 @@ struct Args {
     /// Zenoh endpoint to listen on, tcp/HOST:PORT (repeatable).
     #[arg(long)]
     listen: Vec<String>,
+    /// Connect as a Zenoh client to a router (a coordinator started with
+    /// `run --listen`) instead of as a peer.
+    #[arg(long)]
+    client: bool,
+    /// The host this bridge pair serves among several: its keys live
+    /// under sketchswarm/<swarm>/host/NAME.
+    #[arg(long, value_name = "NAME")]
+    host: Option<String>,
+    /// Mutual TLS with the files of this directory (ca.pem, cert.pem,
+    /// key.pem: `coordinator keys init`); needed by tls/ endpoints.
+    #[arg(long, value_name = "DIR")]
+    keys: Option<std::path::PathBuf>,
     /// Seconds of silence from the other side after which side B exits (and
     /// side A too, once no coordinator is left).
     #[arg(long, default_value_t = 30.0)]
@@ -44,15 +56,31 @@ Started by `coordinator run --remote K1,K2,...`; see the README.";
 fn main() -> std::process::ExitCode {
     swarm_msgs::process::init_logging();
     let args = Args::parse();
+    let tls = match args.keys.as_deref().map(TlsFiles::open).transpose() {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("bridge: {e}");
+            return std::process::ExitCode::from(2);
+        }
+    };
     let config = Config {
         swarm: args.swarm,
         side: args.side,
         remote: args.remote,
         domain: args.domain,
-        endpoints: Endpoints {
-            connect: args.connect,
-            listen: args.listen,
+        link: LinkOptions {
+            endpoints: Endpoints {
+                connect: args.connect,
+                listen: args.listen,
+            },
+            mode: if args.client {
+                Mode::Client
+            } else {
+                Mode::Peer
+            },
+            tls,
         },
+        host: args.host,
         peer_timeout_s: args.peer_timeout,
     };
     match bridge::run(config) {

@@ -13,7 +13,8 @@
 use crate::BridgeError;
 use crate::codec::{self, Message};
 use crate::domain::{self, newest, reclaim_dead};
-use crate::link::{self, Kind, Outbox};
+use crate::keyspace::Kind;
+use crate::link::{self, Outbox};
 use crate::shared::Shared;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
@@ -52,7 +53,7 @@ fn outbound(shared: &Shared, node: Node<Svc>) -> Result<(), BridgeError> {
             domain::subscriber(&ipc::held(&node, names, k)?, names.held(k))?,
         ));
     }
-    let mut outbox = Outbox::new(&shared.session, names);
+    let mut outbox = Outbox::new(&shared.session, &shared.keys);
     let waitset = domain::waitset()?;
     let ready_guard = waitset
         .attach_notification(&ready)
@@ -187,7 +188,7 @@ fn inbound(shared: &Shared, node: Node<Svc>) -> Result<(), BridgeError> {
     let mut local = Local::open(shared, node)?;
     // One subscriber for everything, so the arrival order (data, then the
     // tick announcing it) is kept.
-    let inbox = link::subscribe(&shared.session, link::every_robot_service(&shared.names))?;
+    let inbox = link::subscribe(&shared.session, shared.keys.every_robot())?;
     let mut resent = Instant::now();
     while !shared.stopping() {
         link::receive(&inbox, |sample| match codec::accept(shared, &sample) {

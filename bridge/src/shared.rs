@@ -4,6 +4,7 @@
 //! runs the two threads.
 
 use crate::codec::Refusals;
+use crate::keyspace::Keyspace;
 use crate::{BridgeError, Side};
 use iceoryx2::prelude::*;
 use std::collections::HashMap;
@@ -18,6 +19,8 @@ pub struct Shared {
     /// Which side this process is.
     pub side: Side,
     pub names: Names,
+    /// The key expressions of this bridge pair on Zenoh.
+    pub keys: Keyspace,
     pub domain: Option<String>,
     /// The robots whose agents run on the remote host (side B's host).
     pub remote: Vec<u32>,
@@ -38,6 +41,7 @@ impl Shared {
     pub fn new(
         side: Side,
         names: Names,
+        keys: Keyspace,
         domain: Option<String>,
         remote: Vec<u32>,
         session: zenoh::Session,
@@ -46,6 +50,7 @@ impl Shared {
         Self {
             side,
             names,
+            keys,
             domain,
             remote,
             session,

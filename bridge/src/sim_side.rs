@@ -13,7 +13,8 @@
 use crate::BridgeError;
 use crate::codec::{self, Message};
 use crate::domain::{self, any_alive, newest, reclaim_dead};
-use crate::link::{self, Kind, Outbox};
+use crate::keyspace::Kind;
+use crate::link::{self, Outbox};
 use crate::shared::Shared;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::publisher::Publisher;
@@ -83,7 +84,7 @@ fn outbound(shared: &Shared, node: Node<Svc>) -> Result<(), BridgeError> {
         node,
         remotes,
         poses: BTreeMap::new(),
-        outbox: Outbox::new(&shared.session, names),
+        outbox: Outbox::new(&shared.session, &shared.keys),
         orphan_looks: 0,
         looked: Instant::now(),
     };
@@ -245,8 +246,8 @@ fn inbound(shared: &Shared, node: Node<Svc>) -> Result<(), BridgeError> {
             domain::publisher(&ipc::held(&node, names, k)?, names.held(k))?,
         );
     }
-    let cmd_inbox = link::subscribe(&shared.session, link::all_robots(names, "cmd"))?;
-    let held_inbox = link::subscribe(&shared.session, link::all_robots(names, "held"))?;
+    let cmd_inbox = link::subscribe(&shared.session, shared.keys.all_robots(Kind::Command))?;
+    let held_inbox = link::subscribe(&shared.session, shared.keys.all_robots(Kind::Held))?;
     let mut handle = |sample: zenoh::sample::Sample| -> Result<(), BridgeError> {
         match codec::accept(shared, &sample) {
             Some((k, Message::Command(c))) => {

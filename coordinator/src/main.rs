@@ -3,8 +3,8 @@
 
 use clap::{CommandFactory, FromArgMatches};
 use coordinator::cli::{
-    Cli, Command, Ending, attach_cmd, completions_cmd, echo_cmd, hz_cmd, inspect_cmd, list_cmd,
-    plan_cmd, replay_cmd, run_cmd, serve_cmd, stop_cmd, study_cmd, trials_cmd,
+    Cli, Command, Ending, attach_cmd, completions_cmd, echo_cmd, host_cmd, hz_cmd, inspect_cmd,
+    keys_cmd, list_cmd, plan_cmd, replay_cmd, run_cmd, serve_cmd, stop_cmd, study_cmd, trials_cmd,
 };
 use std::process::ExitCode;
 
@@ -34,6 +34,8 @@ fn main() -> ExitCode {
         Command::Completions(args) => completions_cmd::run(args).map(done),
         Command::Echo(args) => echo_cmd::run(args),
         Command::Hz(args) => hz_cmd::run(args),
+        Command::Host(args) => host_cmd::run(args),
+        Command::Keys(args) => keys_cmd::run(args).map(done),
     };
     match result {
         Ok(ending) => ExitCode::from(ending.exit_code()),

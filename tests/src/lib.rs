@@ -9,9 +9,11 @@
 //! - [`run`]: the coordinator, to completion or in the background;
 //! - [`report`]: a run's JSON report and the checks made on it;
 //! - [`watch`]: a running swarm's snapshots, to wait on what robots do.
+//! - [`netns`]: network namespaces joined by veth pairs, removed on drop.
 
 mod drain;
 pub mod guard;
+pub mod netns;
 pub mod paths;
 pub mod procs;
 pub mod python;

@@ -42,6 +42,7 @@ pub fn run(args: &AttachArgs) -> anyhow::Result<Ending> {
         mode: String::new(),
         domain: None,
         remote: Vec::new(),
+        hosts: None,
         agents: Default::default(),
     };
     let params = FormationParams {

@@ -5,8 +5,11 @@ pub mod attach_cmd;
 pub mod completions_cmd;
 pub mod echo_cmd;
 pub mod figures;
+pub mod host_args;
+pub mod host_cmd;
 pub mod hz_cmd;
 pub mod inspect_cmd;
+pub mod keys_cmd;
 pub mod list_cmd;
 pub mod plan_cmd;
 pub mod replay_cmd;
@@ -85,6 +88,10 @@ pub enum Command {
     Echo(echo_cmd::EchoArgs),
     /// How often a topic of a running swarm publishes (e.g. sim/stepped: the step rate).
     Hz(hz_cmd::HzArgs),
+    /// Join a coordinator's swarm from this machine and run the agents it hands out (docs/hosts.md).
+    Host(host_cmd::HostArgs),
+    /// Make the TLS keys a coordinator and its hosts need: keys init DIR.
+    Keys(keys_cmd::KeysArgs),
     /// Print a shell completion script: coordinator completions bash > /etc/bash_completion.d/coordinator
     Completions(completions_cmd::CompletionsArgs),
 }

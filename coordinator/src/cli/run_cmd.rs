@@ -66,6 +66,8 @@ pub struct RunOptions {
     /// iceoryx2 domain, reached through a Zenoh bridge on 127.0.0.1.
     #[arg(long, value_delimiter = ',')]
     pub remote: Vec<usize>,
+    #[command(flatten)]
+    pub hosts: super::host_args::HostArgs,
     /// Which program drives each robot (--agent-law, --agent-cmd,
     /// --agent-robots).
     #[command(flatten)]
@@ -241,6 +243,7 @@ fn run_planned(
             .to_string(),
             domain: None,
             remote: opts.remote.clone(),
+            hosts: opts.hosts.config()?,
             agents: opts.agents.programs(sketch.robots, &opts.remote)?,
         },
         formation: plan.params,

@@ -102,6 +102,7 @@ impl ServeArgs {
                     mode: "realtime".into(),
                     domain: None,
                     remote: Vec::new(),
+                    hosts: None,
                     agents: self.agents.programs(self.robots, &[])?,
                 },
                 formation,

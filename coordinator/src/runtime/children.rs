@@ -80,16 +80,41 @@ impl ChildProcess {
         program: &Path,
         args: &[String],
     ) -> Result<Self, SpawnError> {
+        Self::spawn_isolated_as(label, program, args, false)
+    }
+
+    /// Like [`spawn_isolated`](Self::spawn_isolated), and the child is
+    /// SIGKILLed by the kernel when the thread that started it ends
+    /// (`PR_SET_PDEATHSIG`), however this process ends: a host's agents and
+    /// bridge must not outlive `coordinator host` (its robots would go on
+    /// as if the host were alive). Start them from the main thread.
+    pub fn spawn_isolated_tied(
+        label: String,
+        program: &Path,
+        args: &[String],
+    ) -> Result<Self, SpawnError> {
+        Self::spawn_isolated_as(label, program, args, true)
+    }
+
+    fn spawn_isolated_as(
+        label: String,
+        program: &Path,
+        args: &[String],
+        tied: bool,
+    ) -> Result<Self, SpawnError> {
         use std::os::unix::process::CommandExt;
         let mut cmd = Self::command(program, args);
-        // SAFETY: between fork and exec only close_range(2) and close(2),
-        // both async-signal-safe, run.
+        // SAFETY: between fork and exec only close_range(2), close(2) and
+        // prctl(2), all async-signal-safe, run.
         unsafe {
-            cmd.pre_exec(|| {
+            cmd.pre_exec(move || {
                 if libc::close_range(3, libc::c_uint::MAX, 0) != 0 {
                     for fd in 3..65536 {
                         libc::close(fd);
                     }
+                }
+                if tied {
+                    libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
                 }
                 Ok(())
             });

@@ -61,6 +61,8 @@ pub enum DetectedBy {
     Node,
     /// The coordinator reaped its child process.
     Reap,
+    /// Its host reported it dead, or the host was lost (`run --hosts`).
+    Host,
 }
 
 impl FaultRecord {

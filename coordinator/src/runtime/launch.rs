@@ -2,6 +2,7 @@
 //! waiting until every agent answers the sim.
 
 use super::children::{ChildProcess, SpawnError, program};
+use super::hosts::{HostSet, HostsConfig, HostsError};
 use super::ports::{Ports, Snapshot};
 use super::remote::RemoteHost;
 use std::time::{Duration, Instant};
@@ -20,6 +21,8 @@ pub struct LaunchConfig {
     pub domain: Option<String>,
     /// Robots whose agents run on a second host (`--remote`, see remote.rs).
     pub remote: Vec<usize>,
+    /// Hosts that join over Zenoh (`--listen`, `--hosts`; see hosts/).
+    pub hosts: Option<HostsConfig>,
     /// What drives each robot: the Rust agent (with which law) or a
     /// command of the user's (`--agent-law`, `--agent-cmd`).
     pub agents: AgentPrograms,
@@ -63,6 +66,8 @@ pub fn python_package_dir() -> std::path::PathBuf {
 pub enum LaunchError {
     #[error(transparent)]
     Spawn(#[from] SpawnError),
+    #[error(transparent)]
+    Hosts(#[from] HostsError),
     #[error("the sim exited during start-up ({0}); its message is above")]
     SimExited(String),
     #[error(
@@ -85,6 +90,8 @@ pub struct Swarm {
     pub agents: Vec<ChildProcess>,
     /// The second host's bridges, when some agents run there.
     pub remote: Option<RemoteHost>,
+    /// The hosts that joined over Zenoh, when some agents run there.
+    pub hosts: Option<HostSet>,
     cfg: LaunchConfig,
 }
 
@@ -213,14 +220,20 @@ impl Swarm {
         program("sim")?;
         program("agent")?;
         let remote = RemoteHost::start(&cfg.swarm, cfg.domain.as_deref(), &cfg.remote)?;
+        let hosts = HostSet::start(cfg)?;
         let sim = Self::spawn_sim_pausing(cfg, None, pause_at, 0)?;
         let agents = (0..cfg.robots)
-            .map(|k| Self::spawn_agent(cfg, k))
+            .map(|k| match hosts.as_ref().and_then(|h| h.host_of(k)) {
+                // Not a child of ours: its host reports its death.
+                Some(host) => Ok(ChildProcess::none(format!("agent {k} (host {host})"))),
+                None => Self::spawn_agent(cfg, k),
+            })
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Self {
             sim,
             agents,
             remote,
+            hosts,
             cfg: cfg.clone(),
         })
     }
@@ -231,12 +244,17 @@ impl Swarm {
             sim: ChildProcess::none("sim".into()),
             agents: Vec::new(),
             remote: None,
+            hosts: None,
             cfg: cfg.clone(),
         }
     }
 
     /// Replaces robot `k`'s agent with a fresh process.
     pub fn respawn_agent(&mut self, k: usize) -> Result<(), LaunchError> {
+        if let Some(hosts) = self.hosts.as_mut().filter(|h| h.owns(k)) {
+            hosts.respawn(k);
+            return Ok(());
+        }
         let new = Self::spawn_agent(&self.cfg, k)?;
         let mut old = std::mem::replace(&mut self.agents[k], new);
         old.stop(Duration::from_millis(100));
@@ -278,6 +296,9 @@ impl Swarm {
             if let Some(remote) = &mut self.remote {
                 remote.supervise();
             }
+            if let Some(hosts) = &mut self.hosts {
+                hosts.supervise();
+            }
             // An agent that dies during start-up is not waited for: the
             // session starts without it and reports the fault.
             let running = self
@@ -315,5 +336,24 @@ impl Swarm {
         if let Some(remote) = &mut self.remote {
             remote.shutdown(grace);
         }
+        if let Some(hosts) = &mut self.hosts {
+            hosts.shutdown(grace);
+        }
+    }
+
+    /// Tells the hosts, if any, of the formation in force (they report the
+    /// graph edges that cross hosts).
+    pub fn formed(&mut self, formation: &planner::formation::Formation) {
+        if let Some(hosts) = &mut self.hosts {
+            hosts.report_edges(formation);
+        }
+    }
+
+    /// Robots of a lost host that came back (see [`HostSet::take_back`]).
+    pub fn robots_back(&mut self) -> Vec<usize> {
+        self.hosts
+            .as_mut()
+            .map(HostSet::take_back)
+            .unwrap_or_default()
     }
 }

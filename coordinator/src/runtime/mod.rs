@@ -8,6 +8,7 @@ pub mod cost;
 pub mod faults;
 pub mod fd_limit;
 pub mod flush_ticker;
+pub mod hosts;
 pub mod inspect;
 pub mod launch;
 pub mod mcap_recorder;

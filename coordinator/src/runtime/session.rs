@@ -312,6 +312,7 @@ impl Session {
                 self.ports.assign(a);
             }
             if self.wait_for_epoch(self.epoch, &assignments, every_agent)? {
+                self.swarm.formed(&formation);
                 self.formation = Some(formation);
                 return Ok(());
             }
@@ -437,6 +438,15 @@ impl Session {
     fn recover(&mut self) -> Result<(), SessionError> {
         self.recover_sim()?;
         self.recover_bridges();
+        // Robots of a host that came back (`--hosts`) rejoin.
+        let back = self.swarm.robots_back();
+        if !back.is_empty() {
+            for &k in &back {
+                self.alive[k] = true;
+                self.ports.retire(k, false);
+            }
+            self.reform()?;
+        }
         let dead = self
             .recovery
             .dead_agents(&mut self.swarm, &self.ports, &self.alive);

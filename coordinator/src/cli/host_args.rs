@@ -1,0 +1,137 @@
+//! The flags of `coordinator run` (and `demo`) for hosts that join over
+//! Zenoh: `--listen`, `--hosts`, `--keys`, `--insecure`, `--host-timeout`,
+//! `--host-wait`; and the rule they share with `coordinator host`: off the
+//! loopback, mutual TLS or an explicit `--insecure`.
+
+use super::values;
+use crate::runtime::hosts::{HostsConfig, Wanted};
+use bridge::TlsFiles;
+use bridge::security::{is_loopback, is_tls};
+use clap::Args;
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// Hosts that run some robots' agents (`coordinator host` on each).
+#[derive(Debug, Clone, Default, Args)]
+pub struct HostArgs {
+    /// Listen for hosts on this Zenoh endpoint: tcp/127.0.0.1:7447 (this
+    /// machine only), tls/0.0.0.0:7447 with --keys (other machines).
+    #[arg(long, value_name = "ENDPOINT", requires = "hosts")]
+    pub listen: Option<String>,
+    /// Wait for this many hosts (2), or for these by name (b,c), and
+    /// spread the robots over them and this machine.
+    #[arg(long, value_name = "N|NAME,...", requires = "listen")]
+    pub hosts: Option<String>,
+    /// Mutual TLS with this keys directory (`coordinator keys init DIR`
+    /// makes DIR/coordinator for here, DIR/host for the hosts).
+    #[arg(long, value_name = "DIR", requires = "listen")]
+    pub keys: Option<PathBuf>,
+    /// Listen off the loopback without TLS: anyone who reaches the port
+    /// can command the robots. Only on a network you trust.
+    #[arg(long, requires = "listen")]
+    pub insecure: bool,
+    /// A host silent this long is lost: its robots stop, the rest re-form.
+    #[arg(long, default_value_t = 10.0, value_parser = values::seconds, allow_negative_numbers = true)]
+    pub host_timeout: f64,
+    /// How long to wait for the hosts at the start, seconds.
+    #[arg(long, default_value_t = 60.0, value_parser = values::seconds, allow_negative_numbers = true)]
+    pub host_wait: f64,
+}
+
+/// Refuses an endpoint other machines can reach without TLS, unless
+/// `insecure`; refuses keys on a plain TCP endpoint (they would secure
+/// nothing). `flag` names the flag for the message.
+pub fn check_security(
+    flag: &str,
+    endpoint: &str,
+    keys: Option<&TlsFiles>,
+    insecure: bool,
+) -> anyhow::Result<()> {
+    let tls = is_tls(endpoint);
+    anyhow::ensure!(
+        !tls || keys.is_some(),
+        "{flag} {endpoint} is TLS: give the keys too, --keys DIR (made by `coordinator keys init DIR`)"
+    );
+    anyhow::ensure!(
+        tls || keys.is_none(),
+        "--keys secures tls/ endpoints only: write {flag} {}",
+        endpoint.replacen("tcp/", "tls/", 1)
+    );
+    anyhow::ensure!(
+        tls || insecure || is_loopback(endpoint),
+        "{flag} {endpoint} can be reached from other machines, and plain TCP lets anyone who reaches the port command the robots. \
+         Make keys with `coordinator keys init DIR` and use {flag} {} --keys DIR/..., or add --insecure on a network you trust",
+        endpoint.replacen("tcp/", "tls/", 1)
+    );
+    Ok(())
+}
+
+impl HostArgs {
+    /// The hosts configuration, checked; None without `--listen`.
+    pub fn config(&self) -> anyhow::Result<Option<HostsConfig>> {
+        let (Some(listen), Some(hosts)) = (&self.listen, &self.hosts) else {
+            return Ok(None);
+        };
+        let wanted = match hosts.trim().parse::<usize>() {
+            Ok(0) => anyhow::bail!("--hosts 0: give at least one host, or leave out --listen"),
+            Ok(n) => Wanted::Count(n),
+            Err(_) => {
+                let names: Vec<String> = hosts.split(',').map(|s| s.trim().to_string()).collect();
+                for n in &names {
+                    bridge::check_host_name(n)?;
+                }
+                let mut unique = names.clone();
+                unique.sort();
+                unique.dedup();
+                anyhow::ensure!(
+                    unique.len() == names.len(),
+                    "--hosts {hosts}: a host is named twice"
+                );
+                Wanted::Names(names)
+            }
+        };
+        let tls = self.keys.as_deref().map(TlsFiles::open).transpose()?;
+        check_security("--listen", listen, tls.as_ref(), self.insecure)?;
+        Ok(Some(HostsConfig {
+            listen: listen.clone(),
+            wanted,
+            tls,
+            timeout: Duration::from_secs_f64(self.host_timeout),
+            wait: Duration::from_secs_f64(self.host_wait),
+        }))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn off_the_loopback_needs_tls_or_insecure() {
+        assert!(check_security("--listen", "tcp/127.0.0.1:7447", None, false).is_ok());
+        let e = check_security("--listen", "tcp/0.0.0.0:7447", None, false)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("keys init") && e.contains("--insecure"), "{e}");
+        assert!(check_security("--listen", "tcp/0.0.0.0:7447", None, true).is_ok());
+        assert!(check_security("--listen", "tls/0.0.0.0:7447", None, false).is_err());
+    }
+
+    #[test]
+    fn hosts_by_count_or_name() {
+        let args = |hosts: &str| HostArgs {
+            listen: Some("tcp/127.0.0.1:7447".into()),
+            hosts: Some(hosts.into()),
+            host_timeout: 10.0,
+            host_wait: 60.0,
+            ..HostArgs::default()
+        };
+        let c = args("2").config().unwrap().unwrap();
+        assert_eq!(c.wanted, Wanted::Count(2));
+        let c = args("b,c").config().unwrap().unwrap();
+        assert_eq!(c.wanted, Wanted::Names(vec!["b".into(), "c".into()]));
+        assert!(args("b,b").config().is_err());
+        assert!(args("0").config().is_err());
+        assert!(args("b/c").config().is_err());
+    }
+}

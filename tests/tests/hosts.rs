@@ -1,0 +1,356 @@
+//! Hosts that join a swarm over a real network stack, on one machine: the
+//! coordinator and the sim in network namespace A, `coordinator host` in B
+//! (and C), joined by veth pairs with addresses that exist only inside
+//! them (192.0.2.0/24), mutual TLS with keys from `coordinator keys init`.
+//! Each host runs its agents in its own iceoryx2 domain, reached only
+//! through its bridge. The cases: the letter "a" with 3 of 7 robots on a
+//! host; a peer without keys, refused, whose commands reach no robot (the
+//! sim's counters); a killed host, whose robots become faults while the
+//! rest re-form; the link cut for 3 s; latency and loss on the link; two
+//! hosts and 20 robots.
+//!
+//! Root is needed (CI runs as root): without it these tests fail.
+
+use e2e::netns::{Net, Ns};
+use e2e::{Guard, Snapshots, assert_formed, binary, faults, letter_a, read_json, scratch, serial};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::mpsc::Receiver;
+use std::time::{Duration, Instant};
+
+/// The coordinator's port, inside namespace A.
+const PORT: u16 = 7447;
+/// How long a run may take.
+const RUN_LIMIT: Duration = Duration::from_secs(150);
+
+/// `coordinator keys init` into a fresh scratch directory.
+fn keys(name: &str) -> PathBuf {
+    let dir = scratch(&format!("{name}_keys")).join("keys");
+    let out = Command::new(binary("coordinator"))
+        .args(["keys", "init"])
+        .arg(&dir)
+        .output()
+        .expect("coordinator runs");
+    assert!(
+        out.status.success(),
+        "keys init: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    dir
+}
+
+/// The TLS endpoint of the coordinator in namespace A.
+fn endpoint(net: &Net) -> String {
+    format!("tls/{}:{PORT}", net.hub().addr)
+}
+
+/// `coordinator run ARGS --listen tls/192.0.2.1:7447 --keys ... --report
+/// DIR/report.json` in namespace A; the guard and the report's path.
+fn coordinator(net: &Net, keys: &Path, name: &str, args: &[&str]) -> (Guard, PathBuf) {
+    let report = scratch(name).join("report.json");
+    let guard = Guard::spawn(
+        net.hub()
+            .command(binary("coordinator"))
+            .arg("run")
+            .args(args)
+            .args(["--listen", &endpoint(net), "--keys"])
+            .arg(keys.join("coordinator"))
+            .arg("--report")
+            .arg(&report)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped()),
+    );
+    (guard, report)
+}
+
+/// `coordinator host --name NAME --max-robots MAX` in namespace `ns`,
+/// connecting to A with the host keys.
+fn host(net: &Net, ns: &Ns, keys: &Path, name: &str, max: u32) -> Guard {
+    Guard::spawn(
+        ns.command(binary("coordinator"))
+            .args(["host", "--connect", &endpoint(net), "--keys"])
+            .arg(keys.join("host"))
+            .args(["--name", name, "--max-robots", &max.to_string()])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped()),
+    )
+}
+
+/// Waits up to `limit` for a line of `lines` containing `needle`; the
+/// line, or a panic that shows what came.
+#[track_caller]
+fn wait_line(lines: &Receiver<String>, needle: &str, limit: Duration) -> String {
+    let start = Instant::now();
+    let mut seen = Vec::new();
+    while start.elapsed() < limit {
+        if let Ok(line) = lines.recv_timeout(Duration::from_millis(100)) {
+            if line.contains(needle) {
+                return line;
+            }
+            seen.push(line);
+        }
+    }
+    panic!(
+        "no line with {needle:?} within {limit:?}; saw:\n{}",
+        seen.join("\n")
+    );
+}
+
+/// The robots a host line `host b: swarm S, robots [2, 3, 5]` names.
+fn robots_of(line: &str) -> Vec<u64> {
+    let list = line.rsplit('[').next().unwrap_or("").trim_end_matches(']');
+    list.split(',')
+        .filter_map(|r| r.trim().parse().ok())
+        .collect()
+}
+
+/// The network namespace of process `pid` (`net:[INODE]`).
+fn netns_of(pid: u32) -> String {
+    std::fs::read_link(format!("/proc/{pid}/ns/net"))
+        .map(|p| p.display().to_string())
+        .unwrap_or_default()
+}
+
+/// Waits for the coordinator, its report (which must exist) and stderr.
+#[track_caller]
+fn finish(guard: Guard, report: &Path) -> (Value, String) {
+    let out = guard.wait_output(RUN_LIMIT);
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(report.exists(), "no report; stderr:\n{stderr}");
+    (read_json(report), stderr)
+}
+
+/// The harness itself: namespaces made, joined, and removed on drop.
+#[test]
+fn namespaces_are_made_joined_and_removed() {
+    let names;
+    {
+        let net = Net::new(3);
+        net.wait_linked();
+        names = net
+            .spaces
+            .iter()
+            .map(|n| n.name.clone())
+            .collect::<Vec<_>>();
+        for n in &names {
+            assert!(e2e::netns::exists(n), "{n} was made");
+        }
+        // B and C reach A, not each other's address through it unless
+        // routed: what matters is that every host reaches the hub.
+        assert!(net.spaces[1].reaches("192.0.2.1", 9));
+        assert!(net.spaces[2].reaches("192.0.2.1", 9));
+        // Nothing of it outside: this process's namespace has no 192.0.2.1.
+        let here = Command::new("ip").args(["-o", "addr"]).output().unwrap();
+        assert!(!String::from_utf8_lossy(&here.stdout).contains("192.0.2.1/"));
+    }
+    for n in &names {
+        assert!(!e2e::netns::exists(n), "{n} was removed on drop");
+    }
+}
+
+/// The coordinator and the sim in A, a host with 3 of the 7 robots in B:
+/// the letter "a" forms, no contact; the host's agents run in B, in the
+/// host's own domain, and crossing edges are reported.
+#[test]
+fn a_host_in_another_namespace_forms_the_letter_a() {
+    let _serial = serial();
+    let net = Net::new(2);
+    net.wait_linked();
+    let keys = keys("hosts_letter_a");
+    let swarm = format!("hla{}", std::process::id());
+    let sketch = letter_a();
+    let (run, report) = coordinator(
+        &net,
+        &keys,
+        "hosts_letter_a",
+        &[
+            "--sketch", &sketch, "--robots", "7", "--seed", "3", "--swarm", &swarm, "--hosts", "b",
+        ],
+    );
+    let b = host(&net, &net.spaces[1], &keys, "b", 3);
+    let lines = b.stderr_lines();
+    let line = wait_line(
+        &lines,
+        &format!("swarm {swarm}, robots"),
+        Duration::from_secs(60),
+    );
+    let robots = robots_of(&line);
+    assert_eq!(robots.len(), 3, "{line}");
+    // The host's agents: in namespace B, in the host's domain.
+    let domain = format!("{swarm}-h-b");
+    let ok = e2e::wait_until(Duration::from_secs(20), || {
+        e2e::processes_matching(&format!("--domain {domain}"))
+            .iter()
+            .filter(|&&p| netns_of(p) == netns_of(b.pid()))
+            .count()
+            >= 4 // 3 agents and the bridge
+    });
+    assert!(ok, "the host's agents and bridge run in namespace B");
+    let (r, stderr) = finish(run, &report);
+    assert_formed(&r);
+    assert_eq!(r["robots"], 7);
+    let pids = r["agent_pids"].as_array().unwrap();
+    let remote: Vec<u64> = (0..7u64).filter(|&k| pids[k as usize] == 0).collect();
+    assert_eq!(
+        remote, robots,
+        "the robots without a local pid are the host's"
+    );
+    assert!(stderr.contains("graph edges cross hosts"), "{stderr}");
+    assert!(faults(&r, "agent").is_empty(), "{r:#}");
+    // Released at the end: the host stops its agents, and lives on.
+    wait_line(&lines, "released by swarm", Duration::from_secs(10));
+    let gone = e2e::wait_until(Duration::from_secs(10), || {
+        e2e::processes_matching(&format!("--domain {domain}")).is_empty()
+    });
+    assert!(gone, "the released host's agents stopped");
+}
+
+/// A peer without the keys connects to the coordinator's port from B: the
+/// TLS handshake refuses it (with plain TCP too), it hears nothing, and
+/// none of its commands reaches the sim (its clamped-command counter stays
+/// 0). The same program with the host's keys is heard and counted: the
+/// counter can fail the test.
+#[test]
+fn a_peer_without_keys_is_refused_and_reaches_no_robot() {
+    let _serial = serial();
+    let net = Net::new(2);
+    net.wait_linked();
+    let keys = keys("hosts_rogue");
+    let swarm = format!("hrg{}", std::process::id());
+    let sketch = letter_a();
+    let (run, _report) = coordinator(
+        &net,
+        &keys,
+        "hosts_rogue",
+        &[
+            "--sketch",
+            &sketch,
+            "--robots",
+            "7",
+            "--seed",
+            "3",
+            "--swarm",
+            &swarm,
+            "--hosts",
+            "b",
+            "--mode",
+            "realtime",
+            "--hold",
+            "60",
+            "--max-sim-time",
+            "90",
+        ],
+    );
+    let b = host(&net, &net.spaces[1], &keys, "b", 3);
+    let line = wait_line(
+        &b.stderr_lines(),
+        &format!("swarm {swarm}, robots"),
+        Duration::from_secs(60),
+    );
+    let robots: Vec<String> = robots_of(&line).iter().map(u64::to_string).collect();
+    let robots = robots.join(",");
+    let mut snaps = Snapshots::open(&swarm, Duration::from_secs(30));
+    snaps.wait_moving(0.05, Duration::from_secs(30));
+    let rogue = |keys: &str, endpoint: &str| -> Value {
+        let out = net.spaces[1]
+            .command(binary("zenoh_rogue"))
+            .args([endpoint, keys, &swarm, "b", &robots, "2"])
+            .output()
+            .expect("the rogue runs");
+        let text = String::from_utf8_lossy(&out.stdout);
+        serde_json::from_str(text.trim()).unwrap_or_else(|e| panic!("{e}: {text:?}"))
+    };
+    let counters = |snaps: &mut Snapshots| {
+        let s = snaps
+            .wait_for(Duration::from_secs(5), |_| true)
+            .expect("snapshots flow");
+        (s.status.clamped_commands, s.status.rejected_commands)
+    };
+    for ep in [endpoint(&net), format!("tcp/{}:{PORT}", net.hub().addr)] {
+        let r = rogue("-", &ep);
+        assert_eq!(r["opened"], false, "a peer without keys on {ep}: {r}");
+        assert_eq!(r["heard"], 0, "{r}");
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    assert_eq!(
+        counters(&mut snaps),
+        (0, 0),
+        "nothing of the refused peer reached the sim"
+    );
+    // With the keys it is a host like any other: heard, and counted.
+    let r = rogue(&keys.join("host").display().to_string(), &endpoint(&net));
+    assert_eq!(r["opened"], true, "{r}");
+    assert!(r["heard"].as_u64().unwrap() > 0, "{r}");
+    let counted = e2e::wait_until(Duration::from_secs(5), || counters(&mut snaps).0 > 0);
+    assert!(
+        counted,
+        "the keyed peer's commands reach the sim and are counted"
+    );
+    drop(snaps);
+    e2e::signal(run.pid(), libc::SIGINT);
+    let out = run.wait_output(Duration::from_secs(30));
+    assert_eq!(out.status.code(), Some(130));
+}
+
+/// The host process SIGKILLed while the swarm forms: its agents and bridge
+/// die with it, it falls silent, and after --host-timeout its 3 robots
+/// are faults (detected by "host") and the other 4 re-form.
+#[test]
+fn a_killed_host_is_a_fault_of_its_robots() {
+    let _serial = serial();
+    let net = Net::new(2);
+    net.wait_linked();
+    let keys = keys("hosts_killed");
+    let swarm = format!("hkl{}", std::process::id());
+    let sketch = letter_a();
+    let (run, report) = coordinator(
+        &net,
+        &keys,
+        "hosts_killed",
+        &[
+            "--sketch",
+            &sketch,
+            "--robots",
+            "7",
+            "--seed",
+            "2",
+            "--swarm",
+            &swarm,
+            "--hosts",
+            "b",
+            "--host-timeout",
+            "2",
+        ],
+    );
+    let b = host(&net, &net.spaces[1], &keys, "b", 3);
+    let line = wait_line(
+        &b.stderr_lines(),
+        &format!("swarm {swarm}, robots"),
+        Duration::from_secs(60),
+    );
+    let robots = robots_of(&line);
+    let mut snaps = Snapshots::open(&swarm, Duration::from_secs(30));
+    snaps.wait_moving(0.05, Duration::from_secs(30));
+    drop(snaps);
+    let domain = format!("{swarm}-h-b");
+    e2e::signal(b.pid(), libc::SIGKILL);
+    let gone = e2e::wait_until(Duration::from_secs(5), || {
+        e2e::processes_matching(&format!("--domain {domain}")).is_empty()
+    });
+    assert!(gone, "the host's agents and bridge died with it");
+    let (r, stderr) = finish(run, &report);
+    assert_eq!(r["converged"], true, "{r:#}\n{stderr}");
+    assert_eq!(r["contacts"], 0);
+    let f = faults(&r, "agent");
+    let mut dead: Vec<u64> = f.iter().map(|f| f["robot"].as_u64().unwrap()).collect();
+    dead.sort_unstable();
+    assert_eq!(dead, robots, "{r:#}");
+    assert!(f.iter().all(|f| f["detected_by"] == "host"), "{r:#}");
+    let assigned = e2e::assignment(&r);
+    assert!(
+        robots.iter().all(|k| !assigned.contains(k)),
+        "a dead host's robot holds a target: {assigned:?}"
+    );
+    assert!(stderr.contains("host b lost"), "{stderr}");
+}
