@@ -23,6 +23,7 @@ pub mod assign;
 pub mod corners;
 pub mod d_min;
 pub mod edges;
+pub mod fidelity;
 pub mod formation;
 pub mod graph;
 pub mod obstacles;

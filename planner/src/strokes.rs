@@ -79,9 +79,10 @@ impl std::str::FromStr for TargetMode {
     }
 }
 
-/// The ink points of `gray` in metres: every [`INK_STRIDE_PX`]-th pixel
-/// (both ways) darker than the midpoint of its darkest and lightest grey.
-pub fn ink_points(gray: &GrayImage, transform: &PixelToWorkspace) -> Vec<Vec2> {
+/// The ink samples of `gray`: every [`INK_STRIDE_PX`]-th pixel (both ways)
+/// darker than the midpoint of its darkest and lightest grey, as pixel
+/// coordinates.
+pub fn ink_pixels(gray: &GrayImage) -> Vec<(u32, u32)> {
     let (lo, hi) = gray
         .as_raw()
         .iter()
@@ -91,11 +92,19 @@ pub fn ink_points(gray: &GrayImage, transform: &PixelToWorkspace) -> Vec<Vec2> {
     for y in (0..gray.height()).step_by(INK_STRIDE_PX as usize) {
         for x in (0..gray.width()).step_by(INK_STRIDE_PX as usize) {
             if u16::from(gray.get_pixel(x, y).0[0]) < threshold {
-                out.push(transform.apply(f64::from(x), f64::from(y)));
+                out.push((x, y));
             }
         }
     }
     out
+}
+
+/// The ink samples of `gray` ([`ink_pixels`]) in metres.
+pub fn ink_points(gray: &GrayImage, transform: &PixelToWorkspace) -> Vec<Vec2> {
+    ink_pixels(gray)
+        .into_iter()
+        .map(|(x, y)| transform.apply(f64::from(x), f64::from(y)))
+        .collect()
 }
 
 /// Step 1: indices of the corners `points` (strongest first) kept at

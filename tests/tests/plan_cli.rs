@@ -145,3 +145,40 @@ fn bad_input_gets_a_plain_error() {
     let e = plan_err(&["--sketch", &letter_a(), "--initial", nan.to_str().unwrap()]);
     assert!(e.contains("line 2"), "{e}");
 }
+
+/// The plan says how much of the drawing its targets show: the stroke mode
+/// covers more of the letter "a" than its 7 corners and leaves no longer
+/// bare stretch.
+#[test]
+fn the_plan_measures_how_much_of_the_drawing_its_targets_show() {
+    let fidelity = |mode: &str| {
+        let out = coordinator(
+            &[
+                "plan",
+                "--sketch",
+                &letter_a(),
+                "--targets",
+                mode,
+                "--json",
+                "-",
+            ],
+            Duration::from_secs(60),
+        );
+        assert_success(&out);
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let f = &v["fidelity"];
+        (
+            f["covered_share"].as_f64().unwrap(),
+            f["largest_gap_m"].as_f64().unwrap(),
+        )
+    };
+    let (corners, strokes) = (fidelity("corners"), fidelity("strokes"));
+    for (share, gap) in [corners, strokes] {
+        assert!(
+            (0.0..=1.0).contains(&share) && gap >= 0.0,
+            "{corners:?} {strokes:?}"
+        );
+    }
+    assert!(strokes.0 > corners.0 + 0.1, "{corners:?} vs {strokes:?}");
+    assert!(strokes.1 < corners.1, "{corners:?} vs {strokes:?}");
+}

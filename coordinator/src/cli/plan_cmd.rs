@@ -59,6 +59,8 @@ pub struct PlanJson {
     pub placed_targets: Option<Vec<Vec2>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub parked: Option<Vec<usize>>,
+    /// How much of the drawing the targets show ([`planner::fidelity`]).
+    pub fidelity: planner::fidelity::Fidelity,
 }
 
 pub fn run(args: &PlanArgs) -> anyhow::Result<()> {
@@ -106,6 +108,7 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<()> {
         assignment_cost: None,
         placed_targets: None,
         parked: None,
+        fidelity: planner::fidelity::fidelity(&gray, &extraction.transform, targets),
     };
     if let (Some(f), Some(robots)) = (&formation, &robots) {
         let cost = f
@@ -186,6 +189,17 @@ fn print_summary(p: &PlanJson) {
             "rigid"
         } else {
             "NOT rigid"
+        }
+    );
+    println!(
+        "shape: {:.0}% of the drawn strokes within {} m of a target; longest bare stretch {:.2} m{}",
+        100.0 * p.fidelity.covered_share,
+        planner::fidelity::COVER_RADIUS_M,
+        p.fidelity.largest_gap_m,
+        if p.fidelity.covered_share < 0.6 {
+            " (for a fuller shape: --targets strokes, or more --robots)"
+        } else {
+            ""
         }
     );
     for (i, q) in p.targets.iter().enumerate() {
