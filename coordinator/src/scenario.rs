@@ -3,7 +3,8 @@
 //! run's options, the gains) and a fault schedule applied at simulated
 //! times. docs/scenario.md lists every key.
 //!
-//! Every key is optional but `sketch` (or `text`); a key left out takes the command
+//! Every key is optional but `sketch` (or `text`, or a storyboard's
+//! `sketches` or `texts`); a key left out takes the command
 //! line's default, and a flag given on the command line overrides the
 //! file. Unknown keys and bad values are refused while the file is read,
 //! with the line they are on. The resolved scenario (every value in force,
@@ -35,6 +36,16 @@ pub struct Scenario {
     /// Typed text instead of a sketch (`--text`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub text: Option<String>,
+    /// A storyboard: the frames' sketches in order, relative to the
+    /// scenario file (instead of `sketch`; docs/storyboard.md).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sketches: Vec<PathBuf>,
+    /// A storyboard of typed texts, one a frame.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub texts: Vec<String>,
+    /// Play the storyboard again and again until `max_sim_time` (`--loop`).
+    #[serde(rename = "loop", skip_serializing_if = "Option::is_none")]
+    pub looping: Option<bool>,
     #[serde(
         default,
         deserialize_with = "robots",
@@ -331,9 +342,15 @@ impl Scenario {
             .map_err(|_| anyhow::anyhow!("the scenario {} is not UTF-8 text", path.display()))?;
         let origin = path.display().to_string();
         let mut scenario = Self::from_toml(&text, &origin)?;
+        let drawings = [
+            scenario.sketch.is_some(),
+            scenario.text.is_some(),
+            !scenario.sketches.is_empty(),
+            !scenario.texts.is_empty(),
+        ];
         anyhow::ensure!(
-            !(scenario.sketch.is_some() && scenario.text.is_some()),
-            "in the scenario {origin}: both sketch and text are given: keep one of them"
+            drawings.iter().filter(|d| **d).count() <= 1,
+            "in the scenario {origin}: more than one of sketch, text, sketches and texts is given: keep one of them"
         );
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let dir = if dir.as_os_str().is_empty() {
@@ -360,6 +377,18 @@ impl Scenario {
                 );
                 *p = Some(abs.canonicalize().unwrap_or(abs));
             }
+        }
+        for (k, rel) in scenario.sketches.iter_mut().enumerate() {
+            let abs = dir.join(&*rel);
+            anyhow::ensure!(
+                abs.is_file(),
+                "in the scenario {origin}: sketches[{k}] = {:?}{}: there is no file {}; paths are \
+                 relative to the scenario file's directory: fix the path or put the file there",
+                rel.display().to_string(),
+                at_line("sketches"),
+                abs.display()
+            );
+            *rel = abs.canonicalize().unwrap_or(abs);
         }
         for p in [
             &mut scenario.record,
@@ -406,8 +435,16 @@ impl Scenario {
         // The drawing: a file or a text, whichever the command line gives
         // wins over both of the file's.
         if !given("sketch") && !given("text") {
-            set!(sketch.sketch, "sketch", self.sketch.clone().map(Some));
-            set!(sketch.text, "text", self.text.clone().map(Some));
+            let one = |v: &Option<PathBuf>| v.clone().map(|p| vec![p]);
+            set!(sketch.sketches, "sketch", one(&self.sketch));
+            set!(sketch.texts, "text", self.text.clone().map(|t| vec![t]));
+            let listed = |v: &[PathBuf]| (!v.is_empty()).then(|| v.to_vec());
+            set!(sketch.sketches, "sketch", listed(&self.sketches));
+            set!(
+                sketch.texts,
+                "text",
+                (!self.texts.is_empty()).then(|| self.texts.clone())
+            );
         }
         set!(sketch.robots, "robots", self.robots);
         set!(sketch.arena.size, "size", self.arena.map(|a| a.to_vec()));
@@ -442,6 +479,7 @@ impl Scenario {
             e(&self.mode).and_then(|s| ModeArg::from_str(&s, false).ok())
         );
         set!(run.hold, "hold", self.hold);
+        set!(run.looping, "loop", self.looping);
         set!(run.max_sim_time, "max_sim_time", self.max_sim_time);
         set!(run.respawn, "respawn", self.respawn);
         set!(run.record, "record", self.record.clone().map(Some));
@@ -517,13 +555,25 @@ impl Scenario {
                 .unwrap_or_else(|| p.to_path_buf())
         };
         let name = |v: Option<clap::builder::PossibleValue>| v.map(|p| p.get_name().to_string());
+        let storyboard = sketch.frame_count() > 1;
         Scenario {
-            sketch: sketch
-                .text
-                .is_none()
-                .then(|| sketch.sketch.as_deref().map(abs))
+            sketch: (!storyboard && sketch.texts.is_empty())
+                .then(|| sketch.sketches.first().map(|p| abs(p)))
                 .flatten(),
-            text: sketch.text.clone(),
+            text: (!storyboard)
+                .then(|| sketch.texts.first().cloned())
+                .flatten(),
+            sketches: if storyboard {
+                sketch.sketches.iter().map(|p| abs(p)).collect()
+            } else {
+                Vec::new()
+            },
+            texts: if storyboard {
+                sketch.texts.clone()
+            } else {
+                Vec::new()
+            },
+            looping: storyboard.then_some(run.looping),
             robots: Some(sketch.robots),
             arena: sketch.arena.size.get(..2).map(|a| [a[0], a[1]]),
             d_min: Some(sketch.d_min),
@@ -659,6 +709,24 @@ respawn = [3]
         // --max-sim-time may cut a scenario short on purpose).
         let late = Scenario::from_toml("[[fault]]\nat = 90\nkill = [1]\n", "x").unwrap();
         assert!(late.check_faults(7, 60.0).is_ok());
+    }
+
+    #[test]
+    fn a_storyboard_scenario_lists_its_frames_and_round_trips() {
+        let s = Scenario::from_toml(
+            "sketches = [\"a.png\", \"b.png\", \"c.png\"]\nhold = 2\nloop = true\n",
+            "board.toml",
+        )
+        .unwrap();
+        assert_eq!(s.sketches.len(), 3);
+        assert_eq!(s.looping, Some(true));
+        assert_eq!(s.hold, Some(2.0));
+        assert_eq!(Scenario::from_toml(&s.to_toml(), "again").unwrap(), s);
+        assert_eq!(Scenario::from_report(&s.to_json(), "json").unwrap(), s);
+        let e = Scenario::from_toml("sketches = \"a.png\"\n", "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("sketches") && e.contains("line "), "{e}");
     }
 
     #[test]

@@ -7,11 +7,14 @@ use crate::output;
 use crate::runtime::launch::LaunchConfig;
 use crate::runtime::mcap_recorder::RecordingHeader;
 use crate::runtime::run::{Experiment, RunConfig, RunOutcome, run};
+use crate::runtime::storyboard::{Frame, Storyboard, run_storyboard};
 use crate::scenario::{self, Scenario};
 use clap::parser::ValueSource;
 use clap::{ArgMatches, Args, ValueEnum};
+use image::GrayImage;
 use planner::formation::FormationParams;
 use planner::graph::GraphKind;
+use planner::targets::Extraction;
 use std::path::PathBuf;
 use swarm_msgs::cli::ArenaArg;
 use swarm_msgs::{Law, Vec2};
@@ -59,6 +62,10 @@ pub struct RunOptions {
     /// How long every edge must stay within 0.025 m, simulated seconds.
     #[arg(long, default_value_t = 1.0, value_parser = values::seconds_or_zero, allow_negative_numbers = true)]
     pub hold: f64,
+    /// Play a storyboard (--sketch given more than once) again and again,
+    /// until --max-sim-time or Ctrl-C.
+    #[arg(long = "loop", id = "loop")]
+    pub looping: bool,
     /// Restart an agent (or the sim) that dies, instead of forming without it.
     #[arg(long)]
     pub respawn: bool,
@@ -123,15 +130,20 @@ pub fn run_cmd(args: &RunArgs, matches: Option<&ArgMatches>) -> anyhow::Result<E
         (Scenario::default(), None, String::new())
     };
     anyhow::ensure!(
-        given("sketch") || given("text") || base.sketch.is_some() || base.text.is_some(),
-        "the scenario {origin} names no sketch: add sketch = \"FILE.png\" (relative to the scenario file) or text = \"GT\", or give --sketch FILE"
+        given("sketch")
+            || given("text")
+            || base.sketch.is_some()
+            || base.text.is_some()
+            || !base.sketches.is_empty()
+            || !base.texts.is_empty(),
+        "the scenario {origin} names no sketch: add sketch = \"FILE.png\" (relative to the scenario file), text = \"GT\" or sketches = [\"A.png\", \"B.png\"], or give --sketch FILE"
     );
     let mut sketch = args.sketch.clone();
     let mut opts = args.run.clone();
     base.apply(&mut sketch, &mut opts, given);
-    let bytes = sketch.read()?;
+    let drawings = read_frames(&sketch)?;
     if let Some(sha) = expect_sha.filter(|_| !given("sketch") && !given("text")) {
-        let now = sha256_hex(&bytes);
+        let now = drawings_sha256(&drawings);
         anyhow::ensure!(
             sha.is_empty() || now == sha,
             "the sketch {} changed since the report {origin} was written (SHA-256 {now} now, {sha} then): \
@@ -152,7 +164,12 @@ pub fn run_cmd(args: &RunArgs, matches: Option<&ArgMatches>) -> anyhow::Result<E
         scenario: Some(resolved),
         faults: base.schedule(),
     };
-    run_planned(&sketch, &opts, &bytes, plan)
+    run_planned(&sketch, &opts, &drawings, plan)
+}
+
+/// Every drawing's bytes (one for a run, the frames of a storyboard).
+fn read_frames(sketch: &SketchArgs) -> anyhow::Result<Vec<Vec<u8>>> {
+    sketch.frames().iter().map(SketchArgs::read).collect()
 }
 
 /// The planner's parameters and the scenario of a run.
@@ -179,29 +196,36 @@ pub fn run_sketch(
     opts: &RunOptions,
     bytes: Option<&[u8]>,
 ) -> anyhow::Result<Ending> {
-    let read;
-    let bytes = match bytes {
-        Some(b) => b,
-        None => {
-            read = sketch.read()?;
-            &read
-        }
+    let drawings = match bytes {
+        Some(b) => vec![b.to_vec()],
+        None => read_frames(sketch)?,
     };
     let plan = Plan {
         params: sketch.formation_params()?,
         scenario: None,
         faults: Vec::new(),
     };
-    run_planned(sketch, opts, bytes, plan)
+    run_planned(sketch, opts, &drawings, plan)
 }
 
+/// Runs the drawings: one formation, or a storyboard of several frames.
 fn run_planned(
     sketch: &SketchArgs,
     opts: &RunOptions,
-    bytes: &[u8],
+    drawings: &[Vec<u8>],
     plan: Plan,
 ) -> anyhow::Result<Ending> {
-    let (gray, extraction) = sketch.extract_from(bytes)?;
+    let frames = sketch.frames();
+    anyhow::ensure!(
+        drawings.len() > 1 || !opts.looping,
+        "--loop plays a storyboard again and again: give more than one drawing (--sketch A.png --sketch B.png)"
+    );
+    let extracted: Vec<(GrayImage, Extraction)> = frames
+        .iter()
+        .zip(drawings)
+        .map(|(f, bytes)| f.extract_from(bytes))
+        .collect::<anyhow::Result<_>>()?;
+    let extraction = &extracted[0].1;
     anyhow::ensure!(
         opts.hold < opts.max_sim_time,
         "--hold {} s can never be met within --max-sim-time {} s: give a hold shorter than the time limit",
@@ -214,17 +238,22 @@ fn run_planned(
         .unwrap_or_else(|| format!("run{}", std::process::id()));
     crate::runtime::remote::check_remote(&opts.remote, sketch.robots)
         .map_err(anyhow::Error::msg)?;
-    let n = extraction.targets.len();
-    eprintln!(
-        "{n} targets from the sketch; {} of {} robots form it{}",
-        n.min(sketch.robots),
-        sketch.robots,
-        if sketch.robots > n {
-            format!(", {} park", sketch.robots - n)
-        } else {
-            String::new()
+    for (k, ((_, e), f)) in extracted.iter().zip(&frames).enumerate() {
+        let n = e.targets.len();
+        if extracted.len() > 1 {
+            eprint!("frame {}, {}: ", k + 1, f.source());
         }
-    );
+        eprintln!(
+            "{n} targets from the sketch; {} of {} robots form it{}",
+            n.min(sketch.robots),
+            sketch.robots,
+            if sketch.robots > n {
+                format!(", {} park", sketch.robots - n)
+            } else {
+                String::new()
+            }
+        );
+    }
     check_files(sketch, opts)?;
     eprintln!(
         "swarm {swarm}: `coordinator list` shows it, `coordinator stop --swarm {swarm}` stops it"
@@ -260,16 +289,33 @@ fn run_planned(
                     .map(Scenario::to_toml)
                     .unwrap_or_default(),
                 version: crate::cli::VERSION.to_string(),
-                sketch_sha256: sha256_hex(bytes),
-                sketch: bytes.to_vec(),
+                sketch_sha256: drawings_sha256(drawings),
+                sketch: drawings[0].clone(),
                 ..RecordingHeader::default()
             },
             scenario: plan.scenario.as_ref().map(Scenario::to_json),
             faults: plan.faults,
         },
     };
-    let outcome = run(&extraction, &cfg)?;
-    let ink = planner::strokes::ink_points(&gray, &extraction.transform);
+    let outcome = if extracted.len() > 1 {
+        let board = Storyboard {
+            frames: extracted
+                .iter()
+                .zip(&frames)
+                .map(|((_, e), f)| Frame {
+                    drawing: f.source(),
+                    targets: e.targets.clone(),
+                })
+                .collect(),
+            looping: opts.looping,
+        };
+        run_storyboard(&board, &cfg)?
+    } else {
+        run(extraction, &cfg)?
+    };
+    // The figure shows the frame in force at the end.
+    let (gray, extraction) = &extracted[outcome.report.frames.last().map_or(0, |f| f.frame)];
+    let ink = planner::strokes::ink_points(gray, &extraction.transform);
     write_outputs(&outcome, &ink, opts)?;
     let r = &outcome.report;
     if output::any_stdout(&outputs(opts)) {
@@ -363,10 +409,10 @@ fn check_files(sketch: &SketchArgs, opts: &RunOptions) -> anyhow::Result<()> {
 /// `coordinator demo`: the bundled house, all 20 robots in the shape.
 pub fn demo(args: &DemoArgs) -> anyhow::Result<Ending> {
     let sketch = SketchArgs {
-        sketch: Some(PathBuf::from(
+        sketches: vec![PathBuf::from(
             "<bundled house, examples/sketches/big_house.png>",
-        )),
-        text: None,
+        )],
+        texts: Vec::new(),
         robots: args.robots,
         // Corners, then points along the strokes, 0.3 m apart: 20 on this
         // house (0.35 m, the paper's, gives 17).
@@ -382,7 +428,20 @@ pub fn demo(args: &DemoArgs) -> anyhow::Result<Ending> {
     run_sketch(&sketch, &args.run, Some(DEMO_SKETCH_PNG))
 }
 
-/// SHA-256 of `bytes`, lowercase hex (the report's `sketch_sha256`).
+/// The report's `sketch_sha256`: the drawing's SHA-256, or for a
+/// storyboard the SHA-256 of its frames' (hex, one a line), so that
+/// `--again` notices any frame changed.
+fn drawings_sha256(drawings: &[Vec<u8>]) -> String {
+    match drawings {
+        [one] => sha256_hex(one),
+        frames => {
+            let lines: Vec<String> = frames.iter().map(|b| sha256_hex(b)).collect();
+            sha256_hex(lines.join("\n").as_bytes())
+        }
+    }
+}
+
+/// SHA-256 of `bytes`, lowercase hex.
 fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::{Digest, Sha256};
     Sha256::digest(bytes)

@@ -18,13 +18,20 @@ use swarm_msgs::{Arena, Law};
 #[derive(Debug, Clone, Args)]
 pub struct SketchArgs {
     /// The sketch: a PNG or JPEG, dark strokes on a light background (or
-    /// give --text).
-    #[arg(long, conflicts_with = "text")]
-    pub sketch: Option<PathBuf>,
+    /// give --text). `run` takes it more than once for a storyboard: the
+    /// frames in order (docs/storyboard.md).
+    #[arg(
+        long = "sketch",
+        id = "sketch",
+        value_name = "FILE",
+        conflicts_with = "text"
+    )]
+    pub sketches: Vec<PathBuf>,
     /// Typed text instead of a sketch, set in the bundled font as large as
-    /// the canvas allows (`\n` breaks lines), e.g. --text "GT".
-    #[arg(long)]
-    pub text: Option<String>,
+    /// the canvas allows (`\n` breaks lines), e.g. --text "GT"; more than
+    /// once for a storyboard of texts (`run`).
+    #[arg(long = "text", id = "text", value_name = "TEXT")]
+    pub texts: Vec<String>,
     /// Robots available (N): at most this many targets.
     #[arg(long, default_value_t = 20)]
     pub robots: usize,
@@ -62,7 +69,7 @@ impl SketchArgs {
     /// Checks the numbers a user can get wrong before anything starts.
     pub fn validate(&self) -> anyhow::Result<()> {
         anyhow::ensure!(
-            self.text.is_some() || self.sketch.is_some(),
+            !self.texts.is_empty() || !self.sketches.is_empty(),
             "no drawing: give --sketch FILE (a PNG or JPEG) or --text TEXT"
         );
         anyhow::ensure!(
@@ -115,28 +122,63 @@ impl SketchArgs {
     }
 
     /// The sketch file's bytes, read within the decoder's file-size limit;
-    /// for `--text`, the text set on a canvas, as PNG.
+    /// for `--text`, the text set on a canvas, as PNG. One drawing only:
+    /// a storyboard is read frame by frame ([`SketchArgs::frames`]).
     pub fn read(&self) -> anyhow::Result<Vec<u8>> {
         self.validate()?;
-        if let Some(text) = &self.text {
+        anyhow::ensure!(
+            self.frame_count() == 1,
+            "{} drawings given ({}), but this takes one: give --sketch FILE or --text TEXT once \
+             (`coordinator run` forms several as a storyboard)",
+            self.frame_count(),
+            self.source()
+        );
+        if let Some(text) = self.texts.first() {
             let img = planner::text::render_text(text).context("in --text")?;
             let mut png = Vec::new();
             img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)?;
             return Ok(png);
         }
         let limits = DecodeLimits::default();
-        let Some(path) = &self.sketch else {
+        let Some(path) = self.sketches.first() else {
             anyhow::bail!("no drawing: give --sketch FILE (a PNG or JPEG) or --text TEXT");
         };
         Ok(read_bounded(path, limits.max_file_bytes, "the sketch")?)
     }
 
-    /// What the drawing is, for messages: the file or the text.
+    /// How many drawings are given (more than one: a storyboard).
+    pub fn frame_count(&self) -> usize {
+        self.sketches.len() + self.texts.len()
+    }
+
+    /// One copy of these options per drawing, in order: the frames of a
+    /// storyboard (one frame for one drawing).
+    pub fn frames(&self) -> Vec<SketchArgs> {
+        let one = |sketches: Vec<PathBuf>, texts: Vec<String>| SketchArgs {
+            sketches,
+            texts,
+            ..self.clone()
+        };
+        self.sketches
+            .iter()
+            .map(|p| one(vec![p.clone()], Vec::new()))
+            .chain(self.texts.iter().map(|t| one(Vec::new(), vec![t.clone()])))
+            .collect()
+    }
+
+    /// What the drawing is, for messages: the file or the text (all of
+    /// them, for a storyboard).
     pub fn source(&self) -> String {
-        match (&self.text, &self.sketch) {
-            (Some(t), _) => format!("--text {t:?}"),
-            (None, Some(p)) => p.display().to_string(),
-            (None, None) => "(none given)".to_string(),
+        let all: Vec<String> = self
+            .texts
+            .iter()
+            .map(|t| format!("--text {t:?}"))
+            .chain(self.sketches.iter().map(|p| p.display().to_string()))
+            .collect();
+        if all.is_empty() {
+            "(none given)".to_string()
+        } else {
+            all.join(", ")
         }
     }
 

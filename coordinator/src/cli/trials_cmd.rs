@@ -7,6 +7,10 @@ use crate::runtime::report::Recorder;
 use crate::trials::batch::{BatchConfig, Combination, run_batch};
 use crate::trials::simulate::{SimConfig, initial_poses, simulate_observed};
 use crate::trials::sketches::{load_cases, sketch_files};
+use crate::trials::storyboard::{
+    Sequences, StoryboardSummary, run_sequences, summarize as summarize_storyboards,
+    text as storyboard_text,
+};
 use crate::trials::table::{Paired, Summary, line, paired, paired_line, summarize, table};
 use anyhow::Context;
 use clap::{Args, ValueEnum};
@@ -32,7 +36,7 @@ pub enum LawArg {
 
 #[derive(Debug, Clone, Args)]
 #[command(
-    after_help = "Examples:\n  coordinator trials --trials 1000 --robots 20 --seed 1\n  coordinator trials --trials 10000 --law all --graph all --json trials.json"
+    after_help = "Examples:\n  coordinator trials --trials 1000 --robots 20 --seed 1\n  coordinator trials --trials 10000 --law all --graph all --json trials.json\n  coordinator trials --storyboard examples/sketches/house.png,examples/sketches/star.png,examples/sketches/letter_a.png --trials 1000\n  coordinator trials --storyboard --frames 3 --trials 1000"
 )]
 pub struct TrialsArgs {
     /// A sketch file or a directory of sketches (default: the bundled
@@ -108,6 +112,17 @@ pub struct TrialsArgs {
     /// the strokes).
     #[arg(long, value_enum, default_value_t = TargetMode::Corners)]
     pub targets: TargetMode,
+    /// Storyboard trials (docs/storyboard.md): every trial forms these
+    /// sketches one after the other with one swarm, as `run --sketch A
+    /// --sketch B ...` does (comma-separated files), or, given alone,
+    /// --frames sketches drawn at random for each trial from --sketches.
+    /// Counts correct and mirrored frames per frame; the runtime's law and
+    /// graph (or --law paper, --graph NAME).
+    #[arg(long, value_delimiter = ',', num_args = 0..=1, value_name = "A.png,B.png,...")]
+    pub storyboard: Option<Vec<PathBuf>>,
+    /// Frames of each random storyboard (--storyboard without files).
+    #[arg(long, default_value_t = 3)]
+    pub frames: usize,
 }
 
 /// The `--json` output.
@@ -220,6 +235,9 @@ fn base_params(args: &TrialsArgs, arena: Arena) -> anyhow::Result<FormationParam
 pub fn run(args: &TrialsArgs) -> anyhow::Result<bool> {
     validate(args)?;
     crate::output::one_stdout(&[args.json.as_deref(), args.record.as_deref()])?;
+    if let Some(files) = &args.storyboard {
+        return storyboard_trials(args, files);
+    }
     let combos = combinations(args.law, args.graph.as_deref())?;
     let arena = args.arena.arena()?;
     let target_params = TargetParams {
@@ -326,6 +344,171 @@ pub fn run(args: &TrialsArgs) -> anyhow::Result<bool> {
         .iter()
         .zip(&summaries)
         .all(|(c, s)| *c != default || s.mirrored == 0))
+}
+
+/// The `--json` output of storyboard trials.
+#[derive(Debug, Serialize)]
+struct StoryboardJson<'a> {
+    robots: usize,
+    trials: usize,
+    seed: u64,
+    d_min: f64,
+    arena: [f64; 2],
+    max_sim_time_s: f64,
+    hold_s: f64,
+    upright: bool,
+    targets: TargetMode,
+    law: &'static str,
+    graph: &'static str,
+    /// The sketches the frames are made of (the fixed frames in order, or
+    /// the set random frames are drawn from).
+    sketches: Vec<String>,
+    fixed: bool,
+    wall_time_s: f64,
+    summary: &'a StoryboardSummary,
+    records: &'a [crate::trials::storyboard::SequenceRecord],
+}
+
+/// `trials --storyboard [FILES]`: sequences of frames, one swarm each;
+/// true when no frame was mirrored.
+fn storyboard_trials(args: &TrialsArgs, files: &[PathBuf]) -> anyhow::Result<bool> {
+    anyhow::ensure!(
+        args.record.is_none(),
+        "--record writes one trial of one formation; storyboard trials do not record: leave it out"
+    );
+    let fixed = !files.is_empty();
+    anyhow::ensure!(
+        fixed || args.frames >= 1,
+        "--frames must be at least 1 (the frames of each random storyboard)"
+    );
+    anyhow::ensure!(
+        !args
+            .graph
+            .as_deref()
+            .is_some_and(|g| g.eq_ignore_ascii_case("all")),
+        "storyboard trials run one graph: give --graph NAME, not all"
+    );
+    let default = Combination::runtime_default();
+    let combo = Combination {
+        law: if args.law == LawArg::Paper {
+            Law::Paper
+        } else {
+            default.law
+        },
+        graph: match args.graph.as_deref() {
+            Some(g) => g.parse::<GraphKind>()?,
+            None => default.graph,
+        },
+    };
+    let arena = args.arena.arena()?;
+    let target_params = TargetParams {
+        d_min: args.d_min,
+        max_targets: args.robots,
+        arena,
+        margin: DEFAULT_MARGIN,
+        mode: args.targets,
+        ..TargetParams::default()
+    };
+    let paths = if fixed {
+        files.to_vec()
+    } else {
+        sketch_files(args.sketches.as_deref())?
+    };
+    let cases = load_cases(&paths, &target_params)?;
+    let sequences = if fixed {
+        Sequences::Fixed((0..cases.len()).collect())
+    } else {
+        Sequences::Random {
+            frames: args.frames,
+        }
+    };
+    let threads = args.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    let cfg = BatchConfig {
+        trials: args.trials,
+        robots: args.robots,
+        seed: args.seed,
+        base: combo.params(&base_params(args, arena)?),
+        sim: SimConfig {
+            max_sim_time_s: args.max_sim_time,
+            hold_s: args.hold,
+            ..SimConfig::default()
+        },
+        threads,
+        keep_positions: false,
+    };
+    let names: Vec<String> = cases
+        .iter()
+        .map(|c| format!("{} ({} targets)", c.name, c.targets.len()))
+        .collect();
+    eprintln!(
+        "{} storyboards of {} frames ({}), {} robots, law={} graph={}: {}; {threads} threads",
+        args.trials,
+        if fixed { cases.len() } else { args.frames },
+        if fixed {
+            "in this order"
+        } else {
+            "drawn at random from"
+        },
+        args.robots,
+        combo.law.name(),
+        combo.graph.name(),
+        names.join(", ")
+    );
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(args.trials as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} storyboards, {elapsed} elapsed, eta {eta}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let wall = Instant::now();
+    let records = run_sequences(&cases, &sequences, &cfg, &|done| {
+        bar.set_position(done as u64)
+    });
+    bar.finish_and_clear();
+    let wall_s = wall.elapsed().as_secs_f64();
+    let summary = summarize_storyboards(&records);
+    let text = storyboard_text(&summary);
+    if crate::output::any_stdout(&[args.json.as_deref()]) {
+        eprint!("{text}");
+    } else {
+        print!("{text}");
+    }
+    eprintln!("{} storyboards in {wall_s:.1} s wall time", args.trials);
+    if let Some(first) = records.iter().find_map(|r| r.error.clone()) {
+        eprintln!("warning: a storyboard could not start: {first}");
+    }
+    if let Some(path) = &args.json {
+        let json = StoryboardJson {
+            robots: args.robots,
+            trials: args.trials,
+            seed: args.seed,
+            d_min: args.d_min,
+            arena: [arena.width(), arena.height()],
+            max_sim_time_s: args.max_sim_time,
+            hold_s: args.hold,
+            upright: args.upright,
+            targets: args.targets,
+            law: combo.law.name(),
+            graph: combo.graph.name(),
+            sketches: cases.iter().map(|c| c.name.clone()).collect(),
+            fixed,
+            wall_time_s: wall_s,
+            summary: &summary,
+            records: &records,
+        };
+        let bytes = serde_json::to_vec(&json).context("serializing the storyboard trials")?;
+        crate::output::write(path, "the trials", &bytes)?;
+    }
+    Ok(summary.mirrored == 0)
 }
 
 /// Every guarded combination against the paper's law on the same graph.

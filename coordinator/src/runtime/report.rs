@@ -168,8 +168,16 @@ impl RunReport {
 
     /// The one line of the whole run.
     fn whole(&self) -> String {
+        let storyboard = match self.frames.as_slice() {
+            [] => String::new(),
+            frames => format!(
+                "storyboard of {} frames ({} formed): ",
+                frames.iter().map(|f| f.frame).max().unwrap_or(0) + 1,
+                frames.iter().filter(|f| f.converged).count()
+            ),
+        };
         format!(
-            "{}: {} robots, {} targets, {:.1} s simulated in {:.1} s, rotation {:.2} deg, translation ({:+.3}, {:+.3}) m, max edge error {:.4} m, reflected {}, contacts {}",
+            "{storyboard}{}: {} robots, {} targets, {:.1} s simulated in {:.1} s, rotation {:.2} deg, translation ({:+.3}, {:+.3}) m, max edge error {:.4} m, reflected {}, contacts {}",
             if self.converged {
                 "converged"
             } else {
@@ -195,3 +203,55 @@ impl RunReport {
 }
 
 pub use super::recorder::{RECORD_FLUSH_EVERY, RECORD_HEADER, Recorder};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_storyboard_summary_has_a_line_per_frame_then_the_whole_run() {
+        let frame = |frame, pass, converged, cut_short| FrameReport {
+            frame,
+            pass,
+            drawing: format!("f{frame}.png"),
+            converged,
+            cut_short,
+            time_to_form_s: converged.then_some(2.5),
+            ..FrameReport::default()
+        };
+        let r = RunReport {
+            converged: true,
+            frames: vec![
+                frame(0, 0, true, false),
+                frame(1, 0, true, false),
+                frame(0, 1, false, true),
+            ],
+            ..RunReport::default()
+        };
+        let text = r.summary();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 4, "{text}");
+        assert!(
+            lines[0].starts_with("frame 1 (f0.png): formed in 2.5 s"),
+            "{text}"
+        );
+        assert!(
+            lines[1].starts_with("frame 2 (f1.png): formed in 2.5 s"),
+            "{text}"
+        );
+        assert!(
+            lines[2].starts_with("frame 1 pass 2 (f0.png): cut short"),
+            "{text}"
+        );
+        assert!(
+            lines[3].starts_with("storyboard of 2 frames (2 formed): converged"),
+            "{text}"
+        );
+        // One drawing: the one line, as before.
+        let one = RunReport::default().summary();
+        assert!(
+            one.starts_with("NOT converged") && !one.contains('\n'),
+            "{one}"
+        );
+    }
+}

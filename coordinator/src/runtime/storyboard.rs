@@ -145,7 +145,10 @@ pub fn run_storyboard(board: &Storyboard, cfg: &RunConfig) -> anyhow::Result<Run
     report.converged = !report.interrupted && all_formed && played >= 1;
     report.convergence_time_s = last_formed_at;
     report.outcome = if report.converged && !board.looping {
-        format!("formed the {n} frames in order; {}", report.outcome)
+        format!(
+            "formed the {n} frames in order, the last at {:.1} s of simulated time",
+            last_formed_at.unwrap_or(report.sim_time_s)
+        )
     } else if report.converged {
         format!(
             "formed the {n} frames in order {played} times; the time limit ended the run {}",
