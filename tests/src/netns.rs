@@ -200,27 +200,6 @@ impl Net {
         }
     }
 
-    /// `tc qdisc replace ... netem ARGS` on both ends of the link to
-    /// namespace `i` (e.g. "delay 20ms loss 1%").
-    pub fn netem(&self, i: usize, args: &str) {
-        let veth = self.spaces[i].veth.clone().expect("not the hub");
-        for (ns, dev) in [
-            (&self.spaces[0].name, veth.as_str()),
-            (&self.spaces[i].name, "veth0"),
-        ] {
-            let script = format!("tc qdisc replace dev {dev} root netem {args}");
-            let out = Command::new("ip")
-                .args(["netns", "exec", ns, "sh", "-c", &script])
-                .output()
-                .expect("tc runs");
-            assert!(
-                out.status.success(),
-                "`{script}` in {ns} failed: {}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-    }
-
     /// Waits until every namespace reaches the hub and the hub reaches
     /// every one (the veth pairs take a moment to come up).
     #[track_caller]

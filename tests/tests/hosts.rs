@@ -6,8 +6,10 @@
 //! through its bridge. The cases: the letter "a" with 3 of 7 robots on a
 //! host; a peer without keys, refused, whose commands reach no robot (the
 //! sim's counters); a killed host, whose robots become faults while the
-//! rest re-form; the link cut for 3 s; latency and loss on the link; two
-//! hosts and 20 robots.
+//! rest re-form; the link cut for 3 s, and for longer than the host
+//! time-out (lost, then back); two hosts and 20 robots. (Latency and loss
+//! with `tc ... netem` are not tested: this machine's kernel has no netem
+//! qdisc.)
 //!
 //! Root is needed (CI runs as root): without it these tests fail.
 
@@ -353,4 +355,243 @@ fn a_killed_host_is_a_fault_of_its_robots() {
         "a dead host's robot holds a target: {assigned:?}"
     );
     assert!(stderr.contains("host b lost"), "{stderr}");
+}
+
+/// Whether every robot of `robots` is halted (no command for 0.5 s).
+fn halted(s: &e2e::watch::Snapshot, robots: &[u64]) -> bool {
+    robots.iter().all(|&k| {
+        let p = &s.poses[k as usize];
+        p.flags & swarm_msgs::Pose::FLAG_HALTED != 0 && p.v == 0.0 && p.w == 0.0
+    })
+}
+
+/// Starts a 7-robot letter "a" in A with host b (3 robots) in B, extra
+/// run flags `extra`; waits until the host has its robots and the swarm
+/// moves. The net, the keys, the run, its report, the host, its robots.
+fn letter_a_with_host_b(
+    name: &str,
+    extra: &[&str],
+) -> (Net, PathBuf, Guard, PathBuf, Guard, Vec<u64>) {
+    let net = Net::new(2);
+    net.wait_linked();
+    let keys = keys(name);
+    let swarm = format!("{name}{}", std::process::id());
+    let sketch = letter_a();
+    let mut args = vec!["--sketch", &sketch, "--robots", "7", "--swarm", &swarm];
+    args.extend(["--hosts", "b"]);
+    args.extend_from_slice(extra);
+    let (run, report) = coordinator(&net, &keys, name, &args);
+    let b = host(&net, &net.spaces[1], &keys, "b", 3);
+    let line = wait_line(
+        &b.stderr_lines(),
+        &format!("swarm {swarm}, robots"),
+        Duration::from_secs(60),
+    );
+    let robots = robots_of(&line);
+    assert_eq!(robots.len(), 3, "{line}");
+    let mut snaps = Snapshots::open(&swarm, Duration::from_secs(30));
+    snaps.wait_moving(0.05, Duration::from_secs(30));
+    (net, keys, run, report, b, robots)
+}
+
+/// The veth link to B set down for 3 s (shorter than --host-timeout),
+/// then up: the host's robots halt while it is down (the local ones do
+/// not), and the formation resumes and forms with every robot, no fault.
+#[test]
+fn the_link_down_for_three_seconds_the_host_robots_halt_and_the_formation_resumes() {
+    let _serial = serial();
+    let (net, _keys, run, report, _b, robots) = letter_a_with_host_b(
+        "hostscut",
+        &["--seed", "2", "--mode", "realtime", "--max-sim-time", "60"],
+    );
+    let swarm = format!("hostscut{}", std::process::id());
+    let mut watch = Snapshots::open(&swarm, Duration::from_secs(10));
+    let cut = Instant::now();
+    net.set_link(1, false);
+    let stopped = watch
+        .wait_for(Duration::from_millis(1500), |s| halted(s, &robots))
+        .unwrap_or_else(|| panic!("the host's robots did not halt within 1.5 s of the cut"));
+    let later = watch
+        .wait_for(Duration::from_millis(1500), |s| {
+            s.status.step >= stopped.status.step + 30
+        })
+        .expect("the sim went on stepping during the cut");
+    for &k in &robots {
+        assert_eq!(
+            later.moved_from(&stopped, k as usize),
+            0.0,
+            "robot {k} moved during the cut"
+        );
+    }
+    let local: Vec<u64> = (0..7).filter(|k| !robots.contains(k)).collect();
+    assert!(
+        local
+            .iter()
+            .all(|&k| later.poses[k as usize].flags & swarm_msgs::Pose::FLAG_HALTED == 0),
+        "a local robot halted"
+    );
+    drop(watch);
+    std::thread::sleep(Duration::from_secs(3).saturating_sub(cut.elapsed()));
+    net.set_link(1, true);
+    let (r, stderr) = finish(run, &report);
+    assert_formed(&r);
+    assert_eq!(r["targets"], 7, "{r:#}");
+    assert!(faults(&r, "agent").is_empty(), "{r:#}\n{stderr}");
+    assert!(!stderr.contains("lost"), "{stderr}");
+}
+
+/// The link cut for longer than --host-timeout: the host is lost, its
+/// robots are faults and the rest re-form; when the link is back the host
+/// is back, its robots rejoin, and all 7 form the letter.
+#[test]
+fn a_host_cut_off_past_the_timeout_is_lost_then_its_robots_rejoin() {
+    let _serial = serial();
+    let (net, _keys, run, report, _b, robots) = letter_a_with_host_b(
+        "hostslost",
+        &[
+            "--seed",
+            "2",
+            "--mode",
+            "realtime",
+            "--host-timeout",
+            "1.5",
+            "--hold",
+            "6",
+            "--max-sim-time",
+            "90",
+        ],
+    );
+    net.set_link(1, false);
+    std::thread::sleep(Duration::from_secs(4));
+    net.set_link(1, true);
+    let (r, stderr) = finish(run, &report);
+    assert!(stderr.contains("host b lost"), "{stderr}");
+    assert!(stderr.contains("host b is back"), "{stderr}");
+    assert_formed(&r);
+    let f = faults(&r, "agent");
+    let mut dead: Vec<u64> = f.iter().map(|f| f["robot"].as_u64().unwrap()).collect();
+    dead.sort_unstable();
+    assert_eq!(dead, robots, "{r:#}");
+    assert!(f.iter().all(|f| f["detected_by"] == "host"), "{r:#}");
+    let assigned = e2e::assignment(&r);
+    assert!(
+        robots.iter().all(|k| assigned.contains(k)),
+        "the host's robots rejoined the formation: {assigned:?}"
+    );
+    assert_eq!(r["targets"], 7);
+}
+
+/// Two hosts, B and C, with 7 robots each of 20 (6 stay in A): the big
+/// house forms, no contact; every host robot has no local pid.
+#[test]
+fn two_hosts_and_twenty_robots_over_three_namespaces() {
+    let _serial = serial();
+    let net = Net::new(3);
+    net.wait_linked();
+    let keys = keys("hoststwo");
+    let swarm = format!("htw{}", std::process::id());
+    let sketch = e2e::sketch("big_house.png");
+    let (run, report) = coordinator(
+        &net,
+        &keys,
+        "hoststwo",
+        &[
+            "--sketch", &sketch, "--robots", "20", "--seed", "1", "--swarm", &swarm, "--hosts",
+            "b,c",
+        ],
+    );
+    let b = host(&net, &net.spaces[1], &keys, "b", 7);
+    let c = host(&net, &net.spaces[2], &keys, "c", 7);
+    let needle = format!("swarm {swarm}, robots");
+    let on_b = robots_of(&wait_line(
+        &b.stderr_lines(),
+        &needle,
+        Duration::from_secs(60),
+    ));
+    let on_c = robots_of(&wait_line(
+        &c.stderr_lines(),
+        &needle,
+        Duration::from_secs(60),
+    ));
+    assert_eq!((on_b.len(), on_c.len()), (7, 7));
+    assert!(on_b.iter().all(|k| !on_c.contains(k)));
+    let (r, stderr) = finish(run, &report);
+    assert_formed(&r);
+    assert_eq!(r["robots"], 20);
+    let pids = r["agent_pids"].as_array().unwrap();
+    let mut remote: Vec<u64> = (0..20u64).filter(|&k| pids[k as usize] == 0).collect();
+    let mut hosts = [on_b, on_c].concat();
+    hosts.sort_unstable();
+    remote.sort_unstable();
+    assert_eq!(remote, hosts);
+    let edges = stderr
+        .lines()
+        .find(|l| l.contains("graph edges cross hosts"))
+        .unwrap_or_else(|| panic!("{stderr}"));
+    eprintln!("{edges}");
+}
+
+/// Everything in A SIGKILLed mid-run (the coordinator's machine gone):
+/// the host's agents hold, alive, and the host says so; a new
+/// coordinator's run (another swarm) then gets the host, which drops the
+/// old agents and forms the new run with 3 robots of its own.
+#[test]
+fn a_host_outlives_its_coordinator_and_serves_the_next_one() {
+    let _serial = serial();
+    let net = Net::new(2);
+    net.wait_linked();
+    let keys = keys("hostsnext");
+    let first = format!("hnx1{}", std::process::id());
+    let second = format!("hnx2{}", std::process::id());
+    let sketch = letter_a();
+    let run = |swarm: &str, name: &str| {
+        coordinator(
+            &net,
+            &keys,
+            name,
+            &[
+                "--sketch", &sketch, "--robots", "7", "--seed", "2", "--swarm", swarm, "--hosts",
+                "1",
+            ],
+        )
+    };
+    let (run1, _) = run(&first, "hostsnext1");
+    let b = host(&net, &net.spaces[1], &keys, "b", 3);
+    let lines = b.stderr_lines();
+    wait_line(
+        &lines,
+        &format!("swarm {first}, robots"),
+        Duration::from_secs(60),
+    );
+    let mut snaps = Snapshots::open(&first, Duration::from_secs(30));
+    snaps.wait_moving(0.05, Duration::from_secs(30));
+    drop(snaps);
+    drop(run1); // SIGKILL to the coordinator and everything it started
+    let old = format!("--domain {first}-h-b");
+    wait_line(
+        &lines,
+        "no word from the coordinator",
+        Duration::from_secs(10),
+    );
+    std::thread::sleep(Duration::from_secs(2));
+    assert_eq!(
+        e2e::processes_matching(&old).len(),
+        4,
+        "the old swarm's 3 agents and bridge hold on the host"
+    );
+    let (run2, report) = run(&second, "hostsnext2");
+    let line = wait_line(
+        &lines,
+        &format!("swarm {second}, robots"),
+        Duration::from_secs(60),
+    );
+    assert_eq!(robots_of(&line).len(), 3, "{line}");
+    let (r, _) = finish(run2, &report);
+    assert_formed(&r);
+    let pids = r["agent_pids"].as_array().unwrap();
+    assert_eq!(pids.iter().filter(|p| **p == 0).count(), 3);
+    assert!(
+        e2e::processes_matching(&old).is_empty(),
+        "the old swarm's agents were stopped for the new one"
+    );
 }
