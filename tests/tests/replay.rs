@@ -152,3 +152,149 @@ fn replay_draws_the_moment_asked_for() {
         "{last} (report: {end})"
     );
 }
+
+/// `coordinator replay RUN.mcap --video out.gif` draws the whole run: an
+/// animated GIF of more than one frame, each of the width asked for and
+/// the run figure's proportions; `--video DIR/` writes the same frames as
+/// PNGs. Files that are no recording, or hold no step, are refused with
+/// the reason.
+#[test]
+fn replay_draws_the_whole_run_as_a_gif_and_refuses_what_is_no_recording() {
+    use image::AnimationDecoder;
+    let _g = serial();
+    let dir = e2e::scratch("replay-video");
+    let mcap_path = dir.join("run.mcap");
+    // A short run with one kill, lockstep.
+    let scenario = dir.join("short.toml");
+    std::fs::write(
+        &scenario,
+        format!(
+            "sketch = {:?}\nrobots = 6\nseed = 2\nmode = \"lockstep\"\nmax_sim_time = 4\n\n[[fault]]\nat = 1.0\nkill = [2]\n",
+            letter_a()
+        ),
+    )
+    .unwrap();
+    let args = [
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--swarm",
+        "replayvideo",
+        "--record",
+        mcap_path.to_str().unwrap(),
+    ];
+    let (r, _) = e2e::run_report("replay-video-run", &args, Duration::from_secs(120));
+    let end = r["sim_time_s"].as_f64().unwrap();
+    let gif = dir.join("run.gif");
+    let out = e2e::coordinator(
+        &[
+            "replay",
+            mcap_path.to_str().unwrap(),
+            "--video",
+            gif.to_str().unwrap(),
+            "--fps",
+            "5",
+            "--width",
+            "480",
+        ],
+        Duration::from_secs(300),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    let file = std::fs::File::open(&gif).expect("the GIF was written");
+    let decoder =
+        image::codecs::gif::GifDecoder::new(std::io::BufReader::new(file)).expect("a GIF");
+    let frames = decoder
+        .into_frames()
+        .collect_frames()
+        .expect("every frame decodes");
+    // One frame every 0.2 s of the run, and its last step.
+    let expected = (end / 0.2).floor() as usize + 1;
+    assert!(
+        frames.len() >= 2 && frames.len().abs_diff(expected) <= 2,
+        "{} frames for {end} s at 5 fps ({stderr})",
+        frames.len()
+    );
+    // The run figure is 1400 x 1020: 480 x 350.
+    for f in &frames {
+        assert_eq!(f.buffer().dimensions(), (480, 350));
+    }
+    assert!(
+        stderr.contains(&format!("{} frames of 480x350 px", frames.len())),
+        "{stderr}"
+    );
+
+    // The same as PNG frames in a directory.
+    let pngs = dir.join("frames/");
+    let out = e2e::coordinator(
+        &[
+            "replay",
+            mcap_path.to_str().unwrap(),
+            "--video",
+            pngs.to_str().unwrap(),
+            "--fps",
+            "1",
+            "--width",
+            "320",
+        ],
+        Duration::from_secs(120),
+    );
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut names: Vec<String> = std::fs::read_dir(&pngs)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    // One a second from the start, and the last step.
+    let whole = end.floor() as usize;
+    assert!(
+        (whole + 1..=whole + 2).contains(&names.len()),
+        "{} frames for {end} s: {names:?}",
+        names.len()
+    );
+    assert_eq!(names[0], "frame_00000.png");
+    let first = image::open(pngs.join(&names[0])).expect("a PNG frame");
+    assert_eq!((first.width(), first.height()), (320, 233));
+
+    // Not a recording; one cut before its first step.
+    let refused = |file: &std::path::Path, why: &str| {
+        let out = e2e::coordinator(
+            &[
+                "replay",
+                file.to_str().unwrap(),
+                "--figure",
+                dir.join("x.png").to_str().unwrap(),
+            ],
+            Duration::from_secs(30),
+        );
+        let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains(why), "{stderr}");
+    };
+    let report = dir.join("replay-video-run-report.json");
+    std::fs::write(&report, r.to_string()).unwrap();
+    refused(&report, "is not an MCAP recording");
+    let bytes = std::fs::read(&mcap_path).unwrap();
+    let cut = dir.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..64]).unwrap();
+    refused(&cut, "holds no robot pose");
+    // Cut in the middle: what it holds replays, and it says so.
+    let half = dir.join("half.mcap");
+    std::fs::write(&half, &bytes[..bytes.len() / 2]).unwrap();
+    let out = e2e::coordinator(
+        &[
+            "replay",
+            half.to_str().unwrap(),
+            "--figure",
+            dir.join("half.png").to_str().unwrap(),
+        ],
+        Duration::from_secs(30),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("ends early"), "{stderr}");
+}

@@ -12,15 +12,12 @@
 //   rigid graph that holds the shape.
 // - A phone held upright sees the arena turned a quarter turn, so it fills
 //   the screen; everything (ink, robots) is drawn in the same turned view.
+// The arena itself is drawn by arena.js, which the replay page shares.
 "use strict";
 
 const $ = (id) => document.getElementById(id);
-const PALETTE = ["#1f77b4", "#d62728", "#2c8c2c", "#9467bd", "#8c564b", "#c85200",
-  "#1782a0", "#787814", "#be3c96"];
-const SPARE = "#a5a5a5";
-const INK_WIDTH_M = 0.0175; // stroke width, metres (about 7 px in the upload)
+const INK_WIDTH_M = Arena.INK_WIDTH_M;
 const MIN_STEP_M = 0.004;   // points closer than this are not kept
-const TOLERANCE_M = 0.025;  // the paper's convergence tolerance per edge
 const STUDY_KEY = "sketchswarm-study"; // the tab's participant (sessionStorage)
 
 const S = {
@@ -61,93 +58,22 @@ window.__stream = { frames: 0, firstMs: 0, lastMs: 0, firstStep: 0, lastStep: 0 
 
 // ---------------------------------------------------------------- geometry
 
-function arenaSize() { return S.cfg ? S.cfg.arena : [3.2, 2.0]; }
-function inner() {
-  const [w, h] = arenaSize();
-  const m = S.cfg ? S.cfg.margin : 0.2;
-  return { x0: -w / 2 + m, x1: w / 2 - m, y0: -h / 2 + m, y1: h / 2 - m };
-}
-// Arena metres (y up) to canvas pixels. Turned (S.rot), the arena's up
-// points right on the screen and its right points down: a quarter turn
-// clockwise, never a mirror image.
-function toPx(p) {
-  const [w, h] = arenaSize();
-  if (S.rot) return [(p[1] + h / 2) * S.scale, (p[0] + w / 2) * S.scale];
-  return [(p[0] + w / 2) * S.scale, (h / 2 - p[1]) * S.scale];
-}
-function toMetres(cx, cy) {
-  const [w, h] = arenaSize();
-  const b = inner();
-  const mx = S.rot ? cy / S.scale - w / 2 : cx / S.scale - w / 2;
-  const my = S.rot ? cx / S.scale - h / 2 : h / 2 - cy / S.scale;
-  return [Math.min(b.x1, Math.max(b.x0, mx)), Math.min(b.y1, Math.max(b.y0, my))];
-}
+// S is the arena's view (cfg, rot, scale): see arena.js.
+function inner() { return Arena.inner(S); }
+function toPx(p) { return Arena.toPx(S, p); }
+function toMetres(cx, cy) { return Arena.toMetres(S, cx, cy); }
+// The placement as a function on arena points: p -> R p + t.
+function placementMap(pl) { return Arena.placementMap(pl); }
 
 // Fits the arena into the room the layout leaves it, turned when that
 // gives it clearly more room (a phone held upright).
 function resize() {
-  const box = $("stage-box");
-  const bw = box.clientWidth, bh = box.clientHeight;
-  if (bw < 10 || bh < 10) return;
-  const [w, h] = arenaSize();
-  const flat = Math.min(bw / w, bh / h), turned = Math.min(bw / h, bh / w);
-  S.rot = turned > 1.2 * flat;
-  S.scale = S.rot ? turned : flat;
-  const cssW = Math.floor((S.rot ? h : w) * S.scale);
-  const cssH = Math.floor((S.rot ? w : h) * S.scale);
-  const stage = $("stage");
-  stage.style.width = cssW + "px";
-  stage.style.height = cssH + "px";
-  stage.dataset.turned = String(S.rot);
-  const dpr = window.devicePixelRatio || 1;
-  for (const c of [$("arena"), $("ink")]) {
-    c.width = Math.round(cssW * dpr);
-    c.height = Math.round(cssH * dpr);
-    c.getContext("2d").setTransform(dpr, 0, 0, dpr, 0, 0);
-  }
-  S.dirty = true;
-}
-
-// The placement as a function on arena points: p -> R p + t.
-function placementMap(pl) {
-  const a = pl.rotation_deg * Math.PI / 180, c = Math.cos(a), s = Math.sin(a);
-  const [tx, ty] = pl.translation;
-  return (p) => [c * p[0] - s * p[1] + tx, s * p[0] + c * p[1] + ty];
+  if (Arena.fit(S, $("stage-box"), $("stage"), [$("arena"), $("ink")])) S.dirty = true;
 }
 
 // ---------------------------------------------------------------- drawing
 
-// One stroke as a smooth path: quadratic curves through the midpoints of
-// its points; a joined stroke starts with a line from the previous end.
-function tracePath(ctx, stroke, prev, map) {
-  const pts = stroke.points.map(map);
-  if (pts.length === 0) return;
-  ctx.beginPath();
-  if (stroke.joined && prev && prev.points.length) {
-    const a = map(prev.points[prev.points.length - 1]);
-    ctx.moveTo(a[0], a[1]);
-    ctx.lineTo(pts[0][0], pts[0][1]);
-  } else {
-    ctx.moveTo(pts[0][0], pts[0][1]);
-  }
-  if (pts.length === 1) {
-    ctx.lineTo(pts[0][0] + 0.01, pts[0][1]);
-  }
-  for (let i = 1; i < pts.length - 1; i++) {
-    const mx = (pts[i][0] + pts[i + 1][0]) / 2, my = (pts[i][1] + pts[i + 1][1]) / 2;
-    ctx.quadraticCurveTo(pts[i][0], pts[i][1], mx, my);
-  }
-  if (pts.length > 1) ctx.lineTo(pts[pts.length - 1][0], pts[pts.length - 1][1]);
-  ctx.stroke();
-}
-
-function drawStrokes(ctx, strokes, map, width, colour) {
-  ctx.lineCap = "round";
-  ctx.lineJoin = "round";
-  ctx.lineWidth = width;
-  ctx.strokeStyle = colour;
-  strokes.forEach((s, i) => tracePath(ctx, s, strokes[i - 1], map));
-}
+const drawStrokes = Arena.drawStrokes;
 
 function renderInk() {
   const c = $("ink"), ctx = c.getContext("2d");
@@ -173,114 +99,26 @@ function drawingPng() {
 
 // ---------------------------------------------------------------- arena view
 
-function disc(ctx, p, r, fill, stroke) {
-  const [x, y] = toPx(p);
-  ctx.beginPath();
-  ctx.arc(x, y, r * S.scale, 0, 2 * Math.PI);
-  if (fill) { ctx.fillStyle = fill; ctx.fill(); }
-  if (stroke) { ctx.strokeStyle = stroke; ctx.stroke(); }
-}
-
-function line(ctx, a, b) {
-  const pa = toPx(a), pb = toPx(b);
-  ctx.beginPath();
-  ctx.moveTo(pa[0], pa[1]);
-  ctx.lineTo(pb[0], pb[1]);
-  ctx.stroke();
-}
-
 function renderArena() {
-  const c = $("arena"), ctx = c.getContext("2d");
-  ctx.clearRect(0, 0, c.width, c.height);
-  ctx.fillStyle = "#e9ecf1";
-  ctx.fillRect(0, 0, c.width, c.height);
-  const b = inner();
-  const p0 = toPx([b.x0, b.y1]), p1 = toPx([b.x1, b.y0]);
-  ctx.fillStyle = "white";
-  ctx.fillRect(Math.min(p0[0], p1[0]), Math.min(p0[1], p1[1]),
-    Math.abs(p1[0] - p0[0]), Math.abs(p1[1] - p0[1]));
-  const r = (S.cfg ? S.cfg.robot_diameter_m : 0.11) / 2;
-
-  // Preview of the drawing being made: where the robots would stand.
-  const pv = S.preview;
-  if (pv && !S.formedInk && S.strokes.length) {
-    if (S.options.connections) {
-      ctx.lineWidth = 1;
-      ctx.strokeStyle = "rgba(31,111,209,0.3)";
-      for (const [i, j] of pv.edges) line(ctx, pv.targets[i], pv.targets[j]);
-    }
-    for (const q of pv.targets) disc(ctx, q, r * 0.75, "rgba(31,111,209,0.6)");
-  }
-
-  const f = S.formation;
-  const poses = S.frame ? S.frame.poses : [];
+  // While a drawing is being made: where its robots would stand.
+  const pv = S.preview && !S.formedInk && S.strokes.length ? S.preview : null;
   // This page's drawing, faint, where the swarm forms it.
+  let ink = null;
   S.overlay = null;
   if (S.formedInk && S.placement) {
-    const map = placementMap(S.placement);
-    drawStrokes(ctx, S.formedInk, (p) => toPx(map(p)), Math.max(2, INK_WIDTH_M * S.scale),
-      "rgba(22,24,29,0.2)");
+    ink = { strokes: S.formedInk, map: placementMap(S.placement) };
     S.overlay = { rotation_deg: S.placement.rotation_deg, translation: S.placement.translation.slice() };
   }
-  if (f) {
-    // Where each robot of the shape is sent.
-    ctx.lineWidth = 1.5;
-    f.placed.forEach((q, i) => disc(ctx, q, r, null, PALETTE[i % PALETTE.length] + "77"));
-  }
-  // Paths.
-  ctx.lineWidth = 2;
-  S.trails.forEach((trail, k) => {
-    if (trail.length < 2) return;
-    const i = f ? f.robot_for_target.indexOf(k) : -1;
-    ctx.strokeStyle = i >= 0 ? PALETTE[i % PALETTE.length] + "55" : "rgba(150,150,150,0.3)";
-    ctx.beginPath();
-    trail.forEach((p, n) => {
-      const [x, y] = toPx(p);
-      if (n === 0) ctx.moveTo(x, y); else ctx.lineTo(x, y);
-    });
-    ctx.stroke();
-  });
-  if (f && poses.length) {
-    const at = (i) => poses[f.robot_for_target[i]];
-    const held = (a, b2, d) => Math.abs(Math.hypot(a[0] - b2[0], a[1] - b2[1]) - d) <= TOLERANCE_M;
-    // The rigid graph that holds the shape, on request.
-    if (S.options.connections) {
-      ctx.lineWidth = 1.5;
-      ctx.setLineDash([6, 4]);
-      for (const [i, j, d] of f.edges) {
-        const a = at(i), b2 = at(j);
-        if (!a || !b2) continue;
-        ctx.strokeStyle = held(a, b2, d) ? "rgba(33,122,33,0.7)" : "rgba(200,120,40,0.7)";
-        line(ctx, a, b2);
-      }
-      ctx.setLineDash([]);
-    }
-    // The shape's outline between its robots: green once a link holds
-    // the length it has in the drawing.
-    const length = new Map();
-    for (const [i, j, d] of f.edges) length.set(i + "," + j, d);
+  Arena.draw($("arena").getContext("2d"), S, {
+    preview: pv,
+    connections: S.options.connections,
+    formation: S.formation,
+    poses: S.frame ? S.frame.poses : [],
+    trails: S.trails,
+    outline: S.outline,
+    ink,
     // While a new drawing is being made, the shape in force steps back.
-    const past = S.strokes.length > 0 && !S.formedInk;
-    ctx.lineWidth = Math.max(3, 0.025 * S.scale);
-    ctx.lineCap = "round";
-    for (const [i, j] of S.outline) {
-      const a = at(i), b2 = at(j);
-      if (!a || !b2) continue;
-      const qi = f.targets[i], qj = f.targets[j];
-      const d = length.get(i + "," + j) ?? Math.hypot(qi[0] - qj[0], qi[1] - qj[1]);
-      ctx.strokeStyle = past ? "rgba(61,74,92,0.25)" : held(a, b2, d) ? "#217a21" : "#3d4a5c";
-      line(ctx, a, b2);
-    }
-  }
-  // Robots: discs with a heading tick.
-  poses.forEach((p, k) => {
-    const i = f ? f.robot_for_target.indexOf(k) : -1;
-    const colour = i >= 0 ? PALETTE[i % PALETTE.length] : SPARE;
-    ctx.lineWidth = 1;
-    disc(ctx, p, r, colour, "#20232a");
-    ctx.lineWidth = 3;
-    ctx.strokeStyle = "#20232a";
-    line(ctx, [p[0], p[1]], [p[0] + 1.6 * r * Math.cos(p[2]), p[1] + 1.6 * r * Math.sin(p[2])]);
+    past: S.strokes.length > 0 && !S.formedInk,
   });
 }
 

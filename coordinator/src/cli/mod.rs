@@ -68,7 +68,7 @@ pub enum Command {
     Run(run_cmd::RunArgs),
     /// The bundled house, formed by 20 robots: nothing to download or draw.
     Demo(run_cmd::DemoArgs),
-    /// Draw one moment of a recorded run (RUN.mcap) with the run figure.
+    /// Replay a recorded run (RUN.mcap) in the browser, or draw one moment (--figure) or all of it (--video).
     Replay(replay_cmd::ReplayArgs),
     /// Take over a running swarm whose coordinator died and supervise it.
     Attach(attach_cmd::AttachArgs),
@@ -100,15 +100,18 @@ impl Command {
     /// A command that only computes and prints (no swarm, no server, no
     /// child processes): a closed standard output may end it at once.
     pub fn only_prints(&self) -> bool {
-        matches!(
-            self,
-            Command::Plan(_)
-                | Command::Replay(_)
-                | Command::Inspect(_)
-                | Command::List(_)
-                | Command::Study(_)
-                | Command::Completions(_)
-        )
+        match self {
+            // Serving the replay page is a server.
+            Command::Replay(a) => !a.serves(),
+            _ => matches!(
+                self,
+                Command::Plan(_)
+                    | Command::Inspect(_)
+                    | Command::List(_)
+                    | Command::Study(_)
+                    | Command::Completions(_)
+            ),
+        }
     }
 }
 

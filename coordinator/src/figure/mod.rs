@@ -19,7 +19,7 @@ pub mod run_figure;
 pub mod stress_figure;
 
 pub use plan_figure::{PlanFigure, draw_plan_figure};
-pub use run_figure::{RunFigure, draw_run_figure};
+pub use run_figure::{RunFigure, draw_run_figure, run_figure_image};
 
 use crate::output::WriteError;
 use plotters::coord::Shift;
@@ -156,13 +156,7 @@ pub(crate) fn render(fig: &impl Figure, path: &Path) -> Result<(), FigureError> 
     let (w, h) = fig.size();
     match format {
         Format::Png => {
-            let mut rgb = vec![255u8; w as usize * h as usize * 3];
-            {
-                let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-                root.fill(&WHITE).map_err(draw_err).map_err(draw_error)?;
-                fig.draw(&root, RasterMode::Blit).map_err(draw_error)?;
-                root.present().map_err(draw_err).map_err(draw_error)?;
-            }
+            let rgb = rasterize(fig).map_err(draw_error)?;
             write_atomically(path, format, |out| {
                 use image::ImageEncoder;
                 image::codecs::png::PngEncoder::new(out)
@@ -181,6 +175,23 @@ pub(crate) fn render(fig: &impl Figure, path: &Path) -> Result<(), FigureError> 
             write_atomically(path, format, |out| out.write_all(svg.as_bytes()))
         }
     }
+}
+
+/// Draws `fig` into memory: its RGB pixels, row by row, at [`Figure::size`]
+/// (the PNG's pixels; also the frames of `coordinator replay --video`).
+pub(crate) fn rasterize(fig: &impl Figure) -> Result<Vec<u8>, String> {
+    if !ensure_font() {
+        return Err("the bundled font could not be read".into());
+    }
+    let (w, h) = fig.size();
+    let mut rgb = vec![255u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        fig.draw(&root, RasterMode::Blit)?;
+        root.present().map_err(draw_err)?;
+    }
+    Ok(rgb)
 }
 
 /// Writes the figure's bytes (see [`crate::output`]).

@@ -81,6 +81,25 @@ pub fn draw_run_figure(fig: &RunFigure, path: &Path) -> Result<(), FigureError> 
     render(fig, path)
 }
 
+/// Draw `fig` into memory (as its PNG would be); `path` is the file it
+/// goes to, for messages.
+pub fn run_figure_image(fig: &RunFigure, path: &Path) -> Result<image::RgbImage, FigureError> {
+    let invalid = |problem| FigureError::InvalidData {
+        path: path.into(),
+        problem,
+    };
+    validate(fig).map_err(invalid)?;
+    let (w, h) = fig.size();
+    let rgb = super::rasterize(fig).map_err(|message| FigureError::Draw {
+        path: path.into(),
+        message,
+    })?;
+    image::RgbImage::from_raw(w, h, rgb).ok_or_else(|| FigureError::Draw {
+        path: path.into(),
+        message: "the canvas is smaller than its size".into(),
+    })
+}
+
 /// Reject mismatched lengths, non-finite values and bad edges.
 fn validate(fig: &RunFigure) -> Result<(), String> {
     let n = fig.targets_aligned.len();

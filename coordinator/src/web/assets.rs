@@ -6,6 +6,10 @@ use axum::response::{IntoResponse, Response};
 
 const INDEX_HTML: &str = include_str!("../../assets/web/index.html");
 const APP_JS: &str = include_str!("../../assets/web/app.js");
+const ARENA_JS: &str = include_str!("../../assets/web/arena.js");
+const REPLAY_HTML: &str = include_str!("../../assets/web/replay.html");
+const REPLAY_JS: &str = include_str!("../../assets/web/replay.js");
+const REPLAY_CSS: &str = include_str!("../../assets/web/replay.css");
 const STYLE_CSS: &str = include_str!("../../assets/web/style.css");
 const FAVICON_PNG: &[u8] = include_bytes!("../../assets/web/favicon.png");
 
@@ -29,6 +33,26 @@ pub async fn index() -> Response {
 /// The page's script.
 pub async fn app_js() -> Response {
     asset(APP_JS, "text/javascript; charset=utf-8")
+}
+
+/// The arena's drawing, shared by the live page and the replay page.
+pub async fn arena_js() -> Response {
+    asset(ARENA_JS, "text/javascript; charset=utf-8")
+}
+
+/// The replay page (`coordinator replay RUN.mcap`).
+pub async fn replay_index() -> Response {
+    asset(REPLAY_HTML, "text/html; charset=utf-8")
+}
+
+/// The replay page's script.
+pub async fn replay_js() -> Response {
+    asset(REPLAY_JS, "text/javascript; charset=utf-8")
+}
+
+/// The replay page's own style sheet (on top of the page's).
+pub async fn replay_css() -> Response {
+    asset(REPLAY_CSS, "text/css; charset=utf-8")
 }
 
 /// The page's style sheet.

@@ -8,6 +8,7 @@
 //! - [`routes`], [`study_routes`], [`assets`]: the HTTP side (axum);
 //! - [`upload`]: drawing bytes to targets and graph, refusals in plain words;
 //! - [`tracker`], [`live`]: convergence, status line, per-formation report;
+//! - [`replay`], [`replay_view`]: the page in replay mode, for a recording;
 //! - [`study`], [`sus`], [`study_report`]: study mode and its analysis.
 
 pub mod api_error;
@@ -15,6 +16,8 @@ pub mod assets;
 pub mod live;
 pub mod outline;
 pub mod recordings;
+pub mod replay;
+pub mod replay_view;
 pub mod routes;
 pub mod state;
 pub mod study_routes;

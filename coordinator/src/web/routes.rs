@@ -2,7 +2,7 @@
 //!
 //! | route | what |
 //! |---|---|
-//! | `GET /`, `/app.js`, `/style.css`, `/favicon.png` (`.ico`) | the page (embedded) |
+//! | `GET /`, `/app.js`, `/arena.js`, `/style.css`, `/favicon.png` (`.ico`) | the page (embedded) |
 //! | `GET /api/config` | robots, arena, margin, study mode |
 //! | `POST /api/preview?targets=corners\|strokes` | drawing (PNG) -> targets and graph, nothing moves |
 //! | `POST /api/form?upright=true&targets=...` | drawing (PNG) -> the swarm re-forms from where it stands |
@@ -17,8 +17,8 @@
 //! once (see [`plan_blocking`]).
 
 use super::api_error::ApiError;
-use super::state::AppState;
 use super::recordings::Drawing;
+use super::state::AppState;
 use super::swarm::SwarmCommand;
 use super::upload::{DrawOptions, Plan, plan_upload};
 use super::{MAX_BODY_BYTES, MAX_CONCURRENT_PLANS, assets, study_routes};
@@ -68,6 +68,7 @@ pub fn router(app: AppState) -> Router {
     Router::new()
         .route("/", get(assets::index))
         .route("/app.js", get(assets::app_js))
+        .route("/arena.js", get(assets::arena_js))
         .route("/style.css", get(assets::style_css))
         .route("/favicon.png", get(assets::favicon))
         .route("/favicon.ico", get(assets::favicon))
@@ -91,7 +92,17 @@ pub fn router(app: AppState) -> Router {
 /// bound to: a web page elsewhere cannot reach the robots through a DNS
 /// name that resolves to 127.0.0.1 (DNS rebinding).
 async fn check_host(State(app): State<AppState>, request: Request, next: Next) -> Response {
-    if let Some(hosts) = &app.hosts {
+    check_host_in(app.hosts.as_deref(), request, next).await
+}
+
+/// [`check_host`] for any server: `hosts` are the Host headers accepted
+/// (`None`: any, when bound beyond loopback).
+pub(super) async fn check_host_in(
+    hosts: Option<&[String]>,
+    request: Request,
+    next: Next,
+) -> Response {
+    if let Some(hosts) = hosts {
         let host = request
             .headers()
             .get(header::HOST)
@@ -110,7 +121,7 @@ async fn check_host(State(app): State<AppState>, request: Request, next: Next) -
 
 /// Refuses a request that changes something unless it comes from the page
 /// itself (see [`router`]).
-async fn check_origin(request: Request, next: Next) -> Response {
+pub(super) async fn check_origin(request: Request, next: Next) -> Response {
     if !request.method().is_safe()
         && let Err(e) = same_origin(request.headers())
     {
@@ -205,7 +216,7 @@ const NOT_A_DRAWING: &str =
 /// The sentence when every planning permit is taken.
 pub const BUSY: &str = "The server is busy planning other drawings: try again in a moment";
 
-async fn not_found() -> ApiError {
+pub(super) async fn not_found() -> ApiError {
     ApiError::new(
         StatusCode::NOT_FOUND,
         "There is nothing here: open the page at /",
