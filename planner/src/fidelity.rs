@@ -16,13 +16,12 @@
 //!   `g` apart along a straight stroke leave a gap of `g - 2 x 0.15 m`.
 //!
 //! Written here because it needs the planner's own ink and scaling; the
-//! graph search is twenty lines of the standard library's binary heap.
+//! search is [`crate::ink_graph`].
 
+use crate::ink_graph::InkGraph;
 use crate::scaling::PixelToWorkspace;
 use crate::strokes::{INK_STRIDE_PX, ink_pixels};
 use image::GrayImage;
-use std::cmp::Reverse;
-use std::collections::{BinaryHeap, HashMap};
 use swarm_msgs::Vec2;
 
 /// Ink this close to a target counts as shown by it, metres (a robot's
@@ -71,71 +70,18 @@ pub fn fidelity(gray: &GrayImage, transform: &PixelToWorkspace, targets: &[Vec2]
 }
 
 /// The largest geodesic diameter over the 8-connected pieces of `cells`
-/// (grid units).
+/// (grid units): two sweeps per piece, the first from any of its cells
+/// to find an end, the second from that end to measure it.
 fn longest_piece(cells: &[(i64, i64)]) -> f64 {
-    let index: HashMap<(i64, i64), usize> =
-        cells.iter().enumerate().map(|(i, &c)| (c, i)).collect();
-    let mut piece = vec![usize::MAX; cells.len()];
-    let mut longest: f64 = 0.0;
-    for start in 0..cells.len() {
-        if piece[start] != usize::MAX {
-            continue;
-        }
-        // First sweep: the farthest cell from any cell of the piece is an
-        // end of it; the second sweep from there measures the piece.
-        let (far, _) = farthest(cells, &index, start, &mut piece, start);
-        let (_, length) = farthest(cells, &index, far, &mut piece, start);
-        longest = longest.max(length);
-    }
-    longest
-}
-
-/// Dijkstra's search from `from` over the 8-neighbours present in
-/// `index`; marks the cells reached as piece `id`; the farthest cell and
-/// its distance (grid units).
-fn farthest(
-    cells: &[(i64, i64)],
-    index: &HashMap<(i64, i64), usize>,
-    from: usize,
-    piece: &mut [usize],
-    id: usize,
-) -> (usize, f64) {
-    // Distances in 1/1000 grid units, so the heap holds integers.
-    const UNIT: f64 = 1000.0;
-    let mut dist: HashMap<usize, u64> = HashMap::from([(from, 0)]);
-    let mut heap = BinaryHeap::from([Reverse((0u64, from))]);
-    let (mut far, mut far_d) = (from, 0u64);
-    while let Some(Reverse((d, i))) = heap.pop() {
-        if dist.get(&i).is_some_and(|&best| best < d) {
-            continue;
-        }
-        piece[i] = id;
-        if d > far_d {
-            (far, far_d) = (i, d);
-        }
-        let (x, y) = cells[i];
-        for (dx, dy) in [
-            (-1, -1),
-            (0, -1),
-            (1, -1),
-            (-1, 0),
-            (1, 0),
-            (-1, 1),
-            (0, 1),
-            (1, 1),
-        ] {
-            let Some(&j) = index.get(&(x + dx, y + dy)) else {
-                continue;
-            };
-            let step = if dx != 0 && dy != 0 { 1414 } else { 1000 };
-            let nd = d + step;
-            if dist.get(&j).is_none_or(|&best| nd < best) {
-                dist.insert(j, nd);
-                heap.push(Reverse((nd, j)));
-            }
-        }
-    }
-    (far, far_d as f64 / UNIT)
+    let graph = InkGraph::new(cells.to_vec());
+    graph
+        .pieces()
+        .into_iter()
+        .map(|start| {
+            let end = graph.sweep(start).farthest;
+            graph.sweep(end).farthest_distance
+        })
+        .fold(0.0, f64::max)
 }
 
 #[cfg(test)]
