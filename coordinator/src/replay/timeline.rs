@@ -380,6 +380,93 @@ mod tests {
         assert!(text.contains("cut.mcap holds no robot pose"), "{text}");
     }
 
+    /// What the run's own recorder writes comes back: poses per step
+    /// (headings too), the formation with its time and stopped robots,
+    /// the fault, the scenario and the report.
+    #[test]
+    fn a_recording_written_by_the_recorder_reads_back() {
+        use crate::runtime::mcap_recorder::{Event as RecEvent, McapRecorder, RecordingHeader};
+        use planner::formation::Formation;
+        use swarm_msgs::{Law, Pose};
+        let dir = std::env::temp_dir().join(format!("sketchswarm-timeline-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("run.mcap");
+        let header = RecordingHeader {
+            scenario_toml: "robots = 3\narena = [4.0, 2.0]\n".into(),
+            version: "test".into(),
+            robots: 3,
+            diameter: 0.11,
+            ..RecordingHeader::default()
+        };
+        let rec = McapRecorder::create(&path, &header).unwrap();
+        let step = |k: u64| -> Vec<Pose> {
+            (0..3)
+                .map(|r| Pose {
+                    step: k,
+                    time_s: k as f64 * 0.033,
+                    x: r as f64 + 0.01 * k as f64,
+                    y: -0.5,
+                    theta: 0.25 * r as f64,
+                    robot: r,
+                    ..Pose::default()
+                })
+                .collect()
+        };
+        rec.record(&step(0));
+        let q = |x: f64, y: f64| Vec2::new(x, y);
+        let f = Formation {
+            epoch: 1,
+            law: Law::Guarded,
+            targets: vec![q(0.0, 0.0), q(1.0, 0.0)],
+            placed: vec![q(0.5, 0.5), q(1.5, 0.5)],
+            edges: vec![Edge {
+                i: 0,
+                j: 1,
+                desired_distance: 1.0,
+            }],
+            robot_for_target: vec![0, 1],
+            parking: Vec::new(),
+            routes: Vec::new(),
+            rotation_deg: 0.0,
+            arena: Arena::default(),
+            gain: 1.0,
+            displacement_gain: 1.0,
+            max_speed: 0.2,
+        };
+        rec.formation(0.033, &f, &[2]);
+        rec.record(&step(1));
+        rec.record(&step(2));
+        rec.event(RecEvent {
+            time_s: 0.05,
+            step: 1,
+            kind: "fault".into(),
+            process: "agent".into(),
+            robot: Some(2),
+            epoch: 1,
+            text: "agent 2 died".into(),
+        });
+        rec.finish(Some(br#"{"converged": true}"#)).unwrap();
+
+        let tl = Timeline::open(&path).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        assert_eq!(tl.robots, 3);
+        assert_eq!(tl.step_times.len(), 3);
+        assert!(tl.cut_short.is_none(), "{:?}", tl.cut_short);
+        let p = tl.poses[2][1];
+        assert!((p[0] - 1.02).abs() < 1e-12 && (p[1] + 0.5).abs() < 1e-12);
+        assert!((p[2] - 0.25).abs() < 1e-12, "heading {}", p[2]);
+        assert!(tl.epoch_at(0).is_none(), "before the first formation");
+        let e = tl.epoch_at(1).expect("the formation from its step on");
+        assert_eq!((e.epoch, e.stopped.clone()), (1, vec![2]));
+        assert_eq!(e.placed[1], q(1.5, 0.5));
+        assert_eq!(tl.faults().count(), 1);
+        assert_eq!(tl.faults().next().unwrap().robot, Some(2));
+        assert_eq!(tl.arena().width(), 4.0, "the scenario's arena");
+        assert_eq!(tl.report.as_ref().unwrap()["converged"], true);
+        assert_eq!(tl.step_at(Some(0.04)), 1);
+        assert_eq!(tl.step_at(None), 2);
+    }
+
     #[test]
     fn headings_come_back_from_quaternions() {
         let h = 0.7_f64 / 2.0;
