@@ -67,11 +67,24 @@ fn a_storyboard_of_three_bundled_sketches_forms_each_frame_in_order() {
         sketch("star.png"),
         sketch("triangle.png"),
     );
+    let figure = scratch("storyboard-three-figures").join("board.png");
     let (r, out) = run_report(
         "storyboard-three",
         &[
-            "--sketch", &house, "--sketch", &star, "--sketch", &triangle, "--robots", "10",
-            "--hold", "0.5", "--mode", "lockstep",
+            "--sketch",
+            &house,
+            "--sketch",
+            &star,
+            "--sketch",
+            &triangle,
+            "--robots",
+            "10",
+            "--hold",
+            "0.5",
+            "--mode",
+            "lockstep",
+            "--figure",
+            figure.to_str().unwrap(),
         ],
         LIMIT,
     );
@@ -96,6 +109,20 @@ fn a_storyboard_of_three_bundled_sketches_forms_each_frame_in_order() {
         assert!(kept + (10 - before) >= now, "frame {k}: {:#}", fs[k]);
     }
     assert_eq!(fs[1]["kept_in_shape"], fs[1]["targets"]);
+    // The figure of the last frame, and one figure a frame beside it.
+    for name in [
+        "board.png",
+        "board-frame1.png",
+        "board-frame2.png",
+        "board-frame3.png",
+    ] {
+        let png = std::fs::read(figure.with_file_name(name))
+            .unwrap_or_else(|e| panic!("{name} not written: {e}"));
+        assert!(
+            png.starts_with(b"\x89PNG\r\n\x1a\n") && png.len() > 10_000,
+            "{name}"
+        );
+    }
     // The whole run's shape is the last frame's.
     assert_eq!(r["targets"], fs[2]["targets"]);
     assert_eq!(r["epoch"], 3);

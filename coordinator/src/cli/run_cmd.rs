@@ -313,10 +313,19 @@ fn run_planned(
     } else {
         run(extraction, &cfg)?
     };
-    // The figure shows the frame in force at the end.
-    let (gray, extraction) = &extracted[outcome.report.frames.last().map_or(0, |f| f.frame)];
-    let ink = planner::strokes::ink_points(gray, &extraction.transform);
+    // The figure shows the frame in force at the end; a storyboard's
+    // first pass has one figure a frame besides.
+    let ink_of = |k: usize| {
+        let (gray, extraction) = &extracted[k];
+        planner::strokes::ink_points(gray, &extraction.transform)
+    };
+    let ink = ink_of(outcome.report.frames.last().map_or(0, |f| f.frame));
     write_outputs(&outcome, &ink, opts)?;
+    if let Some(path) = opts.figure.as_deref().filter(|p| p.as_os_str() != "-") {
+        for (k, shot) in outcome.frames.iter().enumerate() {
+            figure(shot, &ink_of(k), &frame_path(path, k))?;
+        }
+    }
     let r = &outcome.report;
     if output::any_stdout(&outputs(opts)) {
         eprintln!("{}", r.summary());
@@ -338,22 +347,42 @@ fn write_outputs(outcome: &RunOutcome, ink: &[Vec2], opts: &RunOptions) -> anyho
         outcome.report.write(path)?;
     }
     if let Some(path) = &opts.figure {
-        let f = &outcome.formation;
-        let poses = &outcome.last_poses;
-        let at = |r: usize| Vec2::new(poses[r].x, poses[r].y);
-        let finals: Vec<[f64; 3]> = f
-            .robot_for_target
-            .iter()
-            .map(|&r| [poses[r].x, poses[r].y, poses[r].theta])
-            .collect();
-        let parked: Vec<Vec2> = f.parking.iter().map(|&(r, _)| at(r)).collect();
-        // Robots neither in the formation nor parked: their agent died.
-        let stopped: Vec<Vec2> = (0..poses.len())
-            .filter(|r| !f.robot_for_target.contains(r) && !f.parking.iter().any(|(p, _)| p == r))
-            .map(at)
-            .collect();
-        super::figures::run(outcome, &finals, &parked, &stopped, ink, path)?;
+        figure(outcome, ink, path)?;
     }
+    Ok(())
+}
+
+/// `--figure out.png` of a storyboard: frame K (from 0) also goes to
+/// `out-frameK+1.png`.
+fn frame_path(path: &std::path::Path, k: usize) -> PathBuf {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy())
+        .unwrap_or_default();
+    let name = match path.extension() {
+        Some(ext) => format!("{stem}-frame{}.{}", k + 1, ext.to_string_lossy()),
+        None => format!("{stem}-frame{}", k + 1),
+    };
+    path.with_file_name(name)
+}
+
+/// The run figure of `outcome` with the sketch's `ink` under it.
+fn figure(outcome: &RunOutcome, ink: &[Vec2], path: &std::path::Path) -> anyhow::Result<()> {
+    let f = &outcome.formation;
+    let poses = &outcome.last_poses;
+    let at = |r: usize| Vec2::new(poses[r].x, poses[r].y);
+    let finals: Vec<[f64; 3]> = f
+        .robot_for_target
+        .iter()
+        .map(|&r| [poses[r].x, poses[r].y, poses[r].theta])
+        .collect();
+    let parked: Vec<Vec2> = f.parking.iter().map(|&(r, _)| at(r)).collect();
+    // Robots neither in the formation nor parked: their agent died.
+    let stopped: Vec<Vec2> = (0..poses.len())
+        .filter(|r| !f.robot_for_target.contains(r) && !f.parking.iter().any(|(p, _)| p == r))
+        .map(at)
+        .collect();
+    super::figures::run(outcome, &finals, &parked, &stopped, ink, path)?;
     Ok(())
 }
 

@@ -63,6 +63,9 @@ pub struct RunOutcome {
     pub last_poses: Vec<swarm_msgs::Pose>,
     /// The recording, until [`RunOutcome::close_recording`] ends it.
     recorder: Option<Recording>,
+    /// A storyboard's first pass, one outcome a frame as it ended (its
+    /// report has the frame's own figures), for one figure per frame.
+    pub frames: Vec<RunOutcome>,
 }
 
 fn positions_of(snapshot: &Snapshot, robots: &[usize]) -> Vec<Vec2> {
@@ -454,11 +457,30 @@ impl<'a> Watcher<'a> {
             paths: self.paths,
             last_poses,
             recorder: self.recorder,
+            frames: Vec::new(),
         }
     }
 }
 
 impl RunOutcome {
+    /// What a frame of a storyboard left: its `report`, the formation in
+    /// force, the paths since it began and every robot's pose then.
+    pub fn frame(
+        report: RunReport,
+        formation: Formation,
+        paths: Vec<Vec<Vec2>>,
+        last_poses: Vec<swarm_msgs::Pose>,
+    ) -> Self {
+        Self {
+            report,
+            formation,
+            paths,
+            last_poses,
+            recorder: None,
+            frames: Vec::new(),
+        }
+    }
+
     /// Ends the recording (if any) with the `end` event and the report
     /// attached; a recording that could not be written is said in the
     /// report's `recording_error`. Call once the report is final.

@@ -16,7 +16,7 @@
 
 pub mod continuity;
 
-use super::report::FrameReport;
+use super::report::{FrameReport, RunReport};
 use super::run::{RunConfig, RunOutcome, Watcher, open_recorder, realized_shape};
 use super::session::{Ended, Session};
 use planner::formation::Formation;
@@ -69,6 +69,7 @@ pub fn run_storyboard(board: &Storyboard, cfg: &RunConfig) -> anyhow::Result<Run
     let mut watcher = Watcher::new(&mut session, cfg, wall, recorder);
     let n = board.frames.len();
     let mut entries: Vec<FrameReport> = Vec::new();
+    let mut shots: Vec<RunOutcome> = Vec::new();
     let mut previous: Option<Formation> = None;
     let mut last_formed_at = None;
     let mut k = 0usize;
@@ -113,7 +114,7 @@ pub fn run_storyboard(board: &Storyboard, cfg: &RunConfig) -> anyhow::Result<Run
             let cut_short = formed_at.is_none()
                 && board.looping
                 && (matches!(r, Err(Ended::Signal)) || last.status.time_s >= cfg.max_sim_time_s);
-            entries.push(FrameReport {
+            let entry = FrameReport {
                 frame,
                 pass,
                 drawing: drawn.drawing.clone(),
@@ -130,7 +131,23 @@ pub fn run_storyboard(board: &Storyboard, cfg: &RunConfig) -> anyhow::Result<Run
                 contacts: last.status.contacts.saturating_sub(start.contacts),
                 kept_in_shape: kept,
                 epoch: f.epoch,
-            });
+            };
+            if pass == 0 {
+                shots.push(RunOutcome::frame(
+                    RunReport {
+                        converged: entry.converged,
+                        convergence_time_s: entry.time_to_form_s,
+                        sim_time_s: entry.ended_s - entry.started_s,
+                        rotation_deg: entry.rotation_deg,
+                        max_edge_error_m: entry.max_edge_error_m,
+                        ..RunReport::default()
+                    },
+                    f.clone(),
+                    watcher.paths().to_vec(),
+                    last.poses.clone(),
+                ));
+            }
+            entries.push(entry);
             previous = Some(f.clone());
         }
         if formed_at.is_none() || last_frame {
@@ -171,6 +188,7 @@ pub fn run_storyboard(board: &Storyboard, cfg: &RunConfig) -> anyhow::Result<Run
         }
     };
     report.frames = entries;
+    outcome.frames = shots;
     outcome.close_recording();
     Ok(outcome)
 }
