@@ -6,7 +6,11 @@
 pub fn init_logging() {
     tracing_subscriber::fmt()
         .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()),
+            // Hosts skip the TLS name check on purpose (the swarm's own
+            // authority is what is trusted: bridge/src/security.rs), and
+            // Zenoh warns of it at every connection.
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| "warn,zenoh_link_tls::utils=error".into()),
         )
         .with_writer(std::io::stderr)
         .init();

@@ -595,3 +595,35 @@ fn a_host_outlives_its_coordinator_and_serves_the_next_one() {
         "the old swarm's agents were stopped for the new one"
     );
 }
+
+/// One of the host's agents SIGKILLed under --respawn: the host reports
+/// the death, the coordinator raises its generation, the host starts it
+/// again, and all 7 robots form; one fault, detected by the host,
+/// respawned.
+#[test]
+fn a_host_agent_killed_under_respawn_is_started_again_by_its_host() {
+    let _serial = serial();
+    let (_net, _keys, run, report, b, robots) =
+        letter_a_with_host_b("hostsrsp", &["--seed", "2", "--respawn"]);
+    let swarm = format!("hostsrsp{}", std::process::id());
+    let k = robots[0];
+    let pid = e2e::procs::processes()
+        .into_iter()
+        .find(|p| {
+            p.is("agent")
+                && p.has("--domain", &format!("{swarm}-h-b"))
+                && p.has("--id", &k.to_string())
+        })
+        .map(|p| p.pid)
+        .expect("the host runs the agent");
+    e2e::signal(pid, libc::SIGKILL);
+    let (r, stderr) = finish(run, &report);
+    assert_formed(&r);
+    let f = faults(&r, "agent");
+    assert_eq!(f.len(), 1, "{r:#}\n{stderr}");
+    assert_eq!(f[0]["robot"], k);
+    assert_eq!(f[0]["detected_by"], "host");
+    assert_eq!(f[0]["respawned"], true);
+    assert!(e2e::assignment(&r).contains(&k), "robot {k} rejoined");
+    drop(b);
+}

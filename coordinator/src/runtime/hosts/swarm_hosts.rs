@@ -157,11 +157,16 @@ impl HostSet {
         let start = Instant::now();
         let mut joined: Vec<Hello> = Vec::new();
         eprintln!(
-            "waiting up to {:.0} s for {} host(s) on {}: start `coordinator host --connect {}` on each",
+            "waiting up to {:.0} s for {} host(s) on {}: start `coordinator host --connect {}{}` on each",
             cfg.wait.as_secs_f64(),
             cfg.wanted.count(),
             cfg.listen,
-            cfg.listen
+            reachable(&cfg.listen),
+            if cfg.tls.is_some() {
+                " --keys DIR (a copy of the keys' host/)"
+            } else {
+                ""
+            }
         );
         while joined.len() < cfg.wanted.count() && start.elapsed() < cfg.wait {
             let _ = link::receive::<()>(&self.hellos, |sample| {
@@ -198,7 +203,7 @@ impl HostSet {
                 wanted: cfg.wanted.count(),
                 waited_s: start.elapsed().as_secs_f64(),
                 names,
-                endpoint: cfg.listen.clone(),
+                endpoint: reachable(&cfg.listen),
             });
         }
         if let Wanted::Names(order) = &cfg.wanted {
@@ -508,6 +513,14 @@ impl HostSet {
         }
         let _ = self.session.close().wait();
     }
+}
+
+/// The endpoint as a host writes it: a wildcard listening address
+/// (0.0.0.0, [::]) becomes "ADDRESS-OF-THIS-MACHINE".
+fn reachable(listen: &str) -> String {
+    listen
+        .replace("/0.0.0.0:", "/ADDRESS-OF-THIS-MACHINE:")
+        .replace("/[::]:", "/ADDRESS-OF-THIS-MACHINE:")
 }
 
 /// A hello from the link, checked against the host name in its key.
