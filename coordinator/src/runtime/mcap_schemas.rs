@@ -164,6 +164,7 @@ pub fn robots_scene(poses: &[Pose], diameter: f64, role: impl Fn(usize) -> Role)
     let t = poses.first().map_or(0.0, |p| p.time_s);
     let mut cylinders = Vec::with_capacity(poses.len());
     let mut arrows = Vec::with_capacity(poses.len());
+    let mut texts = Vec::with_capacity(poses.len());
     for p in poses {
         let c = match role(p.robot as usize) {
             Role::Formation => color(0.12, 0.47, 0.71, 1.0),
@@ -181,11 +182,17 @@ pub fn robots_scene(poses: &[Pose], diameter: f64, role: impl Fn(usize) -> Role)
             "head_length": diameter * 0.25, "head_diameter": 0.03,
             "color": color(1.0, 1.0, 1.0, 1.0),
         }));
+        // The robot's id above its disc, as the page and the figures show it.
+        texts.push(json!({
+            "pose": {"position": {"x": p.x, "y": p.y, "z": 0.1}, "orientation": yaw(0.0)},
+            "billboard": true, "font_size": 14.0, "scale_invariant": true,
+            "color": color(0.0, 0.0, 0.0, 1.0), "text": p.robot.to_string(),
+        }));
     }
     scene(
         "robots",
         t,
-        json!({"cylinders": cylinders, "arrows": arrows}),
+        json!({"cylinders": cylinders, "arrows": arrows, "texts": texts}),
     )
 }
 
@@ -317,5 +324,35 @@ mod tests {
         assert!((z * z + w * w - 1.0).abs() < 1e-12);
         assert!((2.0 * z.atan2(w) - p.theta).abs() < 1e-12);
         assert_eq!(v["pose"]["position"]["x"], 0.5);
+    }
+
+    #[test]
+    fn the_robots_scene_draws_each_robot_with_its_id() {
+        let poses: Vec<Pose> = (0..3)
+            .map(|k| Pose {
+                robot: k,
+                x: f64::from(k),
+                ..Pose::default()
+            })
+            .collect();
+        let v = robots_scene(&poses, 0.11, |k| {
+            if k == 2 {
+                Role::Stopped
+            } else {
+                Role::Formation
+            }
+        });
+        let e = &v["entities"][0];
+        assert_eq!(e["frame_id"], FRAME);
+        assert_eq!(e["cylinders"].as_array().unwrap().len(), 3);
+        let texts: Vec<&str> = e["texts"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|t| t["text"].as_str().unwrap())
+            .collect();
+        assert_eq!(texts, ["0", "1", "2"]);
+        assert_eq!(e["texts"][1]["pose"]["position"]["x"], 1.0);
+        assert_eq!(e["cylinders"][2]["color"]["r"], 0.05);
     }
 }
