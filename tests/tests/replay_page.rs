@@ -102,6 +102,30 @@ fn the_replay_page_plays_and_shows_the_recorded_robots_at_the_fault_mark() {
     assert!(!rec.faults.is_empty(), "the scheduled kill is recorded");
 
     let (_server, url) = serve_replay(&mcap_path);
+    // A loopback server answers only to its own names (DNS rebinding).
+    let get = |host: &str| {
+        use std::io::{Read, Write};
+        let addr = url.trim_start_matches("http://").trim_end_matches('/');
+        let mut tcp = std::net::TcpStream::connect(addr).unwrap();
+        tcp.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+        write!(
+            tcp,
+            "GET /api/replay HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n"
+        )
+        .unwrap();
+        let mut out = String::new();
+        tcp.read_to_string(&mut out).unwrap();
+        out
+    };
+    let own = get(url.trim_start_matches("http://").trim_end_matches('/'));
+    assert!(
+        own.starts_with("HTTP/1.1 200"),
+        "{}",
+        &own[..80.min(own.len())]
+    );
+    assert!(own.contains("\"times\":["), "the recording as JSON");
+    let other = get("replay.example.com");
+    assert!(other.starts_with("HTTP/1.1 421"), "{other}");
     let chrome = browser();
     let tab = chrome.new_tab().expect("a tab opens");
     tab.set_default_timeout(Duration::from_secs(20));
