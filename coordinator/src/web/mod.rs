@@ -24,6 +24,7 @@ pub mod study_routes;
 pub mod swarm;
 #[cfg(test)]
 mod test_pen;
+pub mod text_route;
 pub mod tracker;
 pub mod upload;
 

@@ -6,13 +6,15 @@
 //! | `GET /api/config` | robots, arena, margin, study mode |
 //! | `POST /api/preview?targets=corners\|strokes` | drawing (PNG) -> targets and graph, nothing moves |
 //! | `POST /api/form?upright=true&targets=...` | drawing (PNG) -> the swarm re-forms from where it stands |
+//! | `POST /api/text` | `{"text": "GT"}` -> the text set as `plan --text` sets it, a PNG (see `text_route`) |
 //! | `GET /api/formation` | the formation in force, the drawing's placement (rotation, translation) and outline |
 //! | `GET /api/report` | the report of the newest formation that formed or ended (rotation and translation of the realized shape) |
 //! | `GET /api/stream` | server-sent events: a `frame` per simulation step that changes what the page shows |
 //! | `POST /api/study/start`, `/api/study/answers`, `GET /api/study/participant` | study mode (see `study_routes`) |
 //!
 //! Every `POST` must come from the page itself and carry its content type
-//! (`image/png` or `image/jpeg`, `application/json` for the study routes);
+//! (`image/png` or `image/jpeg`, `application/json` for the study routes
+//! and `/api/text`);
 //! see [`router`]. At most [`MAX_CONCURRENT_PLANS`] drawings are planned at
 //! once (see [`plan_blocking`]).
 
@@ -21,7 +23,7 @@ use super::recordings::Drawing;
 use super::state::AppState;
 use super::swarm::SwarmCommand;
 use super::upload::{DrawOptions, Plan, plan_upload};
-use super::{MAX_BODY_BYTES, MAX_CONCURRENT_PLANS, assets, study_routes};
+use super::{MAX_BODY_BYTES, MAX_CONCURRENT_PLANS, assets, study_routes, text_route};
 use axum::Router;
 use axum::body::Bytes;
 use axum::extract::rejection::{BytesRejection, QueryRejection};
@@ -75,6 +77,7 @@ pub fn router(app: AppState) -> Router {
         .route("/api/config", get(config))
         .route("/api/preview", post(preview))
         .route("/api/form", post(form))
+        .route("/api/text", post(text_route::text))
         .route("/api/formation", get(formation))
         .route("/api/report", get(report))
         .route("/api/stream", get(stream))

@@ -421,3 +421,38 @@ fn origins_are_compared_as_the_browser_writes_them() {
         assert_eq!(e.status, StatusCode::FORBIDDEN, "{bad:?}");
     }
 }
+
+#[tokio::test]
+async fn the_text_box_gets_its_text_as_a_png_and_refusals_in_words() {
+    let s = serve(None).await;
+    let own = s.own_origin();
+    let page = [
+        ("origin", own.as_str()),
+        ("sec-fetch-site", "same-origin"),
+        ("content-type", "application/json"),
+    ];
+    let (status, body) = s.post("/api/text", &page, br#"{"text": "GT"}"#).await;
+    assert_eq!(status, 200, "{body}");
+    assert!(
+        body.as_bytes().starts_with(b"\x89PNG") || body.starts_with("\u{fffd}PNG"),
+        "not a PNG: {} bytes",
+        body.len()
+    );
+    let (status, body) = s.post("/api/text", &page, br#"{"text": ""}"#).await;
+    assert_eq!(status, 422, "{body}");
+    assert!(body.contains("Type some letters"), "{body}");
+    let (status, body) = s.post("/api/text", &page, b"GT").await;
+    assert_eq!(status, 400, "{body}");
+    assert!(body.contains("not {"), "{body}");
+    let foreign = [("origin", FOREIGN), ("content-type", "application/json")];
+    let answer = s.post("/api/text", &foreign, br#"{"text": "GT"}"#).await;
+    assert!(is_refused_as_cross_site(&answer), "{answer:?}");
+    let plain = [("content-type", "text/plain")];
+    let (status, body) = s.post("/api/text", &plain, br#"{"text": "GT"}"#).await;
+    assert_eq!(status, 400, "{body}");
+    assert_eq!(
+        s.formed.load(Ordering::SeqCst),
+        0,
+        "a text formed by itself"
+    );
+}
