@@ -6,8 +6,7 @@ mod page;
 
 use e2e::python::{agent_cmd, cmdline, command_agents};
 use e2e::{serial, wait_until};
-use page::{Server, request};
-use serde_json::Value;
+use page::{Server, form_png, wait_formed};
 use std::time::Duration;
 
 #[test]
@@ -40,29 +39,6 @@ fn the_page_forms_a_drawing_with_python_agents() {
         );
     }
     let png = std::fs::read(e2e::sketch("triangle.png")).unwrap();
-    let (status, body) = request(
-        url,
-        "POST",
-        "/api/form",
-        &[("Content-Type", "image/png")],
-        &png,
-    );
-    assert_eq!(status, 200, "{body}");
-    let formed: Value = serde_json::from_str(&body).unwrap();
-    let epoch = formed["epoch"]
-        .as_u64()
-        .expect("the answer names its epoch");
-    let report = || {
-        let (status, body) = request(url, "GET", "/api/report", &[], b"");
-        (status == 200)
-            .then(|| serde_json::from_str::<Value>(&body).ok())
-            .flatten()
-    };
-    assert!(
-        wait_until(Duration::from_secs(120), || report().is_some_and(|r| {
-            r["epoch"].as_u64() == Some(epoch) && r["converged"] == true
-        })),
-        "the Python swarm never reported the triangle formed: {:?}",
-        report()
-    );
+    let epoch = form_png(url, &png);
+    wait_formed(url, epoch, Duration::from_secs(120));
 }

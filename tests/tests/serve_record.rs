@@ -6,8 +6,8 @@
 
 mod page;
 
-use e2e::{coordinator, serial, signal, wait_until};
-use page::{Server, request};
+use e2e::{coordinator, serial, signal};
+use page::{Server, form_png, wait_formed};
 use serde_json::Value;
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -15,34 +15,12 @@ use std::time::Duration;
 
 const ROBOTS: usize = 6;
 
-/// Posts a drawing to the page and waits until its formation reports
-/// formed; its epoch.
+/// Posts a bundled drawing to the page and waits until its formation
+/// reports formed; its epoch.
 fn form(url: &str, sketch: &str) -> u64 {
     let png = std::fs::read(e2e::sketch(sketch)).unwrap();
-    let (status, body) = request(
-        url,
-        "POST",
-        "/api/form",
-        &[("Content-Type", "image/png")],
-        &png,
-    );
-    assert_eq!(status, 200, "{body}");
-    let epoch = serde_json::from_str::<Value>(&body).unwrap()["epoch"]
-        .as_u64()
-        .expect("the answer names its epoch");
-    let report = || {
-        let (status, body) = request(url, "GET", "/api/report", &[], b"");
-        (status == 200)
-            .then(|| serde_json::from_str::<Value>(&body).ok())
-            .flatten()
-    };
-    assert!(
-        wait_until(Duration::from_secs(120), || report().is_some_and(|r| {
-            r["epoch"].as_u64() == Some(epoch) && r["converged"] == true
-        })),
-        "{sketch} never formed: {:?}",
-        report()
-    );
+    let epoch = form_png(url, &png);
+    wait_formed(url, epoch, Duration::from_secs(120));
     epoch
 }
 

@@ -509,3 +509,38 @@ pub fn request(
     let body = text.split_once("\r\n\r\n").map_or("", |(_, b)| b);
     (status, body.to_string())
 }
+
+/// Posts the PNG `png` to the page's `/api/form`, as Done does: the epoch
+/// of the formation it started.
+pub fn form_png(url: &str, png: &[u8]) -> u64 {
+    let (status, body) = request(
+        url,
+        "POST",
+        "/api/form",
+        &[("Content-Type", "image/png")],
+        png,
+    );
+    assert_eq!(status, 200, "{body}");
+    serde_json::from_str::<Value>(&body).unwrap()["epoch"]
+        .as_u64()
+        .expect("the answer names its epoch")
+}
+
+/// Waits up to `limit` until `/api/report` says formation `epoch` formed;
+/// that report (the test fails with the last one seen otherwise).
+pub fn wait_formed(url: &str, epoch: u64, limit: Duration) -> Value {
+    let report = || {
+        let (status, body) = request(url, "GET", "/api/report", &[], b"");
+        (status == 200)
+            .then(|| serde_json::from_str::<Value>(&body).ok())
+            .flatten()
+    };
+    let mut last = None;
+    let formed = e2e::wait_until(limit, || {
+        last = report();
+        last.as_ref()
+            .is_some_and(|r| r["epoch"].as_u64() == Some(epoch) && r["converged"] == true)
+    });
+    assert!(formed, "formation {epoch} never formed: {last:?}");
+    last.unwrap()
+}
