@@ -3,7 +3,8 @@
 //! order, each from where the last left it, with no contact and no frame
 //! mirrored, and the report has one checked entry per frame; a scenario
 //! lists the frames and its report repeats them; `--loop` plays them until
-//! the time limit; a storyboard where one drawing is taken is refused.
+//! the time limit; typed texts are frames too; a storyboard where one
+//! drawing is taken is refused.
 
 use e2e::{coordinator, run_report, scratch, serial, sketch};
 use serde_json::Value;
@@ -217,6 +218,36 @@ fn loop_plays_the_frames_again_until_the_time_limit() {
         }
     }
     assert!(f64_of(&r["sim_time_s"]) >= 25.0 - 1e-6);
+}
+
+#[test]
+fn typed_texts_are_frames_too() {
+    let _serial = serial();
+    let (r, out) = run_report(
+        "storyboard-texts",
+        &[
+            "--text",
+            "L",
+            "--text",
+            "T",
+            "--robots",
+            "6",
+            "--targets",
+            "strokes",
+            "--upright",
+            "--hold",
+            "0.3",
+        ],
+        LIMIT,
+    );
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_frames_formed_in_order(&r, &["\"L\"", "\"T\""]);
+    assert_eq!(r["scenario"]["texts"], serde_json::json!(["L", "T"]));
 }
 
 #[test]
