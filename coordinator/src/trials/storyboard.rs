@@ -16,6 +16,7 @@
 use super::batch::{BatchConfig, SketchCase};
 use super::classify::{Outcome, classify};
 use super::simulate::{SimError, controllers_for, initial_poses, run_epoch};
+use crate::runtime::session::PlanFn;
 use crate::runtime::storyboard::continuity::plan_transition;
 use crate::runtime::storyboard::kept_in_shape;
 use crate::stats::percentile_f64;
@@ -98,7 +99,7 @@ pub struct SequenceRecord {
 }
 
 /// Forms the frames `order` (indices into `cases`) one after the other
-/// from the initial poses of `seed`.
+/// from the initial poses of `seed`, as a storyboard run plans them.
 pub fn run_sequence(
     trial: usize,
     seed: u64,
@@ -106,6 +107,20 @@ pub fn run_sequence(
     cases: &[SketchCase],
     cfg: &BatchConfig,
     params: &FormationParams,
+) -> SequenceRecord {
+    run_sequence_planned(trial, seed, order, cases, cfg, params, plan_transition)
+}
+
+/// [`run_sequence`] with every frame planned by `plan` (to compare
+/// planners).
+pub fn run_sequence_planned(
+    trial: usize,
+    seed: u64,
+    order: &[usize],
+    cases: &[SketchCase],
+    cfg: &BatchConfig,
+    params: &FormationParams,
+    plan: PlanFn,
 ) -> SequenceRecord {
     let mut record = SequenceRecord {
         trial,
@@ -142,15 +157,14 @@ pub fn run_sequence(
             kept_in_shape: 0,
             moved_m: 0.0,
         };
-        let formation =
-            match plan_transition(&case.targets, &positions, &[], params, previous.as_ref()) {
-                Ok(f) => f,
-                Err(e) => {
-                    frame.error = Some(e.to_string());
-                    record.frames.push(frame);
-                    break;
-                }
-            };
+        let formation = match plan(&case.targets, &positions, &[], params, previous.as_ref()) {
+            Ok(f) => f,
+            Err(e) => {
+                frame.error = Some(e.to_string());
+                record.frames.push(frame);
+                break;
+            }
+        };
         frame.targets = formation.targets.len();
         frame.kept_in_shape = previous
             .as_ref()
@@ -378,6 +392,61 @@ pub fn text(s: &StoryboardSummary) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The bundled sketches' targets for 20 robots, as `trials` loads them.
+    fn bundled() -> Vec<SketchCase> {
+        let files = super::super::sketches::sketch_files(None).unwrap();
+        let params = planner::targets::TargetParams {
+            max_targets: 20,
+            ..planner::targets::TargetParams::default()
+        };
+        super::super::sketches::load_cases(&files, &params).unwrap()
+    }
+
+    #[test]
+    fn continuity_keeps_more_of_the_shape_than_travel_alone_and_forms_as_well() {
+        // 40 random three-frame storyboards of the bundled sketches, 20
+        // robots, planned with continuity and with the planner's roles
+        // alone from the same starts.
+        let cases = bundled();
+        let cfg = BatchConfig {
+            trials: 40,
+            robots: 20,
+            seed: 1,
+            base: FormationParams::default(),
+            sim: super::super::simulate::SimConfig::default(),
+            threads: 1,
+            keep_positions: false,
+        };
+        let fresh: PlanFn =
+            |t, p, s, params, _| planner::formation::plan_formation(t, p, s, params);
+        let board = Sequences::Random { frames: 3 };
+        let (mut kept, mut kept_fresh, mut moved, mut moved_fresh) = (0, 0, 0.0, 0.0);
+        for t in 0..cfg.trials {
+            let order = board.frames_of(t, cfg.seed, cases.len());
+            let seed = cfg.seed + t as u64;
+            let a = run_sequence(t, seed, &order, &cases, &cfg, &cfg.base);
+            let b = run_sequence_planned(t, seed, &order, &cases, &cfg, &cfg.base, fresh);
+            for r in [&a, &b] {
+                assert_eq!(r.frames.len(), 3, "{r:?}");
+                assert!(
+                    r.frames.iter().all(|f| f.outcome == Some(Outcome::Correct)),
+                    "{r:?}"
+                );
+            }
+            kept += a.frames.iter().map(|f| f.kept_in_shape).sum::<usize>();
+            kept_fresh += b.frames.iter().map(|f| f.kept_in_shape).sum::<usize>();
+            moved += a.frames[1..].iter().map(|f| f.moved_m).sum::<f64>();
+            moved_fresh += b.frames[1..].iter().map(|f| f.moved_m).sum::<f64>();
+        }
+        eprintln!(
+            "kept in the shape: {kept} with continuity, {kept_fresh} by travel alone; \
+             distance moved in frames 2-3: {moved:.1} m and {moved_fresh:.1} m"
+        );
+        assert!(kept > kept_fresh, "{kept} vs {kept_fresh}");
+        // Where it costs little: at most 10 % more travel.
+        assert!(moved <= 1.1 * moved_fresh, "{moved} vs {moved_fresh}");
+    }
 
     #[test]
     fn random_sequences_never_repeat_a_frame_back_to_back_and_are_seeded() {
