@@ -8,8 +8,10 @@ use crate::runtime::hosts::{HostsConfig, Wanted};
 use bridge::TlsFiles;
 use bridge::security::{is_loopback, is_tls};
 use clap::Args;
+use planner::formation::FormationParams;
 use std::path::PathBuf;
 use std::time::Duration;
+use swarm_msgs::Vec2;
 
 /// Hosts that run some robots' agents (`coordinator host` on each).
 #[derive(Debug, Clone, Default, Args)]
@@ -67,8 +69,13 @@ pub fn check_security(
 }
 
 impl HostArgs {
-    /// The hosts configuration, checked; None without `--listen`.
-    pub fn config(&self) -> anyhow::Result<Option<HostsConfig>> {
+    /// The hosts configuration, checked, for a run that first forms
+    /// `targets` with `params`; None without `--listen`.
+    pub fn config(
+        &self,
+        targets: &[Vec2],
+        params: &FormationParams,
+    ) -> anyhow::Result<Option<HostsConfig>> {
         let (Some(listen), Some(hosts)) = (&self.listen, &self.hosts) else {
             return Ok(None);
         };
@@ -98,6 +105,7 @@ impl HostArgs {
             tls,
             timeout: Duration::from_secs_f64(self.host_timeout),
             wait: Duration::from_secs_f64(self.host_wait),
+            shape: Some((targets.to_vec(), *params)),
         }))
     }
 }
@@ -126,12 +134,13 @@ mod tests {
             host_wait: 60.0,
             ..HostArgs::default()
         };
-        let c = args("2").config().unwrap().unwrap();
+        let p = FormationParams::default();
+        let c = args("2").config(&[], &p).unwrap().unwrap();
         assert_eq!(c.wanted, Wanted::Count(2));
-        let c = args("b,c").config().unwrap().unwrap();
+        let c = args("b,c").config(&[], &p).unwrap().unwrap();
         assert_eq!(c.wanted, Wanted::Names(vec!["b".into(), "c".into()]));
-        assert!(args("b,b").config().is_err());
-        assert!(args("0").config().is_err());
-        assert!(args("b/c").config().is_err());
+        assert!(args("b,b").config(&[], &p).is_err());
+        assert!(args("0").config(&[], &p).is_err());
+        assert!(args("b/c").config(&[], &p).is_err());
     }
 }

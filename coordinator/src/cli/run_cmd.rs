@@ -272,7 +272,7 @@ fn run_planned(
             .to_string(),
             domain: None,
             remote: opts.remote.clone(),
-            hosts: opts.hosts.config()?,
+            hosts: opts.hosts.config(&extraction.targets, &plan.params)?,
             agents: opts.agents.programs(sketch.robots, &opts.remote)?,
         },
         formation: plan.params,

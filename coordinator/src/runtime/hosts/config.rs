@@ -3,7 +3,9 @@
 //! which keys, and when a silent host counts as lost.
 
 use bridge::TlsFiles;
+use planner::formation::FormationParams;
 use std::time::Duration;
+use swarm_msgs::Vec2;
 
 /// The hosts a run waits for.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -32,7 +34,7 @@ impl Wanted {
 }
 
 /// Hosts of a run (`--listen`, `--hosts`, `--keys`, `--host-timeout`).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct HostsConfig {
     /// Zenoh endpoint the coordinator listens on for hosts.
     pub listen: String,
@@ -43,4 +45,8 @@ pub struct HostsConfig {
     pub timeout: Duration,
     /// How long the run waits for its hosts at the start.
     pub wait: Duration,
+    /// The shape the run forms first, and how it is planned: the placement
+    /// plans it from the start poses, as the run will, and keeps the
+    /// robots of one patch of the shape on one host.
+    pub shape: Option<(Vec<Vec2>, FormationParams)>,
 }

@@ -1,7 +1,8 @@
 //! Which robots run on which host: a spatial partition of where the robots
-//! start, so that robots close together, which the assignment (nearest
-//! targets, minimum total distance) tends to make graph neighbours, share
-//! a host, and few edges of the formation graph cross the link. Recursive
+//! will stand in the first formation (their targets in the plan the run
+//! makes from the start poses), so that robots close together in the
+//! shape, which the rigid graph joins, share a host, and few edges of the
+//! formation graph cross the link. Recursive
 //! bisection: the robots of a group are sorted along the longer side of
 //! their bounding box and cut where the first half of the parts' sizes
 //! ends, each half taking its share of the parts; one part is left a

@@ -227,11 +227,41 @@ impl HostSet {
         Ok(poses.iter().map(|p| Vec2::new(p[0], p[1])).collect())
     }
 
+    /// Where each robot will be once the first formation holds: its target
+    /// or parking spot in the plan the run will make from `start` (the
+    /// same planner on the same poses), or where it starts if that plan
+    /// fails here.
+    fn destinations(cfg: &HostsConfig, start: &[Vec2]) -> Vec<Vec2> {
+        let Some((targets, params)) = &cfg.shape else {
+            return start.to_vec();
+        };
+        let Ok(f) = planner::formation::plan_formation(targets, start, &[], params) else {
+            return start.to_vec();
+        };
+        let mut at = start.to_vec();
+        for (t, &k) in f.robot_for_target.iter().enumerate() {
+            if let (Some(slot), Some(p)) = (at.get_mut(k), f.placed.get(t)) {
+                *slot = *p;
+            }
+        }
+        for &(k, spot) in &f.parking {
+            if let Some(slot) = at.get_mut(k) {
+                *slot = spot;
+            }
+        }
+        at
+    }
+
     /// Spreads the robots over this machine and the hosts (see
-    /// `placement.rs`) and starts each host's bridge.
+    /// `placement.rs`: patches of the planned shape) and starts each
+    /// host's bridge.
     fn place(&mut self, launch: &LaunchConfig, joined: Vec<Hello>) -> Result<(), HostsError> {
-        let mut positions = Self::initial_positions(launch)?;
-        positions.resize(launch.robots, Vec2::zeros());
+        let mut start = Self::initial_positions(launch)?;
+        start.resize(launch.robots, Vec2::zeros());
+        let positions = match &launch.hosts {
+            Some(cfg) => Self::destinations(cfg, &start),
+            None => start,
+        };
         // Robots the user's command drives stay here.
         let movable: Vec<usize> = (0..launch.robots)
             .filter(|&k| !launch.agents.runs_command(k) && !launch.remote.contains(&k))
