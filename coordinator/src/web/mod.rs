@@ -111,15 +111,20 @@ fn loopback_hosts(addr: SocketAddr) -> Vec<String> {
     hosts
 }
 
-/// Starts the swarm, serves the page until SIGINT/SIGTERM, then stops
-/// every process. `on_ready` gets the bound address once the robots
-/// answer and the page can be opened.
-pub fn serve(cfg: ServeConfig, on_ready: impl FnOnce(SocketAddr)) -> Result<(), ServeError> {
-    let study = cfg.study.as_deref().map(Study::open).transpose()?;
-    let listener = std::net::TcpListener::bind(cfg.bind).map_err(|source| ServeError::Bind {
-        addr: cfg.bind,
-        source,
-    })?;
+/// A page's listening socket, bound and non-blocking (for tokio).
+struct Listening {
+    listener: std::net::TcpListener,
+    addr: SocketAddr,
+    /// The Host names it answers to: its own on the loopback, any
+    /// elsewhere (bound there on purpose).
+    hosts: Option<Vec<String>>,
+}
+
+/// Binds `bind` for the page `page`; off the loopback it warns, loudly,
+/// that anyone who can reach it can `exposure`.
+fn listen(bind: SocketAddr, page: &str, exposure: &str) -> Result<Listening, ServeError> {
+    let listener = std::net::TcpListener::bind(bind)
+        .map_err(|source| ServeError::Bind { addr: bind, source })?;
     let addr = listener.local_addr().map_err(ServeError::Runtime)?;
     listener
         .set_nonblocking(true)
@@ -127,21 +132,44 @@ pub fn serve(cfg: ServeConfig, on_ready: impl FnOnce(SocketAddr)) -> Result<(), 
     let loopback = addr.ip().is_loopback();
     if !loopback {
         eprintln!(
-            "\n!!! WARNING: the sketch page listens on {addr}, reachable from other computers.\n\
-             !!! Anyone who can reach it can move the robots{}.\n\
+            "\n!!! WARNING: the {page} listens on {addr}, reachable from other computers.\n\
+             !!! Anyone who can reach it can {exposure}.\n\
              !!! Unless you mean that, stop and use --bind 127.0.0.1:{}\n",
-            if study.is_some() {
-                " and add study answers"
-            } else {
-                ""
-            },
             addr.port()
         );
     }
+    Ok(Listening {
+        listener,
+        addr,
+        hosts: loopback.then(|| loopback_hosts(addr)),
+    })
+}
+
+/// A flag SIGINT and SIGTERM set: the server's stop.
+fn stop_on_signals() -> Result<Arc<AtomicBool>, ServeError> {
     let stop = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(sig, Arc::clone(&stop)).map_err(ServeError::Signal)?;
     }
+    Ok(stop)
+}
+
+/// Starts the swarm, serves the page until SIGINT/SIGTERM, then stops
+/// every process. `on_ready` gets the bound address once the robots
+/// answer and the page can be opened.
+pub fn serve(cfg: ServeConfig, on_ready: impl FnOnce(SocketAddr)) -> Result<(), ServeError> {
+    let study = cfg.study.as_deref().map(Study::open).transpose()?;
+    let exposure = if study.is_some() {
+        "move the robots and add study answers"
+    } else {
+        "move the robots"
+    };
+    let Listening {
+        listener,
+        addr,
+        hosts,
+    } = listen(cfg.bind, "sketch page", exposure)?;
+    let stop = stop_on_signals()?;
     let handle = swarm::start(cfg.swarm.clone(), Arc::clone(&stop))?;
     let app = Arc::new(App {
         planner: cfg.planner,
@@ -149,7 +177,7 @@ pub fn serve(cfg: ServeConfig, on_ready: impl FnOnce(SocketAddr)) -> Result<(), 
         live: handle.live.clone(),
         study,
         config: page_config(&cfg),
-        hosts: loopback.then(|| loopback_hosts(addr)),
+        hosts,
         planning: Arc::new(tokio::sync::Semaphore::new(MAX_CONCURRENT_PLANS)),
     });
     let runtime = tokio::runtime::Builder::new_multi_thread()

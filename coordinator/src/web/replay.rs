@@ -14,7 +14,7 @@
 //! loopback server answers only to its own Host names (DNS rebinding).
 
 use super::routes::{check_host_in, check_origin, not_found};
-use super::{ServeError, assets, loopback_hosts, replay_view, stopped};
+use super::{Listening, ServeError, assets, listen, replay_view, stop_on_signals, stopped};
 use crate::replay::Timeline;
 use axum::Router;
 use axum::extract::{Request, State};
@@ -24,7 +24,6 @@ use axum::response::{IntoResponse, Response};
 use axum::routing::get;
 use std::net::SocketAddr;
 use std::sync::Arc;
-use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 /// What the replay server holds: the answers, made once.
@@ -97,30 +96,21 @@ pub fn serve_replay(
     bind: SocketAddr,
     on_ready: impl FnOnce(SocketAddr),
 ) -> Result<(), ServeError> {
-    let listener = std::net::TcpListener::bind(bind)
-        .map_err(|source| ServeError::Bind { addr: bind, source })?;
-    let addr = listener.local_addr().map_err(ServeError::Runtime)?;
-    listener
-        .set_nonblocking(true)
-        .map_err(ServeError::Runtime)?;
-    let loopback = addr.ip().is_loopback();
-    if !loopback {
-        eprintln!(
-            "\n!!! WARNING: the replay page listens on {addr}, reachable from other computers.\n\
-             !!! Anyone who can reach it can see this recording (every robot's path, the sketch, the report).\n\
-             !!! Unless you mean that, stop and use --bind 127.0.0.1:{}\n",
-            addr.port()
-        );
-    }
+    let Listening {
+        listener,
+        addr,
+        hosts,
+    } = listen(
+        bind,
+        "replay page",
+        "see this recording (every robot's path, the sketch, the report)",
+    )?;
     let app = Arc::new(ReplayApp {
         config: page_config(tl, name).to_string(),
         replay: replay_view::replay_json(tl).to_string(),
-        hosts: loopback.then(|| loopback_hosts(addr)),
+        hosts,
     });
-    let stop = Arc::new(AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(sig, Arc::clone(&stop)).map_err(ServeError::Signal)?;
-    }
+    let stop = stop_on_signals()?;
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
