@@ -12,6 +12,12 @@
 //   rigid graph that holds the shape.
 // - A phone held upright sees the arena turned a quarter turn, so it fills
 //   the screen; everything (ink, robots) is drawn in the same turned view.
+// - The text box sets typed text in the robots' font (POST /api/text, the
+//   same rendering as `coordinator plan --text`) as the drawing's ink;
+//   strokes may be added to it.
+// - The storyboard: Add frame keeps the drawing (the PNG Done would send,
+//   and its options); Play forms the frames in turn over the same API as
+//   Done, each from where the robots stand, holding each formed one.
 // The arena itself is drawn by arena.js, which the replay page shares.
 "use strict";
 
@@ -19,16 +25,23 @@ const $ = (id) => document.getElementById(id);
 const INK_WIDTH_M = Arena.INK_WIDTH_M;
 const MIN_STEP_M = 0.004;   // points closer than this are not kept
 const STUDY_KEY = "sketchswarm-study"; // the tab's participant (sessionStorage)
+const MAX_FRAMES = 12;      // frames a storyboard may hold
 
 const S = {
   cfg: null,
   strokes: [],        // {points: [[x, y], ...] metres, joined: bool}
+  base: null,         // typed text under the strokes: {img (black on transparent), rect (metres), text}
   joinNext: false,    // New Line pressed: the next stroke starts at the last end
   active: null,       // {pointerId, stroke}
   version: 0,         // bumped on every change of the drawing
   sentVersion: -1,    // the version last formed
   formedInk: null,    // after Done: the strokes sent, drawn where the swarm forms them
-  freshNext: false,   // after Done: the next stroke starts a new drawing
+  formedBase: null,   // after Done: the typed text sent with them
+  freshNext: false,   // after Done or Add frame: the next stroke starts a new drawing
+  frames: [],         // the storyboard: {png, options, strokes, base, bitmap}
+  play: null,         // while playing: {index, epoch, phase: "forming" | "holding", timer}
+  playLog: [],        // frames seen formed in this play: {frame, epoch}
+  kept: 0,            // the frame number the drawing was just kept as (0: none)
   overlay: null,      // the transform the formed ink was last drawn with
   preview: null,      // {targets, edges, outline} of the current drawing
   previewError: null,
@@ -71,6 +84,23 @@ function resize() {
   if (Arena.fit(S, $("stage-box"), $("stage"), [$("arena"), $("ink")])) S.dirty = true;
 }
 
+// Whether there is a drawing: strokes, typed text or both.
+function hasDrawing() { return S.strokes.length > 0 || !!S.base; }
+
+function copyStrokes(strokes) {
+  return strokes.map((s) => ({ points: s.points.slice(), joined: s.joined }));
+}
+
+// Where an image of the planner's sketch canvas lands in the drawable
+// rectangle: scaled uniformly to fit and centred, as the planner scales
+// any sketch (planner/src/scaling.rs), so typed text forms where it shows.
+function fitRect(w, h) {
+  const b = inner();
+  const k = Math.max(w / (b.x1 - b.x0), h / (b.y1 - b.y0));
+  const cx = (b.x0 + b.x1) / 2, cy = (b.y0 + b.y1) / 2, hw = w / k / 2, hh = h / k / 2;
+  return { x0: cx - hw, x1: cx + hw, y0: cy - hh, y1: cy + hh };
+}
+
 // ---------------------------------------------------------------- drawing
 
 const drawStrokes = Arena.drawStrokes;
@@ -79,6 +109,7 @@ function renderInk() {
   const c = $("ink"), ctx = c.getContext("2d");
   ctx.clearRect(0, 0, c.width, c.height);
   if (S.formedInk) return; // drawn on the arena, where the swarm forms it
+  if (S.base) Arena.drawImageIn(ctx, S.base.img, S.base.rect, toPx, 1);
   drawStrokes(ctx, S.strokes, toPx, Math.max(2, INK_WIDTH_M * S.scale), "#16181d");
 }
 
@@ -93,7 +124,9 @@ function drawingPng() {
   const ctx = c.getContext("2d");
   ctx.fillStyle = "white";
   ctx.fillRect(0, 0, c.width, c.height);
-  drawStrokes(ctx, S.strokes, (p) => [(p[0] - b.x0) * k, (b.y1 - p[1]) * k], INK_WIDTH_M * k, "black");
+  const map = (p) => [(p[0] - b.x0) * k, (b.y1 - p[1]) * k];
+  if (S.base) Arena.drawImageIn(ctx, S.base.img, S.base.rect, map, 1);
+  drawStrokes(ctx, S.strokes, map, INK_WIDTH_M * k, "black");
   return new Promise((resolve) => c.toBlob(resolve, "image/png"));
 }
 
@@ -101,12 +134,13 @@ function drawingPng() {
 
 function renderArena() {
   // While a drawing is being made: where its robots would stand.
-  const pv = S.preview && !S.formedInk && S.strokes.length ? S.preview : null;
+  const pv = S.preview && !S.formedInk && hasDrawing() ? S.preview : null;
   // This page's drawing, faint, where the swarm forms it.
   let ink = null;
   S.overlay = null;
   if (S.formedInk && S.placement) {
     ink = { strokes: S.formedInk, map: placementMap(S.placement) };
+    if (S.formedBase) ink.image = { img: S.formedBase.img, rect: S.formedBase.rect };
     S.overlay = { rotation_deg: S.placement.rotation_deg, translation: S.placement.translation.slice() };
   }
   Arena.draw($("arena").getContext("2d"), S, {
@@ -118,7 +152,7 @@ function renderArena() {
     outline: S.outline,
     ink,
     // While a new drawing is being made, the shape in force steps back.
-    past: S.strokes.length > 0 && !S.formedInk,
+    past: hasDrawing() && !S.formedInk,
   });
 }
 
@@ -137,6 +171,7 @@ function robots(n) { return `${n} ${n === 1 ? "robot" : "robots"}`; }
 
 function setStatus(state, text) {
   const el = $("status");
+  if (S.play && state !== "error") text = `Frame ${S.play.index + 1} of ${S.frames.length}: ${text}`;
   el.dataset.state = state;
   el.dataset.epoch = String(S.frame ? S.frame.epoch : 0);
   if (el.textContent !== text) el.textContent = text;
@@ -197,9 +232,11 @@ function notes() {
         ? `Your drawing (grey) is ${where} stand, so they drive as little as possible.`
         : "The robots are forming your drawing.";
     }
+  } else if (S.kept && S.freshNext) {
+    h = `Kept as frame ${S.kept}. Draw the next frame (your next stroke starts a new drawing), or press Play.`;
   } else if (S.joinNext) {
     h = "New Line is on: your next stroke starts with a straight line from the end of the last one.";
-  } else if (S.strokes.length === 0) {
+  } else if (!hasDrawing()) {
     h = "Draw a shape on the white paper with a pen, a mouse or a finger, then press Done.";
   } else if (S.previewError) {
     h = S.previewError;
@@ -226,11 +263,18 @@ function notes() {
 function resendable() { return own() && (S.frame.state === "stuck" || S.frame.state === "error"); }
 
 function updateControls() {
-  const empty = S.strokes.length === 0;
-  $("done").disabled = empty || S.planning || (!!S.formedInk && !resendable());
-  $("undo").disabled = empty;
-  $("clear").disabled = empty;
-  $("newline").disabled = empty || !!S.formedInk;
+  const empty = !hasDrawing();
+  const playing = !!S.play;
+  $("done").disabled = empty || S.planning || playing || (!!S.formedInk && !resendable());
+  $("addframe").disabled = empty || playing || S.frames.length >= MAX_FRAMES;
+  $("play").disabled = S.frames.length === 0 || (S.planning && !playing);
+  $("play").textContent = playing ? "Stop" : "Play";
+  $("play").setAttribute("aria-pressed", String(playing));
+  $("write").disabled = playing || S.planning;
+  $("story").dataset.playing = String(playing ? S.play.index + 1 : 0);
+  $("undo").disabled = empty || playing;
+  $("clear").disabled = empty || playing;
+  $("newline").disabled = S.strokes.length === 0 || !!S.formedInk || playing;
   $("newline").setAttribute("aria-pressed", String(S.joinNext));
 }
 
@@ -253,10 +297,11 @@ async function api(path, body, json) {
   return data;
 }
 
-// The page's drawing options as a query string.
-function query(form) {
-  const q = new URLSearchParams({ targets: S.options.targets });
-  if (form) q.set("upright", String(S.options.upright));
+// The drawing options (the page's, or a frame's) as a query string.
+function query(form, options) {
+  const o = options || S.options;
+  const q = new URLSearchParams({ targets: o.targets });
+  if (form) q.set("upright", String(o.upright));
   return q.toString();
 }
 
@@ -298,6 +343,7 @@ function connect() {
     });
     S.frame = f;
     S.dirty = true;
+    followPlay();
     showStatus();
   });
   es.onerror = () => {
@@ -311,6 +357,7 @@ function connect() {
 
 function changed() {
   S.version += 1;
+  S.kept = 0;
   S.localError = null;
   S.dirty = true;
   schedulePreview();
@@ -321,7 +368,7 @@ function schedulePreview() {
   clearTimeout(S.previewTimer);
   S.previewSeq += 1;
   S.previewError = null;
-  if (S.strokes.length === 0) {
+  if (!hasDrawing()) {
     S.previewPending = false;
     S.preview = null;
     return;
@@ -348,27 +395,50 @@ async function preview() {
   showStatus();
 }
 
+// Sends `drawing` ({png, options, strokes, base}) to the swarm as Done
+// does: the robots re-form from where they stand, and the paper shows it,
+// faint, where they form it. Answers the new formation's epoch; throws the
+// server's refusal.
+async function formDrawing(drawing) {
+  const r = await api("/api/form?" + query(true, drawing.options), drawing.png);
+  S.awaitEpoch = r.epoch;
+  S.ownEpoch = r.epoch;
+  takeFormation(r);
+  S.formationEpoch = r.epoch;
+  S.strokes = copyStrokes(drawing.strokes);
+  S.base = drawing.base;
+  S.formedInk = copyStrokes(drawing.strokes);
+  S.formedBase = drawing.base;
+  S.freshNext = true;
+  S.joinNext = false;
+  S.kept = 0;
+  S.trails = [];
+  if (S.study) {
+    S.study.drawings += 1;
+    $("finish").disabled = false;
+  }
+  return r.epoch;
+}
+
+// The current drawing as a frame or for Done: the PNG and its options.
+async function currentDrawing() {
+  return {
+    png: await drawingPng(),
+    options: { upright: S.options.upright, targets: S.options.targets },
+    strokes: copyStrokes(S.strokes),
+    base: S.base,
+  };
+}
+
 async function done() {
-  if (S.planning || S.strokes.length === 0 || (S.formedInk && !resendable())) return;
+  if (S.planning || S.play || !hasDrawing() || (S.formedInk && !resendable())) return;
   S.planning = true;
   S.localError = null;
   showStatus();
   try {
-    const png = await drawingPng();
-    const r = await api("/api/form?" + query(true), png);
-    S.awaitEpoch = r.epoch;
-    S.ownEpoch = r.epoch;
-    S.sentVersion = S.version;
-    takeFormation(r);
-    S.formationEpoch = r.epoch;
-    S.formedInk = S.strokes.map((s) => ({ points: s.points.slice(), joined: s.joined }));
-    S.freshNext = true;
-    S.joinNext = false;
-    S.trails = [];
-    if (S.study) {
-      S.study.drawings += 1;
-      $("finish").disabled = false;
-    }
+    const version = S.version;
+    await formDrawing(await currentDrawing());
+    S.sentVersion = version;
   } catch (e) {
     S.localError = e.message;
   }
@@ -377,16 +447,208 @@ async function done() {
   showStatus();
 }
 
+// ---------------------------------------------------------------- text box
+
+// The black pixels of a white image as black on transparent, so that it
+// can lie on the paper under the strokes (and faintly on the arena).
+function inkMask(bitmap) {
+  const c = document.createElement("canvas");
+  c.width = bitmap.width;
+  c.height = bitmap.height;
+  const ctx = c.getContext("2d");
+  ctx.drawImage(bitmap, 0, 0);
+  const im = ctx.getImageData(0, 0, c.width, c.height);
+  const d = im.data;
+  for (let i = 0; i < d.length; i += 4) {
+    const dark = 255 - Math.round((d[i] + d[i + 1] + d[i + 2]) / 3);
+    d[i] = d[i + 1] = d[i + 2] = 0;
+    d[i + 3] = dark;
+  }
+  ctx.putImageData(im, 0, 0);
+  return c;
+}
+
+// Write: the server sets the text in the bundled font (as `plan --text`),
+// and it becomes the drawing, to send with Done or to draw more on.
+async function writeText(ev) {
+  ev.preventDefault();
+  if (S.planning || S.play) return;
+  const text = $("text").value;
+  S.localError = null;
+  S.planning = true;
+  showStatus();
+  try {
+    const headers = { "content-type": "application/json" };
+    if (S.study) headers["x-study-token"] = S.study.token;
+    const res = await fetch("/api/text", { method: "POST", headers, body: JSON.stringify({ text }) });
+    if (!res.ok) {
+      let data = null;
+      try { data = await res.json(); } catch (_) { data = null; }
+      throw new Error(data && data.error ? data.error : `The server answered ${res.status}`);
+    }
+    const bitmap = await createImageBitmap(await res.blob());
+    const img = inkMask(bitmap);
+    unform();
+    S.strokes = [];
+    S.preview = null;
+    S.joinNext = false;
+    S.base = { img, rect: fitRect(img.width, img.height), text };
+    S.planning = false;
+    changed();
+  } catch (e) {
+    S.planning = false;
+    S.localError = e.message;
+    showStatus();
+  }
+}
+
+// ---------------------------------------------------------------- storyboard
+
+// Add frame: the drawing as it would be sent, kept as the next frame; the
+// next stroke starts the next frame's drawing.
+async function addFrame() {
+  if (!hasDrawing() || S.play || S.frames.length >= MAX_FRAMES) return;
+  const d = await currentDrawing();
+  d.bitmap = await createImageBitmap(d.png);
+  S.frames.push(d);
+  S.kept = S.frames.length;
+  S.freshNext = true;
+  S.joinNext = false;
+  renderFilmstrip();
+  showStatus();
+}
+
+// The filmstrip: a small picture of each frame (in the view's
+// orientation), its number, a button that takes it out.
+function renderFilmstrip() {
+  const list = $("filmstrip");
+  list.textContent = "";
+  list.hidden = S.frames.length === 0;
+  const small = window.innerWidth <= 600 || window.innerHeight <= 560;
+  const [w, h] = Arena.size(S);
+  const tall = small ? 34 : 46;
+  const view = { cfg: S.cfg, rot: S.rot, scale: tall / (S.rot ? w : h) };
+  S.frames.forEach((fr, k) => {
+    const li = document.createElement("li");
+    if (S.play && S.play.index === k) li.className = "playing";
+    const c = document.createElement("canvas");
+    c.width = Math.round((S.rot ? h : w) * view.scale);
+    c.height = tall;
+    c.setAttribute("role", "img");
+    c.setAttribute("aria-label", `Frame ${k + 1}`);
+    const ctx = c.getContext("2d");
+    ctx.fillStyle = "white";
+    ctx.fillRect(0, 0, c.width, c.height);
+    Arena.drawImageIn(ctx, fr.bitmap, inner(), (p) => Arena.toPx(view, p), 1);
+    const num = document.createElement("span");
+    num.className = "num";
+    num.textContent = String(k + 1);
+    const del = document.createElement("button");
+    del.type = "button";
+    del.textContent = "\u00d7";
+    del.title = `Remove frame ${k + 1}`;
+    del.setAttribute("aria-label", `Remove frame ${k + 1}`);
+    del.disabled = !!S.play;
+    del.addEventListener("click", () => removeFrame(k));
+    li.append(c, num, del);
+    list.appendChild(li);
+  });
+}
+
+function removeFrame(k) {
+  if (S.play) return;
+  S.frames.splice(k, 1);
+  S.kept = 0;
+  renderFilmstrip();
+  showStatus();
+}
+
+// Seconds a formed frame is held (the Hold box; 2 when unreadable).
+function holdSeconds() {
+  const v = Number($("hold").value);
+  return Number.isFinite(v) && v >= 0 ? Math.min(v, 60) : 2;
+}
+
+// Play (or Stop): frame 1 is formed, held once the live state says formed
+// for its epoch, then frame 2 from where the robots stand, and so on.
+function togglePlay() {
+  if (S.play) return stopPlay();
+  if (S.frames.length === 0 || S.planning) return;
+  S.localError = null;
+  S.playLog = [];
+  S.play = { index: 0, epoch: 0, phase: "forming", timer: 0 };
+  playFrame(S.play);
+}
+
+async function playFrame(p) {
+  p.phase = "forming";
+  p.epoch = 0;
+  S.planning = true;
+  renderFilmstrip();
+  showStatus();
+  try {
+    const epoch = await formDrawing(S.frames[p.index]);
+    if (S.play === p) p.epoch = epoch;
+  } catch (e) {
+    if (S.play === p) {
+      stopPlay();
+      S.localError = e.message;
+    }
+  }
+  S.planning = false;
+  S.dirty = true;
+  followPlay();
+  showStatus();
+}
+
+// Follows the live state for the frame being formed: formed -> hold, then
+// the next frame; not formed (stuck, robots stopped) or another drawing
+// sent meanwhile -> the play stops, the status saying why.
+function followPlay() {
+  const p = S.play, f = S.frame;
+  if (!p || p.phase !== "forming" || !p.epoch || !f) return;
+  if (f.epoch > p.epoch) {
+    stopPlay();
+    S.localError = "Another drawing was sent to the robots, so the storyboard stopped: press Play to start it again";
+    return;
+  }
+  if (f.epoch !== p.epoch) return;
+  if (f.state === "formed") {
+    p.phase = "holding";
+    S.playLog.push({ frame: p.index, epoch: p.epoch });
+    p.timer = setTimeout(() => nextFrame(p), holdSeconds() * 1000);
+  } else if (f.state === "stuck" || f.state === "error") {
+    stopPlay(); // the status shows the frame's own message
+  }
+}
+
+function nextFrame(p) {
+  if (S.play !== p) return;
+  if (p.index + 1 < S.frames.length) p.index += 1;
+  else if ($("loop").checked) p.index = 0;
+  else return stopPlay();
+  playFrame(p);
+}
+
+function stopPlay() {
+  if (S.play) clearTimeout(S.play.timer);
+  S.play = null;
+  renderFilmstrip();
+  showStatus();
+}
+
 // Back from the formed drawing to editing it where it was drawn.
 function unform() {
   S.formedInk = null;
+  S.formedBase = null;
   S.freshNext = false;
 }
 
 function undo() {
-  if (S.strokes.length === 0) return;
+  if (!hasDrawing() || S.play) return;
   unform();
-  S.strokes.pop();
+  if (S.strokes.length) S.strokes.pop();
+  else S.base = null;
   S.joinNext = false;
   changed();
 }
@@ -394,6 +656,7 @@ function undo() {
 function clearDrawing() {
   unform();
   S.strokes = [];
+  S.base = null;
   S.preview = null;
   S.joinNext = false;
   changed();
@@ -418,15 +681,17 @@ function addPoint(stroke, p) {
 }
 
 function onDown(ev) {
-  if (S.active || S.planning || (ev.pointerType === "mouse" && ev.button !== 0)) return;
+  if (S.active || S.planning || S.play || (ev.pointerType === "mouse" && ev.button !== 0)) return;
   ev.preventDefault();
   $("ink").setPointerCapture(ev.pointerId);
   if (S.freshNext) {
     // After Done: a new drawing (the robots keep the last shape until Done).
     S.strokes = [];
+    S.base = null;
     S.preview = null;
     unform();
   }
+  S.kept = 0;
   const stroke = { points: [pointAt(ev)], joined: S.joinNext && S.strokes.length > 0 };
   S.joinNext = false;
   S.strokes.push(stroke);
@@ -612,7 +877,10 @@ async function main() {
   $("undo").addEventListener("click", undo);
   $("clear").addEventListener("click", clearDrawing);
   $("done").addEventListener("click", done);
-  window.addEventListener("resize", resize);
+  $("textbox").addEventListener("submit", writeText);
+  $("addframe").addEventListener("click", addFrame);
+  $("play").addEventListener("click", togglePlay);
+  window.addEventListener("resize", () => { resize(); renderFilmstrip(); });
   if (S.cfg.study) {
     buildSurvey();
     surveyChanged();

@@ -116,6 +116,20 @@ const Arena = (() => {
     ctx.fill();
   }
 
+  // An image (the text box's ink, black on transparent) drawn over the
+  // arena rectangle `rect` ({x0, x1, y0, y1}, metres; the image's top on
+  // y1), each corner sent through `map` (metres -> canvas pixels). Any map
+  // that is affine (the view, turned or not, after a placement) works.
+  function drawImageIn(ctx, img, rect, map, alpha) {
+    const p0 = map([rect.x0, rect.y1]), pu = map([rect.x1, rect.y1]), pv = map([rect.x0, rect.y0]);
+    const w = img.width, h = img.height;
+    ctx.save();
+    ctx.globalAlpha = alpha;
+    ctx.transform((pu[0] - p0[0]) / w, (pu[1] - p0[1]) / w, (pv[0] - p0[0]) / h, (pv[1] - p0[1]) / h, p0[0], p0[1]);
+    ctx.drawImage(img, 0, 0);
+    ctx.restore();
+  }
+
   function disc(ctx, v, p, r, fill, stroke) {
     const [x, y] = toPx(v, p);
     ctx.beginPath();
@@ -140,7 +154,7 @@ const Arena = (() => {
   //   poses       [x, y, theta] of every robot
   //   trails      each robot's path, [[x, y], ...]
   //   outline     [i, j] target pairs the drawing's strokes join
-  //   ink         {strokes | dots, map}: the drawing, faint, where the
+  //   ink         {strokes | dots, image, map}: the drawing, faint, where the
   //               swarm forms it (map: drawing metres -> arena metres)
   //   past        the shape in force steps back (a new drawing is made)
   //   stopped     robots whose agent is gone: black, with a white cross
@@ -172,6 +186,7 @@ const Arena = (() => {
     if (ink) {
       const map = (p) => toPx(v, ink.map(p));
       if (ink.strokes) drawStrokes(ctx, ink.strokes, map, Math.max(2, INK_WIDTH_M * v.scale), FAINT_INK);
+      if (ink.image) drawImageIn(ctx, ink.image.img, ink.image.rect, map, 0.2);
       if (ink.dots) drawDots(ctx, ink.dots, map, Math.max(1, INK_WIDTH_M * v.scale / 2), FAINT_INK);
     }
     if (f) {
@@ -247,5 +262,5 @@ const Arena = (() => {
   }
 
   return { PALETTE, SPARE, STOPPED, INK_WIDTH_M, TOLERANCE_M, size, inner, toPx, toMetres, fit,
-    placementMap, drawStrokes, draw };
+    placementMap, drawStrokes, drawImageIn, draw };
 })();
