@@ -72,6 +72,8 @@ pub fn run_storyboard(board: &Storyboard, cfg: &RunConfig) -> anyhow::Result<Run
     let mut shots: Vec<RunOutcome> = Vec::new();
     let mut previous: Option<Formation> = None;
     let mut last_formed_at = None;
+    // Why a frame could not even be handed out (the report says so).
+    let mut not_formed: Option<String> = None;
     let mut k = 0usize;
     let ended = loop {
         let (pass, frame) = (k / n, k % n);
@@ -88,11 +90,13 @@ pub fn run_storyboard(board: &Storyboard, cfg: &RunConfig) -> anyhow::Result<Run
                 ),
             );
             if let Err(e) = session.form(&drawn.targets) {
-                break Err(Ended::Replan(format!(
-                    "frame {} ({}) could not be planned: {e}",
+                let why = format!(
+                    "frame {} ({}) could not be formed: {e}",
                     frame + 1,
                     drawn.drawing
-                )));
+                );
+                not_formed = Some(why.clone());
+                break Err(Ended::Replan(why));
             }
             watcher.begin(&session);
         }
@@ -175,6 +179,8 @@ pub fn run_storyboard(board: &Storyboard, cfg: &RunConfig) -> anyhow::Result<Run
                 _ => "between frames".to_string(),
             }
         )
+    } else if let Some(why) = not_formed {
+        why
     } else {
         match entries.iter().find(|e| !e.converged && !e.cut_short) {
             Some(e) => format!(
