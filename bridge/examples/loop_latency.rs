@@ -11,6 +11,18 @@
 //! agent runs in this host's domain, and for robot 1, whose agent runs in
 //! a second domain reached through `bridge --side a` and `bridge --side b`
 //! over Zenoh on 127.0.0.1. It prints p50, p99 and max per robot.
+//!
+//! Across network namespaces (or machines' worth of network stack), run it
+//! inside namespace A with side B and the remote agent in namespace B:
+//!
+//! ```sh
+//! coordinator keys init /tmp/k
+//! LOOP_LATENCY_NETNS_B=NS-B LOOP_LATENCY_ENDPOINT=tls/192.0.2.1:7447 \
+//!   LOOP_LATENCY_KEYS=/tmp/k ip netns exec NS-A target/release/examples/loop_latency
+//! ```
+//!
+//! Side A listens on the endpoint with `--keys /tmp/k/coordinator`, side B
+//! connects from namespace B with `--keys /tmp/k/host` (mutual TLS).
 
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -53,8 +65,20 @@ fn bin(name: &str) -> PathBuf {
 }
 
 fn spawn(name: &str, args: &[String]) -> Child {
-    Process::new(bin(name))
-        .args(args)
+    spawn_in(None, name, args)
+}
+
+/// `name args`, inside network namespace `netns` when given.
+fn spawn_in(netns: Option<&str>, name: &str, args: &[String]) -> Child {
+    let mut cmd = match netns {
+        Some(ns) => {
+            let mut c = Process::new("ip");
+            c.args(["netns", "exec", ns]).arg(bin(name));
+            c
+        }
+        None => Process::new(bin(name)),
+    };
+    cmd.args(args)
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .spawn()
@@ -166,7 +190,15 @@ fn main() {
         .and_then(|l| l.local_addr())
         .unwrap()
         .port();
-    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let env = |k: &str| std::env::var(k).ok().filter(|v| !v.is_empty());
+    let netns_b = env("LOOP_LATENCY_NETNS_B");
+    let keys = env("LOOP_LATENCY_KEYS");
+    let endpoint = env("LOOP_LATENCY_ENDPOINT").unwrap_or(format!("tcp/127.0.0.1:{port}"));
+    let keys_of = |side: &str| -> Vec<String> {
+        keys.as_ref()
+            .map(|k| vec!["--keys".to_string(), format!("{k}/{side}")])
+            .unwrap_or_default()
+    };
     let domain_b = format!("{swarm}-b");
     let s = |v: &str| v.to_string();
     let mut children = vec![
@@ -182,9 +214,13 @@ fn main() {
                 s("1"),
                 s("--listen"),
                 endpoint.clone(),
-            ],
+            ]
+            .into_iter()
+            .chain(keys_of("coordinator"))
+            .collect::<Vec<_>>(),
         ),
-        spawn(
+        spawn_in(
+            netns_b.as_deref(),
             "bridge",
             &[
                 s("--swarm"),
@@ -197,9 +233,13 @@ fn main() {
                 domain_b.clone(),
                 s("--connect"),
                 endpoint,
-            ],
+            ]
+            .into_iter()
+            .chain(keys_of("host"))
+            .collect::<Vec<_>>(),
         ),
-        spawn(
+        spawn_in(
+            netns_b.as_deref(),
             "agent",
             &[
                 s("--swarm"),

@@ -92,8 +92,8 @@ fn json_list(items: &[String]) -> Result<String, LinkError> {
     Ok(format!("[{}]", quoted.join(",")))
 }
 
-/// Opens a Zenoh session to exactly the given endpoints: no multicast or
-/// gossip discovery (two swarms on one network never meet), a lost link
+/// Opens a Zenoh session to exactly the given endpoints: no multicast
+/// discovery (two swarms on one network never meet), a lost link
 /// retried every 0.1 to 0.5 s, and mutual TLS when `link.tls` is given
 /// (a `tls/` endpoint needs it).
 pub fn open(link: &LinkOptions) -> Result<zenoh::Session, LinkError> {
@@ -114,7 +114,11 @@ pub fn open(link: &LinkOptions) -> Result<zenoh::Session, LinkError> {
     };
     set(&mut cfg, "mode", link.mode.json())?;
     set(&mut cfg, "scouting/multicast/enabled", "false")?;
-    set(&mut cfg, "scouting/gossip/enabled", "false")?;
+    if link.mode != Mode::Peer {
+        // A router's clients learn of no one through it (peers keep
+        // Zenoh's default, which de-duplicates what they relay).
+        set(&mut cfg, "scouting/gossip/enabled", "false")?;
+    }
     if let Some(tls) = &link.tls {
         for (key, value) in tls.zenoh_entries() {
             set(&mut cfg, key, &value)?;

@@ -298,6 +298,9 @@ fn a_peer_without_keys_is_refused_and_reaches_no_robot() {
 /// The host process SIGKILLed while the swarm forms: its agents and bridge
 /// die with it, it falls silent, and after --host-timeout its 3 robots
 /// are faults (detected by "host") and the other 4 re-form.
+/// Realtime: --host-timeout is wall-clock, and a lockstep sim, which does
+/// not wait for robots whose processes it cannot see, could run out of
+/// simulated time before the host counts as lost.
 #[test]
 fn a_killed_host_is_a_fault_of_its_robots() {
     let _serial = serial();
@@ -323,6 +326,10 @@ fn a_killed_host_is_a_fault_of_its_robots() {
             "b",
             "--host-timeout",
             "2",
+            "--mode",
+            "realtime",
+            "--max-sim-time",
+            "60",
         ],
     );
     let b = host(&net, &net.spaces[1], &keys, "b", 3);
@@ -603,8 +610,18 @@ fn a_host_outlives_its_coordinator_and_serves_the_next_one() {
 #[test]
 fn a_host_agent_killed_under_respawn_is_started_again_by_its_host() {
     let _serial = serial();
-    let (_net, _keys, run, report, b, robots) =
-        letter_a_with_host_b("hostsrsp", &["--seed", "2", "--respawn"]);
+    let (_net, _keys, run, report, b, robots) = letter_a_with_host_b(
+        "hostsrsp",
+        &[
+            "--seed",
+            "2",
+            "--respawn",
+            "--mode",
+            "realtime",
+            "--max-sim-time",
+            "60",
+        ],
+    );
     let swarm = format!("hostsrsp{}", std::process::id());
     let k = robots[0];
     let pid = e2e::procs::processes()
