@@ -276,6 +276,16 @@ impl<'a> Watcher<'a> {
         }
     }
 
+    /// Pauses the sim (see [`Session::pause_sim`]); the steps it made
+    /// before the pause took effect go into the recording.
+    pub fn pause(&mut self, session: &mut Session) {
+        for snap in session.pause_sim(Duration::from_secs(5)) {
+            if let Some(rec) = self.recorder.as_mut() {
+                rec.step(&snap.poses);
+            }
+        }
+    }
+
     /// The newest snapshot evaluated.
     pub fn last(&self) -> &Snapshot {
         &self.last

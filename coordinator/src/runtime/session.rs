@@ -600,6 +600,31 @@ impl Session {
         self.ports.control(SimCommand::Run);
     }
 
+    /// Pauses the sim and waits (up to `limit`) for its first paused
+    /// snapshot, which becomes [`Session::last`], so that the next
+    /// [`Session::form`] hands out its formation with the clock held (a
+    /// storyboard's next frame, in lockstep). Returns the steps the sim
+    /// made before the pause took effect, oldest first.
+    pub fn pause_sim(&mut self, limit: Duration) -> Vec<Snapshot> {
+        self.ports.control(SimCommand::Pause);
+        let mut stepped = Vec::new();
+        let start = Instant::now();
+        while start.elapsed() < limit {
+            for s in self.ports.snapshots(Duration::from_millis(50)) {
+                if s.poses.len() != self.launch.robots {
+                    continue;
+                }
+                let paused = s.status.paused == 1;
+                self.last = s.clone();
+                if paused {
+                    return stepped;
+                }
+                stepped.push(s);
+            }
+        }
+        stepped
+    }
+
     /// Every snapshot since the last call (waiting up to `timeout`), for a
     /// caller that streams the robots while no formation is in force; the
     /// newest becomes [`Session::last`].

@@ -79,6 +79,13 @@ pub fn run_storyboard(board: &Storyboard, cfg: &RunConfig) -> anyhow::Result<Run
         let (pass, frame) = (k / n, k % n);
         let drawn = &board.frames[frame];
         if k > 0 {
+            // In lockstep the clock is held while the agents take the
+            // next frame (opening their new neighbours' services takes
+            // them a moment), so the frame starts where the last ended,
+            // and a repeated run hands it out at nearly the same step.
+            if cfg.launch.mode == "lockstep" {
+                watcher.pause(&mut session);
+            }
             let t = session.last().status.time_s;
             watcher.event(
                 "frame",
