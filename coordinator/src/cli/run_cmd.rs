@@ -83,7 +83,7 @@ pub struct RunOptions {
 
 #[derive(Debug, Clone, Args)]
 #[command(
-    after_help = "Examples:\n  coordinator run --sketch examples/sketches/letter_a.png --robots 7\n  coordinator run --scenario examples/scenarios/letter_a_faults.toml --report run.json\n  coordinator run --again run.json --record again.mcap\n  coordinator run --sketch house.png --mode realtime --figure run.png --report run.json\n  coordinator run --sketch house.png --respawn --record run.csv\n  coordinator run --sketch examples/sketches/letter_a.png --robots 7 --agent-law rendezvous --max-sim-time 20\n  coordinator run --sketch examples/sketches/letter_a.png --robots 7 --law paper --agent-cmd \"$PWD/.venv/bin/python examples/python/paper_law.py\" --agent-robots 0,3,5"
+    after_help = "Examples:\n  coordinator run --sketch examples/sketches/letter_a.png --robots 7\n  coordinator run --scenario examples/scenarios/letter_a_faults.toml --report run.json\n  coordinator run --again run.json --record again.mcap\n  coordinator run --sketch house.png --mode realtime --figure run.png --report run.json\n  coordinator run --sketch house.png --respawn --record run.csv\n  coordinator run --sketch house.png --sketch star.png --sketch letter_a.png --hold 2 --figure board.png\n  coordinator run --sketch a.png --sketch b.png --loop --max-sim-time 300\n  coordinator run --sketch examples/sketches/letter_a.png --robots 7 --agent-law rendezvous --max-sim-time 20\n  coordinator run --sketch examples/sketches/letter_a.png --robots 7 --law paper --agent-cmd \"$PWD/.venv/bin/python examples/python/paper_law.py\" --agent-robots 0,3,5"
 )]
 pub struct RunArgs {
     #[command(flatten)]
