@@ -462,19 +462,13 @@ pub fn demo(args: &DemoArgs) -> anyhow::Result<Ending> {
 /// `--again` notices any frame changed.
 fn drawings_sha256(drawings: &[Vec<u8>]) -> String {
     match drawings {
-        [one] => sha256_hex(one),
+        [one] => crate::output::sha256_hex(one),
         frames => {
-            let lines: Vec<String> = frames.iter().map(|b| sha256_hex(b)).collect();
-            sha256_hex(lines.join("\n").as_bytes())
+            let lines: Vec<String> = frames
+                .iter()
+                .map(|b| crate::output::sha256_hex(b))
+                .collect();
+            crate::output::sha256_hex(lines.join("\n").as_bytes())
         }
     }
-}
-
-/// SHA-256 of `bytes`, lowercase hex.
-fn sha256_hex(bytes: &[u8]) -> String {
-    use sha2::{Digest, Sha256};
-    Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
 }
