@@ -7,34 +7,11 @@
 
 mod page;
 
-use e2e::{Guard, binary, serial};
+use e2e::serial;
 use page::{browser, click, eval, screenshot, viewport, wait_for};
 use serde_json::Value;
 use std::collections::BTreeMap;
-use std::path::Path;
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
-
-/// `coordinator replay FILE --bind 127.0.0.1:0`, its address once it listens.
-fn serve_replay(file: &Path) -> (Guard, String) {
-    let guard = Guard::spawn(
-        Command::new(binary("coordinator"))
-            .args(["replay", file.to_str().unwrap(), "--bind", "127.0.0.1:0"])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit()),
-    );
-    let lines = guard.stdout_lines();
-    let deadline = Instant::now() + Duration::from_secs(60);
-    let url = loop {
-        let line = lines
-            .recv_timeout(deadline.saturating_duration_since(Instant::now()))
-            .expect("`coordinator replay` printed its address within 60 s");
-        if let Some(url) = line.strip_prefix("listening on ") {
-            break url.to_string();
-        }
-    };
-    (guard, url)
-}
+use std::time::Duration;
 
 /// What the recording holds, read with the `mcap` crate: each step's
 /// poses by log time, the fault times, each assignment's stopped robots.
@@ -101,7 +78,8 @@ fn the_replay_page_plays_and_shows_the_recorded_robots_at_the_fault_mark() {
     let rec = read_recording(&std::fs::read(&mcap_path).expect("the recording"));
     assert!(!rec.faults.is_empty(), "the scheduled kill is recorded");
 
-    let (_server, url) = serve_replay(&mcap_path);
+    let server = page::Server::replay(&mcap_path);
+    let url = server.url.clone();
     // A loopback server answers only to its own names (DNS rebinding).
     let get = |host: &str| {
         use std::io::{Read, Write};

@@ -30,10 +30,21 @@ impl Server {
     /// Starts `coordinator serve --bind 127.0.0.1:0 EXTRA` and waits for
     /// its "listening on http://ADDR/" line.
     pub fn start(extra: &[&str]) -> Self {
+        Self::command("serve", &[&["--bind", "127.0.0.1:0"], extra].concat())
+    }
+
+    /// Starts `coordinator replay FILE --bind 127.0.0.1:0` and waits until
+    /// it listens.
+    pub fn replay(file: &std::path::Path) -> Self {
+        Self::command("replay", &[file.to_str().unwrap(), "--bind", "127.0.0.1:0"])
+    }
+
+    /// `coordinator COMMAND ARGS`, once it printed its address.
+    fn command(command: &str, args: &[&str]) -> Self {
         let guard = Guard::spawn(
             Command::new(binary("coordinator"))
-                .args(["serve", "--bind", "127.0.0.1:0"])
-                .args(extra)
+                .arg(command)
+                .args(args)
                 .stdout(Stdio::piped())
                 .stderr(Stdio::inherit()),
         );
@@ -42,7 +53,9 @@ impl Server {
         let url = loop {
             let line = lines
                 .recv_timeout(deadline.saturating_duration_since(Instant::now()))
-                .expect("`coordinator serve` printed its address within 60 s");
+                .unwrap_or_else(|_| {
+                    panic!("`coordinator {command}` printed its address within 60 s")
+                });
             if let Some(url) = line.strip_prefix("listening on ") {
                 break url.to_string();
             }
