@@ -1,6 +1,7 @@
 //! Screenshots of the sketch page as a user sees it: an "F", a star and a
 //! house, each formed by the real swarm, at 1280 x 800 and on a 390 x 844
-//! phone. Not part of the suite (`#[ignore]`: a minute and a half of
+//! phone, each also kept as a storyboard frame (the filmstrip shows). Not
+//! part of the suite (`#[ignore]`: a minute and a half of
 //! formations that assert little); run it by hand to look at the page:
 //!
 //! ```text
@@ -64,6 +65,12 @@ fn screenshots_of_an_f_a_star_and_a_house() {
             }
             draw(&tab, pointer, &fitted(&tab, strokes));
             let (targets, _) = preview(&tab);
+            // Kept as a storyboard frame too, so the filmstrip shows.
+            if mobile {
+                tap(&tab, "#addframe");
+            } else {
+                click(&tab, "#addframe");
+            }
             screenshot(&tab, &dir.join(format!("{name}-{shape}-drawn.png")));
             if mobile {
                 tap(&tab, "#done");

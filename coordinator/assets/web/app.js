@@ -38,7 +38,7 @@ const S = {
   formedInk: null,    // after Done: the strokes sent, drawn where the swarm forms them
   formedBase: null,   // after Done: the typed text sent with them
   freshNext: false,   // after Done or Add frame: the next stroke starts a new drawing
-  frames: [],         // the storyboard: {png, options, strokes, base, bitmap}
+  frames: [],         // the storyboard: {png, options, strokes, base}
   play: null,         // while playing: {index, epoch, phase: "forming" | "holding", timer}
   playLog: [],        // frames seen formed in this play: {frame, epoch}
   kept: 0,            // the frame number the drawing was just kept as (0: none)
@@ -348,6 +348,7 @@ function connect() {
   });
   es.onerror = () => {
     if (es.readyState === EventSource.CLOSED) {
+      if (S.play) stopPlay();
       setStatus("error", "The server stopped: restart it, then reload the page");
     }
   };
@@ -508,9 +509,7 @@ async function writeText(ev) {
 // next stroke starts the next frame's drawing.
 async function addFrame() {
   if (!hasDrawing() || S.play || S.frames.length >= MAX_FRAMES) return;
-  const d = await currentDrawing();
-  d.bitmap = await createImageBitmap(d.png);
-  S.frames.push(d);
+  S.frames.push(await currentDrawing());
   S.kept = S.frames.length;
   S.freshNext = true;
   S.joinNext = false;
@@ -520,13 +519,13 @@ async function addFrame() {
 
 // The filmstrip: a small picture of each frame (in the view's
 // orientation), its number, a button that takes it out.
-function renderFilmstrip() {
+function renderFilmstrip(again) {
   const list = $("filmstrip");
   list.textContent = "";
   list.hidden = S.frames.length === 0;
   const small = window.innerWidth <= 600 || window.innerHeight <= 560;
   const [w, h] = Arena.size(S);
-  const tall = small ? 34 : 46;
+  const tall = small ? 40 : 46;
   const view = { cfg: S.cfg, rot: S.rot, scale: tall / (S.rot ? w : h) };
   S.frames.forEach((fr, k) => {
     const li = document.createElement("li");
@@ -539,7 +538,11 @@ function renderFilmstrip() {
     const ctx = c.getContext("2d");
     ctx.fillStyle = "white";
     ctx.fillRect(0, 0, c.width, c.height);
-    Arena.drawImageIn(ctx, fr.bitmap, inner(), (p) => Arena.toPx(view, p), 1);
+    // Drawn from the frame's strokes and text, not from its PNG: a
+    // 7 px line shrunk 20 times would all but vanish.
+    const map = (p) => Arena.toPx(view, p);
+    if (fr.base) Arena.drawImageIn(ctx, fr.base.img, fr.base.rect, map, 1);
+    drawStrokes(ctx, fr.strokes, map, 1.5, "#16181d");
     const num = document.createElement("span");
     num.className = "num";
     num.textContent = String(k + 1);
@@ -553,6 +556,11 @@ function renderFilmstrip() {
     li.append(c, num, del);
     list.appendChild(li);
   });
+  // The strip takes room from the arena: fit it again, and draw the
+  // pictures again should that turn the view.
+  const rot = S.rot;
+  resize();
+  if (S.rot !== rot && !again) renderFilmstrip(true);
 }
 
 function removeFrame(k) {
@@ -880,7 +888,7 @@ async function main() {
   $("textbox").addEventListener("submit", writeText);
   $("addframe").addEventListener("click", addFrame);
   $("play").addEventListener("click", togglePlay);
-  window.addEventListener("resize", () => { resize(); renderFilmstrip(); });
+  window.addEventListener("resize", () => renderFilmstrip()); // it fits the arena too
   if (S.cfg.study) {
     buildSurvey();
     surveyChanged();
