@@ -2,14 +2,15 @@
 //! Chromium against the real swarm (`coordinator serve`: sim and agents as
 //! processes): three drawings kept with Add frame and played in order, each
 //! formed (epochs increasing) and none mirrored; typed text set as ink on
-//! the paper and formed with Done.
+//! the paper and formed with Done; the storyboard by touch on a phone
+//! held upright and on its side.
 
 mod page;
 
 use e2e::serial;
 use page::{
-    HOUSE, LETTER_F, Pointer, STAR, Server, browser, click, draw, eval, eval_async, ink_pixels,
-    open, preview, status, wait_for, wait_state,
+    HOUSE, LETTER_F, Pointer, STAR, Server, browser, click, draw, element_box, eval, eval_async,
+    ink_pixels, open, preview, scroll_extent, status, tap, viewport, wait_for, wait_state,
 };
 use serde_json::Value;
 use std::time::{Duration, Instant};
@@ -143,4 +144,74 @@ fn typed_text_becomes_ink_and_forms_with_done() {
     assert!(formed.starts_with("Formed in "), "{formed}");
     let report = report_of(&tab, status(&tab).1);
     assert_eq!(report["reflected"], false, "GT mirrored");
+}
+
+#[test]
+fn a_phone_keeps_and_plays_frames_by_touch_without_the_page_scrolling() {
+    let _g = serial();
+    let server = Server::start(&["--robots", "4", "--seed", "5"]);
+    let chrome = browser();
+    let tab = open(&chrome, &server.url);
+    viewport(&tab, 390, 844, true);
+    wait_state(&tab, "idle", 0, 20);
+    for (k, shape) in [HOUSE, LETTER_F].into_iter().enumerate() {
+        draw(&tab, Pointer::Finger, shape);
+        let (targets, hint) = preview(&tab);
+        assert!(targets >= 3, "frame {}: {targets} targets: {hint}", k + 1);
+        tap(&tab, "#addframe");
+        wait_for(
+            &tab,
+            &format!("window.__sketch.frames.length === {}", k + 1),
+            10,
+        );
+    }
+    let (sh, ih, sw, iw) = scroll_extent(&tab);
+    assert!(
+        sh <= ih && sw <= iw,
+        "portrait scrolls with two frames: {sh} > {ih} or {sw} > {iw}"
+    );
+    for id in ["#done", "#play", "#filmstrip"] {
+        let (l, t, bw, bh) = element_box(&tab, id);
+        assert!(
+            t + bh <= 844.0 && l + bw <= 390.0,
+            "{id} off the screen: {l}, {t}, {bw} x {bh}"
+        );
+    }
+    let (_, _, w, h) = element_box(&tab, "#stage");
+    assert!(
+        h > w && w * h > 0.4 * 390.0 * 844.0,
+        "arena {w} x {h} with the filmstrip"
+    );
+    tap(&tab, "#play");
+    wait_for(&tab, "window.__sketch.playLog.length >= 2", 150);
+    let log = eval(&tab, "window.__sketch.playLog.map((e) => e.frame)");
+    assert_eq!(log, serde_json::json!([0, 1]), "frames out of order");
+    // On its side the column beside the arena may scroll, the page not.
+    viewport(&tab, 844, 390, true);
+    wait_for(
+        &tab,
+        "document.getElementById('stage').dataset.turned === 'false'",
+        10,
+    );
+    let (sh, ih, sw, iw) = scroll_extent(&tab);
+    assert!(
+        sh <= ih && sw <= iw,
+        "landscape scrolls: {sh} > {ih} or {sw} > {iw}"
+    );
+    for id in ["#done", "#hint", "#upright"] {
+        let (l, t, bw, bh) = element_box(&tab, id);
+        assert!(
+            t + bh <= 390.0 && l + bw <= 844.0,
+            "{id} off the screen: {l}, {t}, {bw} x {bh}"
+        );
+    }
+    eval(
+        &tab,
+        "document.getElementById('play').scrollIntoView({block: 'nearest'}) || true",
+    );
+    let (l, t, bw, bh) = element_box(&tab, "#play");
+    assert!(
+        t >= 0.0 && t + bh <= 390.0 && l + bw <= 844.0,
+        "#play cannot be brought on the screen: {l}, {t}, {bw} x {bh}"
+    );
 }
