@@ -65,6 +65,12 @@ fn the_sim_killed_without_respawn_the_agents_hold_still_until_one_is_started_by_
         .find(|w| w[0] == "--initial")
         .map(|w| w[1].to_string())
         .unwrap_or_else(|| panic!("no --initial in {told}"));
+    // ... and from which step, so the clock goes on.
+    let start_step: u64 = by_hand
+        .windows(2)
+        .find(|w| w[0] == "--start-step")
+        .and_then(|w| w[1].parse().ok())
+        .unwrap_or_else(|| panic!("no --start-step in {told}"));
     // The agents hold still: alive, and not one command in a second
     // (those in flight at the kill drained first).
     for c in &commands {
@@ -111,11 +117,18 @@ fn the_sim_killed_without_respawn_the_agents_hold_still_until_one_is_started_by_
             .stdout(Stdio::null())
             .stderr(Stdio::piped()),
     );
+    // The old sim is dead: whatever comes now is the new one's, and its
+    // clock goes on from the step it was told (the coordinator's last,
+    // at most the newest the test saw).
     let back = watch
-        .wait_for(Duration::from_secs(20), |s| {
-            s.status.step < before.status.step
-        })
+        .wait_for(Duration::from_secs(20), |_| true)
         .expect("no snapshot from the new sim");
+    assert!(
+        back.status.step >= start_step && start_step <= before.status.step,
+        "the new sim's first step {} (told {start_step}; the old one's last {})",
+        back.status.step,
+        before.status.step
+    );
     assert_eq!(
         back.status.mode, 1,
         "the sim started as told is not realtime like the run"
