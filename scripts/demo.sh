@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ ! -x target/release/coordinator ] || [ ! -x target/release/sim ] || [ ! -x target/release/agent ]; then
-  echo "building 3 binaries (coordinator, sim, agent; about 250 crates) in release mode: 15 to 40 minutes the first time on two cores (BENCHMARKS.md, 'Fresh clone'), seconds afterwards" >&2
+  echo "building 3 binaries (coordinator, sim, agent; about 400 crates) in release mode: half an hour or more the first time on two cores (BENCHMARKS.md, 'Fresh clone'), seconds afterwards" >&2
 fi
 cargo build --release --bin coordinator --bin sim --bin agent
 # Every agent is a process with its own iceoryx2 ports: allow enough files.
