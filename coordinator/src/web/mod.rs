@@ -180,6 +180,30 @@ pub fn serve(cfg: ServeConfig, on_ready: impl FnOnce(SocketAddr)) -> Result<(), 
         hosts,
         planning: Arc::new(tokio::sync::Semaphore::new(MAX_CONCURRENT_PLANS)),
     });
+    // Open pages' streams end when the swarm thread stops; give it time,
+    // then stop anyway.
+    let result = serve_router(
+        listener,
+        routes::router(app),
+        &stop,
+        Duration::from_secs(8),
+        || on_ready(addr),
+    );
+    stop.store(true, Ordering::Relaxed);
+    let _ = handle.thread.join();
+    result
+}
+
+/// Serves `router` on `listener` (on a 2-thread tokio runtime of its own)
+/// until `stop` is set, then waits up to `grace` for open connections;
+/// `on_ready` runs once it listens.
+fn serve_router(
+    listener: std::net::TcpListener,
+    router: axum::Router,
+    stop: &Arc<AtomicBool>,
+    grace: Duration,
+    on_ready: impl FnOnce(),
+) -> Result<(), ServeError> {
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -187,18 +211,14 @@ pub fn serve(cfg: ServeConfig, on_ready: impl FnOnce(SocketAddr)) -> Result<(), 
         .map_err(ServeError::Runtime)?;
     let result = runtime.block_on(async {
         let listener = tokio::net::TcpListener::from_std(listener).map_err(ServeError::Runtime)?;
-        on_ready(addr);
-        let server = axum::serve(listener, routes::router(app))
-            .with_graceful_shutdown(stopped(Arc::clone(&stop)));
+        on_ready();
+        let server =
+            axum::serve(listener, router).with_graceful_shutdown(stopped(Arc::clone(stop)));
         tokio::select! {
             r = server => r.map_err(ServeError::Runtime),
-            // Open pages' streams end when the swarm thread stops; give it
-            // time, then stop anyway.
-            () = async { stopped(Arc::clone(&stop)).await; tokio::time::sleep(Duration::from_secs(8)).await } => Ok(()),
+            () = async { stopped(Arc::clone(stop)).await; tokio::time::sleep(grace).await } => Ok(()),
         }
     });
-    stop.store(true, Ordering::Relaxed);
-    let _ = handle.thread.join();
     runtime.shutdown_timeout(Duration::from_secs(1));
     result
 }

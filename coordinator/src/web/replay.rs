@@ -14,7 +14,7 @@
 //! loopback server answers only to its own Host names (DNS rebinding).
 
 use super::routes::{check_host_in, check_origin, not_found};
-use super::{Listening, ServeError, assets, listen, replay_view, stop_on_signals, stopped};
+use super::{Listening, ServeError, assets, listen, replay_view, serve_router, stop_on_signals};
 use crate::replay::Timeline;
 use axum::Router;
 use axum::extract::{Request, State};
@@ -111,22 +111,8 @@ pub fn serve_replay(
         hosts,
     });
     let stop = stop_on_signals()?;
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .map_err(ServeError::Runtime)?;
-    let result = runtime.block_on(async {
-        let listener = tokio::net::TcpListener::from_std(listener).map_err(ServeError::Runtime)?;
-        on_ready(addr);
-        let server =
-            axum::serve(listener, router(app)).with_graceful_shutdown(stopped(Arc::clone(&stop)));
-        tokio::select! {
-            r = server => r.map_err(ServeError::Runtime),
-            // Open pages keep their connections: give them a moment.
-            () = async { stopped(Arc::clone(&stop)).await; tokio::time::sleep(Duration::from_secs(2)).await } => Ok(()),
-        }
-    });
-    runtime.shutdown_timeout(Duration::from_secs(1));
-    result
+    // Open pages keep their connections: give them a moment.
+    serve_router(listener, router(app), &stop, Duration::from_secs(2), || {
+        on_ready(addr)
+    })
 }
