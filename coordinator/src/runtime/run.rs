@@ -79,8 +79,16 @@ fn positions_of(snapshot: &Snapshot, robots: &[usize]) -> Vec<Vec2> {
 /// converged or out of time, shuts every process down.
 pub fn run(extraction: &Extraction, cfg: &RunConfig) -> anyhow::Result<RunOutcome> {
     let wall = Instant::now();
-    // Opened before anything starts: a path that cannot be written is said
-    // at once, not after the run.
+    let (recorder, mut session) = start_recorded(cfg)?;
+    session.form(&extraction.targets)?;
+    supervise(session, cfg, wall, recorder)
+}
+
+/// The run's recording, opened before anything starts (a path that
+/// cannot be written is said at once, not after the run), and its session:
+/// the sim and agents started, with the scenario's fault schedule and
+/// `--respawn`.
+pub fn start_recorded(cfg: &RunConfig) -> anyhow::Result<(Option<Recording>, Session)> {
     let recorder = open_recorder(cfg)?;
     let mut session = Session::start_scheduled(
         cfg.launch.clone(),
@@ -88,8 +96,7 @@ pub fn run(extraction: &Extraction, cfg: &RunConfig) -> anyhow::Result<RunOutcom
         cfg.experiment.faults.clone(),
     )?;
     session.set_respawn(cfg.respawn);
-    session.form(&extraction.targets)?;
-    supervise(session, cfg, wall, recorder)
+    Ok((recorder, session))
 }
 
 /// The `--record` file of `cfg`, opened (None without one).

@@ -17,8 +17,8 @@
 pub mod continuity;
 
 use super::report::{FrameReport, RunReport};
-use super::run::{RunConfig, RunOutcome, Watcher, open_recorder, realized_shape};
-use super::session::{Ended, Session};
+use super::run::{RunConfig, RunOutcome, Watcher, realized_shape, start_recorded};
+use super::session::Ended;
 use planner::formation::Formation;
 use std::time::Instant;
 use swarm_msgs::Vec2;
@@ -57,13 +57,7 @@ pub fn run_storyboard(board: &Storyboard, cfg: &RunConfig) -> anyhow::Result<Run
         "the storyboard has no frames: give --sketch FILE once per frame"
     );
     let wall = Instant::now();
-    let recorder = open_recorder(cfg)?;
-    let mut session = Session::start_scheduled(
-        cfg.launch.clone(),
-        cfg.formation,
-        cfg.experiment.faults.clone(),
-    )?;
-    session.set_respawn(cfg.respawn);
+    let (recorder, mut session) = start_recorded(cfg)?;
     session.set_planner(continuity::plan_transition);
     session.form(&board.frames[0].targets)?;
     let mut watcher = Watcher::new(&mut session, cfg, wall, recorder);
