@@ -3,7 +3,7 @@
 //! or [`Session::attach`] (take over a swarm whose coordinator died),
 //! [`Session::form`] (plan from where the robots stand and hand out the
 //! assignments), [`Session::supervise`] (every step to the caller, with
-//! fault recovery in between), [`Session::shutdown`]. The `run` command,
+//! fault recovery in between, `session/recover.rs`), [`Session::shutdown`]. The `run` command,
 //! the sketch page and `attach` all drive it.
 //!
 //! The policies it applies live in their own modules: planning in the
@@ -12,10 +12,10 @@
 //! in [`super::attach`].
 
 use super::attach::{AttachError, HeldFormation};
-use super::faults::{DetectedBy, FaultRecord};
+use super::faults::FaultRecord;
 use super::launch::{LaunchConfig, LaunchError, Swarm};
 use super::ports::{Ports, Snapshot};
-use super::recovery::{DeadAgent, Recovery, SimState};
+use super::recovery::Recovery;
 use super::schedule::{Schedule, ScheduledFault};
 use planner::formation::{Formation, FormationError, FormationParams, plan_formation};
 use std::ops::ControlFlow;
@@ -25,6 +25,7 @@ use std::time::{Duration, Instant};
 use swarm_msgs::ipc::PortsError;
 use swarm_msgs::{Names, SimCommand, Vec2};
 
+mod recover;
 mod scheduled;
 
 /// Why a session could not start or form.
@@ -430,166 +431,6 @@ impl Session {
                 if let ControlFlow::Break(t) = flow {
                     return Ok(t);
                 }
-            }
-        }
-    }
-
-    /// Looks for dead processes and acts on them (see [`super::recovery`]).
-    fn recover(&mut self) -> Result<(), SessionError> {
-        self.recover_sim()?;
-        self.recover_bridges();
-        // Robots of a host that came back (`--hosts`) rejoin.
-        let back = self.swarm.robots_back();
-        if !back.is_empty() {
-            for &k in &back {
-                self.alive[k] = true;
-                self.ports.retire(k, false);
-            }
-            self.reform()?;
-        }
-        let dead = self
-            .recovery
-            .dead_agents(&mut self.swarm, &self.ports, &self.alive);
-        if dead.is_empty() {
-            return Ok(());
-        }
-        self.note_dead(&dead)?;
-        self.reform()?;
-        Ok(())
-    }
-
-    /// Records each dead agent as a fault, then restarts it (`--respawn`)
-    /// or takes its robot out of the swarm at the sim.
-    fn note_dead(&mut self, dead: &[DeadAgent]) -> Result<(), SessionError> {
-        for &DeadAgent {
-            robot,
-            cleaned,
-            by,
-            exited,
-        } in dead
-        {
-            self.alive[robot] = false;
-            tracing::warn!(
-                "agent {robot} died (iceoryx2 reports its node dead); re-forming without it"
-            );
-            eprintln!("agent {robot} died; the swarm re-forms without it");
-            let sim_s = self.last.status.time_s;
-            self.faults.push(FaultRecord {
-                cleaned,
-                ..FaultRecord::detected("agent", Some(robot), by, exited, self.started, sim_s)
-            });
-        }
-        if self.recovery.respawn {
-            for d in dead {
-                self.swarm.respawn_agent(d.robot)?;
-                self.alive[d.robot] = true;
-                if let Some(f) = self
-                    .faults
-                    .iter_mut()
-                    .rev()
-                    .find(|f| f.robot == Some(d.robot))
-                {
-                    f.respawned = true;
-                }
-                eprintln!("agent {} restarted; it rejoins the formation", d.robot);
-            }
-        } else {
-            // Its robot stays where it stopped, an obstacle: the sim must
-            // not wait for it, nor move it on anyone else's commands.
-            for d in dead {
-                self.ports.retire(d.robot, true);
-            }
-        }
-        self.tell_faults();
-        Ok(())
-    }
-
-    /// Calls `hook` with every fault recorded so far and every later one
-    /// as it is recorded (after its respawn, if any).
-    pub fn on_fault(&mut self, hook: impl FnMut(&FaultRecord) + Send + 'static) {
-        self.fault_hook = Some(Box::new(hook));
-        self.faults_told = 0;
-        self.tell_faults();
-    }
-
-    fn tell_faults(&mut self) {
-        if let Some(hook) = self.fault_hook.as_mut() {
-            for f in &self.faults[self.faults_told..] {
-                hook(f);
-            }
-            self.faults_told = self.faults.len();
-        }
-    }
-
-    /// A dead sim: restart it from the last poses (`--respawn`) or wait for
-    /// one to be started by hand.
-    fn recover_sim(&mut self) -> Result<(), SessionError> {
-        match self.recovery.sim_state(&mut self.swarm, &self.ports) {
-            SimState::Running | SimState::Down => Ok(()),
-            SimState::Back(s) => {
-                eprintln!("the sim is back at step {}; the run goes on", s.status.step);
-                self.last = s;
-                self.ports.control(SimCommand::Run);
-                Ok(())
-            }
-            SimState::GaveUp(why) => Err(SessionError::SimExited(why)),
-            SimState::Died(status, exited) => {
-                let sim_s = self.last.status.time_s;
-                self.faults.push(FaultRecord {
-                    respawned: self.recovery.respawn,
-                    ..FaultRecord::detected(
-                        "sim",
-                        None,
-                        DetectedBy::Reap,
-                        exited,
-                        self.started,
-                        sim_s,
-                    )
-                });
-                self.tell_faults();
-                self.recovery.restart_sim(
-                    &mut self.swarm,
-                    &self.launch,
-                    &self.last,
-                    &self.schedule.times(),
-                    &status,
-                )?;
-                Ok(())
-            }
-        }
-    }
-
-    /// Restarts a dead bridge and records the fault; the remote agents hold
-    /// still meanwhile (no ticks) and go on when the link is back.
-    fn recover_bridges(&mut self) {
-        let Some(host) = self.swarm.remote.as_mut() else {
-            return;
-        };
-        host.supervise();
-        let sim_s = self.last.status.time_s;
-        for (side, exited) in host.take_restarted() {
-            self.faults.push(FaultRecord {
-                respawned: true,
-                ..FaultRecord::detected(
-                    format!("bridge-{side}"),
-                    None,
-                    DetectedBy::Reap,
-                    exited,
-                    self.started,
-                    sim_s,
-                )
-            });
-        }
-        self.tell_faults();
-    }
-
-    /// Marks every fault not yet re-converged as re-converged now.
-    pub fn mark_reconverged(&mut self, sim_s: f64) {
-        let wall = self.wall_s();
-        for f in &mut self.faults {
-            if f.reconverged_sim_s.is_none() {
-                f.reconverged_sim_s = Some(sim_s);
-                f.reconverged_wall_s = Some(wall);
             }
         }
     }
