@@ -422,69 +422,92 @@ impl Scenario {
         run: &mut RunOptions,
         given: impl Fn(&str) -> bool,
     ) {
-        macro_rules! set {
-            ($field:expr, $id:literal, $value:expr) => {
-                if !given($id)
-                    && let Some(v) = $value
-                {
-                    $field = v;
-                }
-            };
-        }
         let e = |s: &Option<String>| s.as_deref().map(|s| s.to_string());
         // The drawing: a file or a text, whichever the command line gives
         // wins over both of the file's.
         if !given("sketch") && !given("text") {
             let one = |v: &Option<PathBuf>| v.clone().map(|p| vec![p]);
-            set!(sketch.sketches, "sketch", one(&self.sketch));
-            set!(sketch.texts, "text", self.text.clone().map(|t| vec![t]));
+            set(&mut sketch.sketches, given("sketch"), one(&self.sketch));
+            set(
+                &mut sketch.texts,
+                given("text"),
+                self.text.clone().map(|t| vec![t]),
+            );
             let listed = |v: &[PathBuf]| (!v.is_empty()).then(|| v.to_vec());
-            set!(sketch.sketches, "sketch", listed(&self.sketches));
-            set!(
-                sketch.texts,
-                "text",
-                (!self.texts.is_empty()).then(|| self.texts.clone())
+            set(
+                &mut sketch.sketches,
+                given("sketch"),
+                listed(&self.sketches),
+            );
+            set(
+                &mut sketch.texts,
+                given("text"),
+                (!self.texts.is_empty()).then(|| self.texts.clone()),
             );
         }
-        set!(sketch.robots, "robots", self.robots);
-        set!(sketch.arena.size, "size", self.arena.map(|a| a.to_vec()));
-        set!(sketch.d_min, "d_min", self.d_min);
-        set!(
-            sketch.targets,
-            "targets",
-            e(&self.targets).and_then(|s| TargetMode::from_str(&s, false).ok())
+        set(&mut sketch.robots, given("robots"), self.robots);
+        set(
+            &mut sketch.arena.size,
+            given("size"),
+            self.arena.map(|a| a.to_vec()),
         );
-        set!(sketch.upright, "upright", self.upright);
-        set!(sketch.sigma, "sigma", self.sigma.map(Some));
-        set!(
-            sketch.graph,
-            "graph",
-            e(&self.graph).and_then(|s| GraphKind::from_str(&s, false).ok())
+        set(&mut sketch.d_min, given("d_min"), self.d_min);
+        set(
+            &mut sketch.targets,
+            given("targets"),
+            e(&self.targets).and_then(|s| TargetMode::from_str(&s, false).ok()),
         );
-        set!(
-            sketch.law,
-            "law",
-            e(&self.law).and_then(|s| Law::from_str(&s, false).ok())
+        set(&mut sketch.upright, given("upright"), self.upright);
+        set(&mut sketch.sigma, given("sigma"), self.sigma.map(Some));
+        set(
+            &mut sketch.graph,
+            given("graph"),
+            e(&self.graph).and_then(|s| GraphKind::from_str(&s, false).ok()),
         );
-        set!(
-            run.agents.agent_law,
-            "agent_law",
-            self.agent_law.clone().map(Some)
+        set(
+            &mut sketch.law,
+            given("law"),
+            e(&self.law).and_then(|s| Law::from_str(&s, false).ok()),
         );
-        set!(run.seed, "seed", self.seed);
-        set!(run.initial, "initial", self.initial.clone().map(Some));
-        set!(
-            run.mode,
-            "mode",
-            e(&self.mode).and_then(|s| ModeArg::from_str(&s, false).ok())
+        set(
+            &mut run.agents.agent_law,
+            given("agent_law"),
+            self.agent_law.clone().map(Some),
         );
-        set!(run.hold, "hold", self.hold);
-        set!(run.looping, "loop", self.looping);
-        set!(run.max_sim_time, "max_sim_time", self.max_sim_time);
-        set!(run.respawn, "respawn", self.respawn);
-        set!(run.record, "record", self.record.clone().map(Some));
-        set!(run.report, "report", self.report.clone().map(Some));
-        set!(run.figure, "figure", self.figure.clone().map(Some));
+        set(&mut run.seed, given("seed"), self.seed);
+        set(
+            &mut run.initial,
+            given("initial"),
+            self.initial.clone().map(Some),
+        );
+        set(
+            &mut run.mode,
+            given("mode"),
+            e(&self.mode).and_then(|s| ModeArg::from_str(&s, false).ok()),
+        );
+        set(&mut run.hold, given("hold"), self.hold);
+        set(&mut run.looping, given("loop"), self.looping);
+        set(
+            &mut run.max_sim_time,
+            given("max_sim_time"),
+            self.max_sim_time,
+        );
+        set(&mut run.respawn, given("respawn"), self.respawn);
+        set(
+            &mut run.record,
+            given("record"),
+            self.record.clone().map(Some),
+        );
+        set(
+            &mut run.report,
+            given("report"),
+            self.report.clone().map(Some),
+        );
+        set(
+            &mut run.figure,
+            given("figure"),
+            self.figure.clone().map(Some),
+        );
     }
 
     /// The planner's parameters of `sketch`, with this scenario's gains.
@@ -636,6 +659,14 @@ pub fn from_report(path: &Path) -> anyhow::Result<(Scenario, String)> {
         .unwrap_or_default()
         .to_string();
     Ok((scenario, sha))
+}
+
+/// A scenario's value for a field the command line did not give
+/// (`given` false): the field takes it when the scenario has one.
+fn set<T>(field: &mut T, given: bool, value: Option<T>) {
+    if !given && let Some(v) = value {
+        *field = v;
+    }
 }
 
 #[cfg(test)]
