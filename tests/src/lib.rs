@@ -9,10 +9,13 @@
 //! - [`run`]: the coordinator, to completion or in the background;
 //! - [`report`]: a run's JSON report and the checks made on it;
 //! - [`watch`]: a running swarm's snapshots, to wait on what robots do.
-//! - [`netns`]: network namespaces joined by veth pairs, removed on drop.
+//! - [`netns`]: network namespaces joined by veth pairs, removed on drop;
+//! - [`netem`]: latency and loss on such a link (`tc netem`, or a
+//!   userspace wire over TUN where the kernel has no netem).
 
 mod drain;
 pub mod guard;
+pub mod netem;
 pub mod netns;
 pub mod paths;
 pub mod procs;

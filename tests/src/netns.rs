@@ -9,6 +9,8 @@
 //! root (CI runs as root): when it fails the test fails, naming the
 //! command, rather than being skipped.
 //!
+//! [`Net::impair`] (in `netem.rs`) adds latency and loss to a link.
+//!
 //! The namespaces share the machine's file system, so the processes in
 //! them share `/dev/shm` and `/tmp`: each host of a test runs in its own
 //! iceoryx2 domain, as on separate machines.
@@ -75,8 +77,10 @@ pub struct Ns {
     pub name: String,
     /// 192.0.2.N (the first namespace .1, the second .2, ...).
     pub addr: String,
-    /// Its end of the veth pair (none for the first, the hub).
-    pub veth: Option<String>,
+    /// The hub's end of the link to this namespace: `vethN` of the veth
+    /// pair, or `tunN` once [`Net::impair`] replaced the pair by the
+    /// userspace wire (none for the first, the hub).
+    pub link: Option<String>,
 }
 
 impl Ns {
@@ -113,6 +117,9 @@ impl Ns {
 /// each pair is its own /32 route from the hub). Deleted on drop.
 pub struct Net {
     pub spaces: Vec<Ns>,
+    /// The userspace wires of impaired links ([`Net::impair`]), stopped
+    /// before the namespaces are deleted.
+    pub(crate) wires: Vec<crate::Guard>,
 }
 
 impl Net {
@@ -133,14 +140,17 @@ impl Net {
         // the same binary are that test's: a fresh letter range per Net.
         static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
         let base = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let mut net = Net { spaces: Vec::new() };
+        let mut net = Net {
+            spaces: Vec::new(),
+            wires: Vec::new(),
+        };
         for i in 0..count {
             let name = format!("{PREFIX}{pid}-{base}{}", (b'a' + i as u8) as char);
             ip(&["netns", "add", &name]);
             net.spaces.push(Ns {
                 name: name.clone(),
                 addr: format!("192.0.2.{}", i + 1),
-                veth: None,
+                link: None,
             });
             ip(&["-n", &name, "link", "set", "lo", "up"]);
         }
@@ -168,7 +178,7 @@ impl Net {
                 "dev",
                 &near,
             ]);
-            net.spaces[i].veth = Some(near);
+            net.spaces[i].link = Some(near);
         }
         net
     }
@@ -180,7 +190,7 @@ impl Net {
 
     /// Sets the hub's end of the link to namespace `i` down or up.
     pub fn set_link(&self, i: usize, up: bool) {
-        let veth = self.spaces[i].veth.as_deref().expect("not the hub");
+        let veth = self.spaces[i].link.as_deref().expect("not the hub");
         ip(&[
             "-n",
             &self.spaces[0].name,
@@ -218,6 +228,8 @@ impl Net {
 
 impl Drop for Net {
     fn drop(&mut self) {
+        // A wire's TUN devices hold their namespaces: stop it first.
+        self.wires.clear();
         for ns in &self.spaces {
             // Processes still inside keep it alive as a mount only; the
             // tests' guards have killed theirs by now.

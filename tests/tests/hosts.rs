@@ -7,12 +7,14 @@
 //! host; a peer without keys, refused, whose commands reach no robot (the
 //! sim's counters); a killed host, whose robots become faults while the
 //! rest re-form; the link cut for 3 s, and for longer than the host
-//! time-out (lost, then back); two hosts and 20 robots. (Latency and loss
-//! with `tc ... netem` are not tested: this machine's kernel has no netem
-//! qdisc.)
+//! time-out (lost, then back); two hosts and 20 robots; 20 ms of latency
+//! and 1% loss each way on the link, in lockstep and in realtime (`tc
+//! netem` where the kernel has it, else a userspace wire over TUN: see
+//! `e2e::netem`).
 //!
 //! Root is needed (CI runs as root): without it these tests fail.
 
+use e2e::netem::Impairment;
 use e2e::netns::{Net, Ns};
 use e2e::{Guard, Snapshots, assert_formed, binary, faults, letter_a, read_json, scratch, serial};
 use serde_json::Value;
@@ -643,4 +645,90 @@ fn a_host_agent_killed_under_respawn_is_started_again_by_its_host() {
     assert_eq!(f[0]["respawned"], true);
     assert!(e2e::assignment(&r).contains(&k), "robot {k} rejoined");
     drop(b);
+}
+
+/// What the impaired-link tests put on the link to B, each way: as `tc
+/// qdisc add dev ... netem delay 20ms loss 1%` on both ends.
+const IMPAIRED: Impairment = Impairment {
+    delay: Duration::from_millis(20),
+    loss: 0.01,
+};
+
+/// The letter "a" in `mode` with host b holding 3 of the 7 robots across a
+/// link that delays every packet 20 ms and drops 1%, each way: the link is
+/// impaired (a TCP handshake across it takes at least the two delays), and
+/// the letter forms with every robot, no contact, no fault, the host's
+/// robots driven from B. Prints how long it took (no timing is asserted).
+fn letter_a_across_an_impaired_link(name: &str, mode: &str) {
+    let _serial = serial();
+    let mut net = Net::new(2);
+    let method = net.impair(1, IMPAIRED);
+    net.wait_linked();
+    let rtt = net
+        .round_trip(1)
+        .expect("a TCP handshake across the impaired link is answered");
+    assert!(
+        rtt + Duration::from_millis(1) >= IMPAIRED.delay * 2,
+        "the link is not delayed ({method}): a handshake took {rtt:?}"
+    );
+    let keys = keys(name);
+    let swarm = format!("{name}{}", std::process::id());
+    let sketch = letter_a();
+    let started = Instant::now();
+    let (run, report) = coordinator(
+        &net,
+        &keys,
+        name,
+        &[
+            "--sketch", &sketch, "--robots", "7", "--seed", "3", "--swarm", &swarm, "--hosts", "b",
+            "--mode", mode,
+        ],
+    );
+    let b = host(&net, &net.spaces[1], &keys, "b", 3);
+    let line = wait_line(
+        &b.stderr_lines(),
+        &format!("swarm {swarm}, robots"),
+        Duration::from_secs(60),
+    );
+    let robots = robots_of(&line);
+    assert_eq!(robots.len(), 3, "{line}");
+    let (r, stderr) = finish(run, &report);
+    let took = started.elapsed();
+    assert_formed(&r);
+    assert_eq!(r["robots"], 7);
+    assert_eq!(r["targets"], 7, "{r:#}");
+    assert!(faults(&r, "agent").is_empty(), "{r:#}\n{stderr}");
+    let pids = r["agent_pids"].as_array().unwrap();
+    let remote: Vec<u64> = (0..7u64).filter(|&k| pids[k as usize] == 0).collect();
+    assert_eq!(remote, robots, "the host's robots were driven from B");
+    eprintln!(
+        "{mode} across 20 ms + 1% loss each way ({method}, handshake {:.1} ms): formed in {:.1} s \
+         wall from the coordinator's start ({:.2} s of the run's own wall time, {} steps, \
+         {:.0} steps/s, step period p50 {:.1} ms p99 {:.1} ms, {:.2} s simulated)",
+        rtt.as_secs_f64() * 1e3,
+        took.as_secs_f64(),
+        r["wall_time_s"].as_f64().unwrap_or(f64::NAN),
+        r["steps"],
+        r["steps_per_s"].as_f64().unwrap_or(f64::NAN),
+        r["step_period_p50_us"].as_f64().unwrap_or(f64::NAN) / 1e3,
+        r["step_period_p99_us"].as_f64().unwrap_or(f64::NAN) / 1e3,
+        r["convergence_time_s"].as_f64().unwrap_or(f64::NAN),
+    );
+    for counts in net.wire_counts() {
+        eprintln!("the wire counted: {counts}");
+    }
+}
+
+/// Lockstep across 20 ms and 1% loss each way: each step waits for the
+/// host's commands, a round trip of at least 40 ms.
+#[test]
+fn latency_and_loss_on_the_link_lockstep_still_forms() {
+    letter_a_across_an_impaired_link("hnetls", "lockstep");
+}
+
+/// Realtime across 20 ms and 1% loss each way: the host's commands come
+/// more than a 33 ms step late, and the letter forms all the same.
+#[test]
+fn latency_and_loss_on_the_link_realtime_still_forms() {
+    letter_a_across_an_impaired_link("hnetrt", "realtime");
 }
