@@ -182,7 +182,7 @@ impl Net {
 
     /// The shortest of five TCP handshakes from namespace `i` to the hub (a
     /// connection to a closed port, answered by a reset: one round trip),
-    /// or None when none was answered within a second.
+    /// or None when none was answered (within a second each).
     pub fn round_trip(&self, i: usize) -> Option<Duration> {
         let to = std::net::SocketAddr::from(([192, 0, 2, 1], 9));
         in_netns(&self.spaces[i].name, move || {
@@ -190,8 +190,11 @@ impl Net {
                 .filter_map(|_| {
                     let start = Instant::now();
                     match std::net::TcpStream::connect_timeout(&to, Duration::from_secs(1)) {
-                        Err(e) if e.kind() == std::io::ErrorKind::TimedOut => None,
-                        _ => Some(start.elapsed()),
+                        Ok(_) => Some(start.elapsed()),
+                        Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => {
+                            Some(start.elapsed())
+                        }
+                        Err(_) => None, // timed out, or no route: no round trip
                     }
                 })
                 .min()
