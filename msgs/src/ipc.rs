@@ -288,6 +288,19 @@ pub fn assignment(
 /// evaluates every step, so that lockstep runs are reproducible).
 pub const SNAPSHOT_BUFFER: usize = 256;
 
+/// How many steps a lockstep sim may run ahead of the newest step the
+/// coordinator took off its snapshot queue ([`taken`]): half of
+/// [`SNAPSHOT_BUFFER`], so a coordinator slowed down (a recording on a busy
+/// disk) never has a step pushed out of its queue unread.
+pub const SUPERVISOR_LAG: u64 = (SNAPSHOT_BUFFER / 2) as u64;
+
+/// The newest step the coordinator took off its snapshot queue
+/// (coordinator -> sim), sent each time it drains the queue. One
+/// publisher, history 1, the newest wins.
+pub fn taken(node: &Node<Svc>, names: &Names) -> Result<PubSub<u64>, IpcError> {
+    pubsub::<u64>(node, &names.taken(), NEWEST_FOR_ONE)
+}
+
 /// The assignment robot K holds, echoed by its agent (agent -> a later
 /// coordinator). One publisher, history 1.
 pub fn held(node: &Node<Svc>, names: &Names, robot: u32) -> Result<PubSub<Assignment>, IpcError> {

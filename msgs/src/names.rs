@@ -89,6 +89,11 @@ impl Names {
     pub fn sim_control(&self) -> String {
         format!("{PREFIX}/{}/sim/control", self.swarm)
     }
+    /// Coordinator -> sim: the newest step the coordinator took off its
+    /// snapshot queue (a lockstep sim stays within reach of it).
+    pub fn taken(&self) -> String {
+        format!("{PREFIX}/{}/sim/taken", self.swarm)
+    }
     /// Coordinator -> a later coordinator (`attach`): the plan in force.
     pub fn plan(&self) -> String {
         format!("{PREFIX}/{}/coordinator/plan", self.swarm)

@@ -1,7 +1,7 @@
 //! The simulator's iceoryx2 ports: per robot a pose and a proximity
 //! publisher, a tick notifier and a command subscriber; for the swarm the
 //! command-ready listener, the snapshot publisher, the stepped notifier and
-//! the control subscriber.
+//! the control and taken-step subscribers.
 
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -26,6 +26,8 @@ pub struct Ports {
     pub snapshot: Publisher<Svc, [Pose], SimStatus>,
     pub stepped: Notifier<Svc>,
     pub control: Subscriber<Svc, SimControl, ()>,
+    /// The newest step the coordinator took off its snapshot queue.
+    pub taken: Subscriber<Svc, u64, ()>,
 }
 
 impl Ports {
@@ -79,6 +81,10 @@ impl Ports {
             .subscriber_builder()
             .create()
             .map_err(port_error("subscriber", names.sim_control(), HINT))?;
+        let taken = ipc::taken(&node, names)?
+            .subscriber_builder()
+            .create()
+            .map_err(port_error("subscriber", names.taken(), HINT))?;
         Ok(Self {
             node,
             poses,
@@ -89,6 +95,7 @@ impl Ports {
             snapshot,
             stepped,
             control,
+            taken,
         })
     }
 }

@@ -7,12 +7,14 @@ use crate::step::{advance, observe};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
+use swarm_msgs::ipc::SUPERVISOR_LAG;
 use swarm_msgs::{Pose, Proximity, SimCommand, SimControl, SimStatus};
 
 /// How simulated time advances.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Mode {
-    /// Step t + 1 as soon as every live agent answered step t.
+    /// Step t + 1 as soon as every live agent answered step t (and the
+    /// coordinator took a step at most `SUPERVISOR_LAG` before it).
     Lockstep,
     /// One step per 1/30 s of wall-clock time.
     Realtime,
@@ -41,6 +43,10 @@ pub struct RunnerConfig {
     pub max_steps: Option<u64>,
     /// Start running without waiting for a Run from the coordinator.
     pub start_running: bool,
+    /// Lockstep: the longest the sim holds a step back for a coordinator
+    /// that takes no new step off its snapshot queue (see
+    /// `Runner::wait_for_supervisor`) before going on without it.
+    pub supervisor_wait: Duration,
     /// Simulated times at which the sim pauses itself, as if told to, at
     /// the first step whose time reaches each (a scenario's fault
     /// schedule: the coordinator acts there and sends Run again). Sorted.
@@ -58,6 +64,7 @@ impl Default for RunnerConfig {
             sensing_radius: 0.5,
             max_steps: None,
             start_running: false,
+            supervisor_wait: Duration::from_secs(30),
             pause_at: Vec::new(),
         }
     }
@@ -122,6 +129,12 @@ pub struct Runner {
     last_period_us: u64,
     orphan_checked: Instant,
     orphan_looks: u32,
+    /// The newest step the coordinator took off its snapshot queue (None
+    /// until one says so: a sim without a coordinator never waits).
+    taken: Option<u64>,
+    /// The coordinator stopped taking steps for `supervisor_wait`: not
+    /// waited for until it takes a new one.
+    supervisor_silent: bool,
 }
 
 impl Runner {
@@ -144,6 +157,8 @@ impl Runner {
             last_period_us: 0,
             orphan_checked: Instant::now(),
             orphan_looks: 0,
+            taken: None,
+            supervisor_silent: false,
         }
     }
 
@@ -165,6 +180,9 @@ impl Runner {
                 return Exit::MaxSteps;
             }
             self.pause_if_scheduled();
+            if self.wait_for_supervisor(stop) == Some(SimCommand::Shutdown) {
+                return Exit::Shutdown;
+            }
             let published = Instant::now();
             self.last_period_us = self
                 .last_published
@@ -216,6 +234,57 @@ impl Runner {
                 );
                 self.paused = true;
             }
+        }
+    }
+
+    /// Lockstep: holds the next step back while the coordinator has taken
+    /// no step newer than [`SUPERVISOR_LAG`] steps before it off its
+    /// snapshot queue. iceoryx2 keeps [`swarm_msgs::ipc::SNAPSHOT_BUFFER`]
+    /// snapshots for the coordinator and drops the oldest past that, so a
+    /// coordinator slowed down (writing a recording to a busy disk) would
+    /// otherwise miss steps, and judge its criterion late. Waits only for a
+    /// coordinator that said what it took, and at most `supervisor_wait`
+    /// without progress; a Pause or Shutdown received meanwhile ends the
+    /// wait (and is returned).
+    fn wait_for_supervisor(&mut self, stop: &Arc<AtomicBool>) -> Option<SimCommand> {
+        if self.cfg.mode != Mode::Lockstep {
+            return None;
+        }
+        let step = self.world.step_count();
+        let mut since = Instant::now();
+        loop {
+            let mut newest = None;
+            while let Ok(Some(s)) = self.ports.taken.receive() {
+                newest = Some(*s);
+            }
+            if let Some(s) = newest
+                && Some(s) != self.taken
+            {
+                self.taken = Some(s);
+                self.supervisor_silent = false;
+                since = Instant::now();
+            }
+            let taken = self.taken?;
+            if self.paused
+                || self.supervisor_silent
+                || taken + SUPERVISOR_LAG > step
+                || stop.load(Ordering::Relaxed)
+            {
+                return None;
+            }
+            if since.elapsed() >= self.cfg.supervisor_wait {
+                tracing::warn!(
+                    "the coordinator took no step for {:.0} s (newest {taken}, the sim at {step}); stepping on without it",
+                    self.cfg.supervisor_wait.as_secs_f64()
+                );
+                self.supervisor_silent = true;
+                return None;
+            }
+            match self.read_control() {
+                Some(SimCommand::Run) | None => {}
+                other => return other,
+            }
+            std::thread::sleep(Duration::from_millis(1));
         }
     }
 

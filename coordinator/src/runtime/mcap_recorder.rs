@@ -11,10 +11,14 @@
 //!
 //! Streaming: chunks are assembled in memory (`disable_seeking`) and
 //! written whole, so the file on disk is at every moment a run of complete
-//! records. A background thread closes the open chunk at least every
+//! records. Everything is written on a thread of the recording's own
+//! ([`super::writer_thread`]): the supervisor only queues each step (up to
+//! [`MCAP_QUEUE_DEPTH`] of them) and never waits for the disk unless the
+//! queue is full. The thread closes the open chunk at least every
 //! [`MCAP_FLUSH_EVERY`]; a coordinator killed with SIGKILL leaves a file
 //! without a summary section (MCAP readers read such a file to its last
-//! whole record) that holds every step up to at most that long before.
+//! whole record) that holds every step up to at most that long before
+//! (plus what was still queued).
 //!
 //! A failed write (a full disk) stops the recording with one warning: the
 //! file is cut back to the end of the last chunk written whole, the run
@@ -22,8 +26,8 @@
 //! says what happened, as the CSV recorder does.
 
 use super::faults::FaultRecord;
-use super::flush_ticker::FlushTicker;
 use super::mcap_schemas as fx;
+use super::writer_thread::{WriterThread, Writes};
 use crate::output::{Stream, WriteError};
 use mcap::records::{MessageHeader, Metadata};
 use mcap::write::NoSeek;
@@ -33,13 +37,20 @@ use serde::Serialize;
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::io::{self, Write};
+use std::ops::ControlFlow;
 use std::path::Path;
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::mpsc::{SyncSender, sync_channel};
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use swarm_msgs::Pose;
 
 /// How often the open chunk is closed and written at the latest.
 pub const MCAP_FLUSH_EVERY: Duration = Duration::from_millis(500);
+
+/// Steps (and events) that may wait for the recording's thread before
+/// handing one more over waits: about 4 s of a 20-robot lockstep run in a
+/// debug build, a disk stalled that long costs the run nothing.
+pub const MCAP_QUEUE_DEPTH: usize = 256;
 
 /// The MCAP profile field: no ROS profile, Foxglove's JSON schemas.
 const PROFILE: &str = "";
@@ -108,11 +119,28 @@ impl Event {
 }
 
 /// The streamed MCAP file. Cheap to clone: every clone writes to the same
-/// file (the session's fault hook holds one).
+/// file (the session's fault hook holds one), through the same queue, so
+/// everything lands in the order it was handed over.
 #[derive(Clone)]
 pub struct McapRecorder {
-    state: Arc<Mutex<State>>,
-    flusher: Arc<Mutex<FlushTicker>>,
+    thread: WriterThread<Job>,
+    /// Why the recording stopped early, as the thread found it.
+    error: Arc<Mutex<Option<String>>>,
+}
+
+/// What the recording's thread is asked to write.
+enum Job {
+    Step(Vec<Pose>),
+    Formation {
+        t_s: f64,
+        formation: Formation,
+        stopped: Vec<usize>,
+    },
+    Event(Event),
+    /// Close the open chunk, then say so.
+    Flush(SyncSender<()>),
+    /// Write the report and the summary; say how it went; end the thread.
+    Finish(Option<Vec<u8>>, SyncSender<Result<(), String>>),
 }
 
 struct Channels {
@@ -143,6 +171,8 @@ struct State {
     last: (u64, f64),
     epoch: u64,
     error: Option<String>,
+    /// Where the thread tells [`McapRecorder::error`] of `error`.
+    told: Arc<Mutex<Option<String>>>,
 }
 
 /// The file under the MCAP writer: writes go straight to the
@@ -246,6 +276,7 @@ impl McapRecorder {
             last: (0, 0.0),
             epoch: 0,
             error: None,
+            told: Arc::new(Mutex::new(None)),
         };
         if !header.sketch.is_empty() {
             let ch = state.channels.sketch;
@@ -259,28 +290,128 @@ impl McapRecorder {
                 error: io::Error::other(e),
             });
         }
-        let state = Arc::new(Mutex::new(state));
-        let flusher = {
-            let state = Arc::clone(&state);
-            FlushTicker::spawn("mcap-recorder", MCAP_FLUSH_EVERY, move || {
-                lock(&state).flush()
-            })
-            .map_err(|e| WriteError {
-                what: "the recording",
-                path: path.display().to_string(),
-                error: e,
-            })?
-        };
-        Ok(Self {
-            state,
-            flusher: Arc::new(Mutex::new(flusher)),
-        })
+        let error = Arc::clone(&state.told);
+        let thread =
+            WriterThread::spawn("mcap-recorder", MCAP_QUEUE_DEPTH, MCAP_FLUSH_EVERY, state)
+                .map_err(|e| WriteError {
+                    what: "the recording",
+                    path: path.display().to_string(),
+                    error: e,
+                })?;
+        Ok(Self { thread, error })
     }
 
     /// One step: every robot's pose (`/robot/K/pose`), applied command
-    /// (`/robot/K/cmd`) and the swarm as a scene (`/robots`).
+    /// (`/robot/K/cmd`) and the swarm as a scene (`/robots`). Queued for
+    /// the recording's thread (waits only while its queue is full).
     pub fn record(&self, poses: &[Pose]) {
-        let mut st = lock(&self.state);
+        self.thread.send(Job::Step(poses.to_vec()));
+    }
+
+    /// A formation handed out (epoch `f.epoch`) at simulated time `t_s`:
+    /// drawn targets, placed targets, graph, assignment; `stopped` are the
+    /// robots whose agent is gone.
+    pub fn formation(&self, t_s: f64, f: &Formation, stopped: &[usize]) {
+        self.thread.send(Job::Formation {
+            t_s,
+            formation: f.clone(),
+            stopped: stopped.to_vec(),
+        });
+    }
+
+    /// An event on `/events` and, as a line, on `/log`. A step of 0 is
+    /// taken as the last step recorded.
+    pub fn event(&self, e: Event) {
+        self.thread.send(Job::Event(e));
+    }
+
+    /// Writes everything handed over so far and closes the open chunk, so
+    /// that it is all in the file (a coordinator about to die on purpose: a
+    /// scenario's `kill_coordinator`); returns once it is.
+    pub fn flush_now(&self) {
+        let (done, written) = sync_channel(1);
+        if self.thread.send(Job::Flush(done)) {
+            let _ = written.recv();
+        }
+    }
+
+    /// Why the recording stopped early, if it did (as far as the thread
+    /// got).
+    pub fn error(&self) -> Option<String> {
+        self.error.lock().unwrap_or_else(|e| e.into_inner()).clone()
+    }
+
+    /// Writes what is queued, the report (attachment `report.json`,
+    /// metadata `report`), the summary section and the footer, and flushes
+    /// the file to disk; the error that stopped the recording, if one did.
+    pub fn finish(self, report_json: Option<&[u8]>) -> Result<(), String> {
+        let (done, result) = sync_channel(1);
+        let r = if self
+            .thread
+            .send(Job::Finish(report_json.map(<[u8]>::to_vec), done))
+        {
+            result.recv().ok()
+        } else {
+            None
+        };
+        self.thread.join();
+        match r {
+            Some(r) => r,
+            None => Err(self
+                .error()
+                .unwrap_or_else(|| "the recording's thread ended early".to_string())),
+        }
+    }
+}
+
+impl Writes for State {
+    type Job = Job;
+
+    fn apply(&mut self, job: Job) -> ControlFlow<()> {
+        match job {
+            Job::Step(poses) => self.record(&poses),
+            Job::Formation {
+                t_s,
+                formation,
+                stopped,
+            } => self.formation(t_s, &formation, &stopped),
+            Job::Event(e) => self.event(e),
+            Job::Flush(done) => {
+                self.flush();
+                let _ = done.send(());
+            }
+            Job::Finish(report, done) => {
+                let r = self.finish(report.as_deref());
+                self.tell_error();
+                let _ = done.send(r);
+                return ControlFlow::Break(());
+            }
+        }
+        self.tell_error();
+        ControlFlow::Continue(())
+    }
+
+    fn flush(&mut self) {
+        State::flush(self);
+        self.tell_error();
+    }
+}
+
+impl State {
+    /// Makes the error that stopped the recording, if any, what
+    /// [`McapRecorder::error`] says.
+    fn tell_error(&self) {
+        if let Some(e) = &self.error {
+            let mut told = self.told.lock().unwrap_or_else(|e| e.into_inner());
+            if told.is_none() {
+                *told = Some(e.clone());
+            }
+        }
+    }
+
+    /// See [`McapRecorder::record`].
+    fn record(&mut self, poses: &[Pose]) {
+        let st = self;
         if st.writer.is_none() {
             return;
         }
@@ -304,11 +435,9 @@ impl McapRecorder {
         st.last = (first.step, t);
     }
 
-    /// A formation handed out (epoch `f.epoch`) at simulated time `t_s`:
-    /// drawn targets, placed targets, graph, assignment; `stopped` are the
-    /// robots whose agent is gone.
-    pub fn formation(&self, t_s: f64, f: &Formation, stopped: &[usize]) {
-        let mut st = lock(&self.state);
+    /// See [`McapRecorder::formation`].
+    fn formation(&mut self, t_s: f64, f: &Formation, stopped: &[usize]) {
+        let st = self;
         if st.writer.is_none() {
             return;
         }
@@ -354,8 +483,7 @@ impl McapRecorder {
             "stopped": stopped,
         });
         st.put(c.3, t_s, &assignment);
-        drop(st);
-        self.event(Event {
+        st.event(Event {
             time_s: t_s,
             step: 0,
             kind: "formation".into(),
@@ -373,10 +501,9 @@ impl McapRecorder {
         });
     }
 
-    /// An event on `/events` and, as a line, on `/log`. A step of 0 is
-    /// taken as the last step recorded.
-    pub fn event(&self, mut e: Event) {
-        let mut st = lock(&self.state);
+    /// See [`McapRecorder::event`].
+    fn event(&mut self, mut e: Event) {
+        let st = self;
         if st.writer.is_none() {
             return;
         }
@@ -401,24 +528,9 @@ impl McapRecorder {
         );
     }
 
-    /// Closes the open chunk now, so that everything recorded so far is
-    /// in the file (a coordinator about to die on purpose: a scenario's
-    /// `kill_coordinator`).
-    pub fn flush_now(&self) {
-        lock(&self.state).flush();
-    }
-
-    /// Why the recording stopped early, if it did.
-    pub fn error(&self) -> Option<String> {
-        lock(&self.state).error.clone()
-    }
-
-    /// Writes the report (attachment `report.json`, metadata `report`), the
-    /// summary section and the footer, and flushes the file to disk; the
-    /// error that stopped the recording, if one did.
-    pub fn finish(self, report_json: Option<&[u8]>) -> Result<(), String> {
-        self.stop_flusher();
-        let mut st = lock(&self.state);
+    /// See [`McapRecorder::finish`].
+    fn finish(&mut self, report_json: Option<&[u8]>) -> Result<(), String> {
+        let st = self;
         if let Some(json) = report_json {
             st.write_report(json);
         }
@@ -441,13 +553,6 @@ impl McapRecorder {
             Some(e) => Err(e),
             None => Ok(()),
         }
-    }
-
-    fn stop_flusher(&self) {
-        self.flusher
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .stop();
     }
 }
 
@@ -584,17 +689,6 @@ fn add_channels<W: Write + io::Seek>(
     })
 }
 
-fn lock(m: &Mutex<State>) -> MutexGuard<'_, State> {
-    m.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-impl Drop for McapRecorder {
-    fn drop(&mut self) {
-        // The last handle gone without finish() (an error ended the run):
-        // stop the thread; the writer's own drop then writes the summary.
-        if Arc::strong_count(&self.flusher) == 1 {
-            self.stop_flusher();
-            lock(&self.state).flush();
-        }
-    }
-}
+// The last handle gone without finish() (an error ended the run): the
+// thread writes what is queued, flushes and ends; the writer's own drop
+// then writes the summary (see `WriterThread`'s drop).

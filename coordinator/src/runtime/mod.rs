@@ -26,3 +26,4 @@ pub mod session;
 pub mod storyboard;
 pub mod swarms;
 pub mod topic;
+pub mod writer_thread;

@@ -29,6 +29,9 @@ pub struct Ports {
     pub stepped: Listener<Svc>,
     pub control: Publisher<Svc, SimControl, ()>,
     pub assignments: Vec<Publisher<Svc, Assignment, ()>>,
+    /// The newest step taken off the snapshot queue, told to the sim (a
+    /// lockstep sim stays within `SUPERVISOR_LAG` steps of it).
+    pub taken: Publisher<Svc, u64, ()>,
     /// The newest control message sent (its command and retired robots).
     control_msg: SimControl,
     /// The newest assignment sent to each robot: re-sent every
@@ -59,6 +62,10 @@ impl Ports {
             .publisher_builder()
             .create()
             .map_err(port_error("publisher", names.sim_control(), HINT))?;
+        let taken = ipc::taken(&node, names)?
+            .publisher_builder()
+            .create()
+            .map_err(port_error("publisher", names.taken(), HINT))?;
         let mut assignments = Vec::with_capacity(robots);
         for k in 0..robots as u32 {
             assignments.push(
@@ -75,6 +82,7 @@ impl Ports {
             stepped,
             control,
             assignments,
+            taken,
             control_msg: SimControl::new(0, SimCommand::Pause),
             // A swarm this coordinator starts holds idle assignments (epoch
             // 0): saying so again is the heartbeat until the first
@@ -165,7 +173,9 @@ impl Ports {
     }
 
     /// Waits up to `timeout` for the sim to step, then returns every
-    /// snapshot received since the last call, oldest first.
+    /// snapshot received since the last call, oldest first, and tells the
+    /// sim the newest step taken (so that a lockstep sim never runs so far
+    /// ahead that iceoryx2 drops a snapshot this coordinator has not read).
     pub fn snapshots(&self, timeout: Duration) -> Vec<Snapshot> {
         // Every loop of the coordinator waits here: the heartbeat goes out
         // whatever it is doing (starting, forming, supervising, idle).
@@ -181,6 +191,11 @@ impl Ports {
                 status: *sample.user_header(),
                 poses: sample.payload().to_vec(),
             });
+        }
+        if let Some(s) = out.last()
+            && let Err(e) = self.taken.send_copy(s.status.step)
+        {
+            tracing::warn!("the step taken not told to the sim: {e:?}");
         }
         out
     }
