@@ -32,6 +32,58 @@ fi
 examples/python/setup_venv.sh
 
 # Tests and examples too, so that this build and `cargo test` resolve the
-# same features and share every artifact (built once, not twice).
+# same features and share every artifact (built once, not twice). The
+# examples are only built, as `cargo test` does with them.
 cargo build --workspace --bins --tests --examples
-cargo test --workspace "$@"
+
+# `cargo test` runs the test binaries one after another. The browser tests
+# (headless Chromium against `coordinator serve`) spend most of their time
+# waiting: on a realtime swarm (30 steps/s whatever the cores) and on the
+# browser's frames. They run in a lane of their own beside everything else
+# (two `cargo test`s at once; inside each test binary one run at a time, as
+# before), their output shown when their lane ends. With arguments other
+# than --no-fail-fast (a test's name, --test NAME, -- ...), or with
+# SKETCHSWARM_TEST_LANES=1, everything runs in one `cargo test` as before.
+lanes=2
+for arg in "$@"; do
+  [ "$arg" = --no-fail-fast ] || lanes=1
+done
+[ "${SKETCHSWARM_TEST_LANES:-2}" = 1 ] && lanes=1
+if [ "$lanes" = 1 ]; then
+  exec cargo test --workspace "$@"
+fi
+
+# Every test target of the workspace, by name; the browser lane: the e2e
+# files that drive Chromium.
+targets=$(cargo metadata --no-deps --format-version 1 | python3 -c '
+import json, sys
+for p in json.load(sys.stdin)["packages"]:
+    for t in p["targets"]:
+        if "test" in t["kind"]:
+            print(p["name"], t["name"])
+')
+browser_lane=()
+browser_names=()
+other_lane=()
+while read -r package name; do
+  case "$package $name" in
+    "e2e browser" | "e2e study" | "e2e python_page" | "e2e replay_page" | "e2e page_"*)
+      browser_lane+=(--test "$name")
+      browser_names+=("$name") ;;
+    *) other_lane+=(--test "$name") ;;
+  esac
+done <<< "$targets"
+
+browser_log=$(mktemp)
+trap 'rm -f "$browser_log"' EXIT
+cargo test --workspace "${browser_lane[@]}" "$@" > "$browser_log" 2>&1 &
+browser_pid=$!
+status=0
+cargo test --workspace --lib --bins "${other_lane[@]}" "$@" || status=$?
+cargo test --workspace --doc "$@" || status=$?
+browser_status=0
+wait "$browser_pid" || browser_status=$?
+echo "scripts/test.sh: the browser lane (${browser_names[*]}):"
+cat "$browser_log"
+[ "$browser_status" = 0 ] || status=$browser_status
+exit "$status"

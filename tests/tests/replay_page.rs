@@ -105,8 +105,7 @@ fn the_replay_page_plays_and_shows_the_recorded_robots_at_the_fault_mark() {
     let other = get("replay.example.com");
     assert!(other.starts_with("HTTP/1.1 421"), "{other}");
     let chrome = browser();
-    let tab = chrome.new_tab().expect("a tab opens");
-    tab.set_default_timeout(Duration::from_secs(20));
+    let tab = page::new_tab(&chrome);
     viewport(&tab, 1280, 800, false);
     tab.navigate_to(&url).expect("the page loads");
     tab.wait_until_navigated().expect("navigation completes");

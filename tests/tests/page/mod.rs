@@ -12,8 +12,9 @@ use serde_json::Value;
 use std::ffi::OsStr;
 use std::io::{Read, Write};
 use std::net::TcpStream;
+use std::path::PathBuf;
 use std::process::{Command, Stdio};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 /// Where `.ci/run` installs Chromium (Debian's `chromium` package).
@@ -64,9 +65,41 @@ impl Server {
     }
 }
 
-/// Headless Chromium, as the machine notes say it runs here. Fails (does
-/// not skip) when Chromium is missing.
+/// Headless Chromium, as the machine notes say it runs here: one per
+/// test binary, started by the first test that asks and shared by the
+/// rest (each test holds `serial()` and opens tabs of its own, closed when
+/// dropped), killed when the test binary exits. Started again if it died.
+/// Fails (does not skip) when Chromium is missing.
 pub fn browser() -> Browser {
+    static SHARED: Mutex<Option<Browser>> = Mutex::new(None);
+    let mut shared = SHARED.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(b) = shared.as_ref()
+        && b.get_version().is_ok()
+    {
+        return b.clone();
+    }
+    let b = launch();
+    *shared = Some(b.clone());
+    b
+}
+
+/// The pids of the Chromiums this test binary started, and their profile
+/// directories: SIGKILLed and removed when it exits.
+static LAUNCHED: Mutex<Vec<(u32, PathBuf)>> = Mutex::new(Vec::new());
+
+extern "C" fn kill_launched() {
+    let Ok(launched) = LAUNCHED.try_lock() else {
+        return;
+    };
+    for (pid, profile) in launched.iter() {
+        e2e::signal(*pid, libc::SIGKILL);
+        let _ = std::fs::remove_dir_all(profile);
+    }
+}
+
+/// Starts headless Chromium with a profile in a scratch directory, to be
+/// killed when the test binary exits.
+fn launch() -> Browser {
     assert!(
         std::path::Path::new(CHROMIUM).is_file(),
         "{CHROMIUM} is missing: install Debian's chromium (`apt-get install -y chromium`; .ci/run does)"
@@ -82,22 +115,56 @@ pub fn browser() -> Browser {
     .iter()
     .map(OsStr::new)
     .collect();
+    let profile = e2e::scratch("chromium-profile");
     let options = LaunchOptions::default_builder()
         .path(Some(CHROMIUM.into()))
         .headless(true)
         .sandbox(false)
         .window_size(Some((1280, 900)))
-        .idle_browser_timeout(Duration::from_secs(300))
+        .idle_browser_timeout(Duration::from_secs(600))
+        .user_data_dir(Some(profile.clone()))
         .args(args)
         .build()
         .expect("valid launch options");
-    Browser::new(options).expect("headless chromium starts")
+    let browser = Browser::new(options).expect("headless chromium starts");
+    let mut launched = LAUNCHED.lock().unwrap_or_else(|e| e.into_inner());
+    if launched.is_empty() {
+        // SAFETY: registers a plain function, run once at exit.
+        unsafe { libc::atexit(kill_launched) };
+    }
+    if let Some(pid) = browser.get_process_id() {
+        launched.push((pid, profile));
+    }
+    browser
+}
+
+/// A tab of the shared browser, closed when dropped (a failed test leaves
+/// no page running in the next one's browser).
+pub struct Page(Arc<Tab>);
+
+impl std::ops::Deref for Page {
+    type Target = Tab;
+    fn deref(&self) -> &Tab {
+        &self.0
+    }
+}
+
+impl Drop for Page {
+    fn drop(&mut self) {
+        let _ = self.0.close(false);
+    }
+}
+
+/// A new blank tab of `browser`.
+pub fn new_tab(browser: &Browser) -> Page {
+    let tab = browser.new_tab().expect("a tab opens");
+    tab.set_default_timeout(Duration::from_secs(20));
+    Page(tab)
 }
 
 /// Opens `url` in a new tab and waits for the page's script to load.
-pub fn open(browser: &Browser, url: &str) -> Arc<Tab> {
-    let tab = browser.new_tab().expect("a tab opens");
-    tab.set_default_timeout(Duration::from_secs(20));
+pub fn open(browser: &Browser, url: &str) -> Page {
+    let tab = new_tab(browser);
     tab.navigate_to(url).expect("the page loads");
     tab.wait_until_navigated().expect("navigation completes");
     wait_for(&tab, "window.__sketch && window.__sketch.cfg !== null", 20);
@@ -136,7 +203,7 @@ pub fn wait_for(tab: &Tab, expr: &str, secs: u64) {
         {
             return;
         }
-        std::thread::sleep(Duration::from_millis(100));
+        std::thread::sleep(Duration::from_millis(50));
     }
     let status = tab
         .evaluate(
@@ -257,9 +324,42 @@ fn touch(tab: &Tab, kind: Input::DispatchTouchEventTypeOption, at: Option<(f64, 
     .expect("the browser takes the touch event");
 }
 
+/// Pixels between the pointer moves next to every point of a stroke: the
+/// page smooths a stroke through the midpoints of its samples, so these
+/// set how round its corners are drawn.
+const FINE_STEP_PX: f64 = 6.0;
+
+/// At most this many pixels between the moves along the rest of a straight
+/// run (samples in line with their neighbours change nothing drawn; each
+/// move costs the browser a frame).
+const COARSE_STEP_PX: f64 = 40.0;
+
+/// The pointer's positions from `a` to `b` (without `a`): one move
+/// [`FINE_STEP_PX`] from each end, [`COARSE_STEP_PX`] or less apart in
+/// between; a short segment in fine steps throughout.
+fn moves(a: (f64, f64), b: (f64, f64)) -> Vec<(f64, f64)> {
+    let len = (b.0 - a.0).hypot(b.1 - a.1);
+    let at = |d: f64| {
+        let t = d / len;
+        (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1))
+    };
+    if len <= 4.0 * FINE_STEP_PX {
+        let steps = (len / FINE_STEP_PX).ceil().max(1.0) as usize;
+        return (1..=steps)
+            .map(|k| at(len * k as f64 / steps as f64))
+            .collect();
+    }
+    let inner = len - 2.0 * FINE_STEP_PX;
+    let steps = (inner / COARSE_STEP_PX).ceil().max(1.0) as usize;
+    let mut out = vec![at(FINE_STEP_PX)];
+    out.extend((1..=steps).map(|k| at(FINE_STEP_PX + inner * k as f64 / steps as f64)));
+    out.push(b);
+    out
+}
+
 /// Draws one stroke through `points` (fractions of the canvas: 0,0 top
 /// left, 1,1 bottom right), pressing at the first and lifting at the last,
-/// with a move every few pixels as a hand would make.
+/// moving along straight lines between them ([`moves`]).
 pub fn stroke(tab: &Tab, pointer: Pointer, points: &[(f64, f64)]) {
     use Input::DispatchMouseEventTypeOption as M;
     use Input::DispatchTouchEventTypeOption as T;
@@ -267,12 +367,7 @@ pub fn stroke(tab: &Tab, pointer: Pointer, points: &[(f64, f64)]) {
     let px = |p: (f64, f64)| (left + p.0 * w, top + p.1 * h);
     let mut path = vec![px(points[0])];
     for pair in points.windows(2) {
-        let (a, b) = (px(pair[0]), px(pair[1]));
-        let steps = ((b.0 - a.0).hypot(b.1 - a.1) / 6.0).ceil().max(1.0) as usize;
-        for k in 1..=steps {
-            let t = k as f64 / steps as f64;
-            path.push((a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)));
-        }
+        path.extend(moves(px(pair[0]), px(pair[1])));
     }
     let (first, last) = (path[0], *path.last().expect("a path"));
     match pointer {
