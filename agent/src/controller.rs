@@ -17,11 +17,12 @@ use crate::formation_law::{FormationLaw, LawInput, LawOutput, NeighbourInput};
 use crate::law;
 use crate::laws::AssignedLaw;
 pub use crate::params::{ControllerParams, ParamsError};
+use crate::reference::Reference;
 use crate::route::{ROUTE_GAIN, RouteProgress};
 use crate::unicycle;
 use std::sync::Arc;
 use swarm_msgs::limits::MAX_NEIGHBOURS;
-use swarm_msgs::{Assignment, Command, Pose, Proximity, Role};
+use swarm_msgs::{Assignment, Command, Motion, Pose, Proximity, Role};
 
 /// Why one step's inputs were refused (the command is then (0, 0)).
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
@@ -100,6 +101,8 @@ pub struct Controller {
     law: LawSlot,
     params_error: Option<ParamsError>,
     route: RouteProgress,
+    /// The motion of the formed shape, if the coordinator sent one.
+    reference: Reference,
     rejected_inputs: u64,
     infeasible_steps: u64,
     last_rejection: Option<InputError>,
@@ -122,6 +125,7 @@ impl Controller {
             law: LawSlot(law),
             params,
             route: RouteProgress::default(),
+            reference: Reference::default(),
             rejected_inputs: 0,
             infeasible_steps: 0,
             last_rejection: None,
@@ -140,6 +144,13 @@ impl Controller {
     /// Steps whose inputs were refused so far (each gave (0, 0)).
     pub fn rejected_inputs(&self) -> u64 {
         self.rejected_inputs
+    }
+
+    /// Follows `motion` from now on (a path the formed shape travels
+    /// along, [`crate::reference`]); a motion that does not validate is
+    /// refused and the one held is kept.
+    pub fn set_motion(&mut self, motion: Motion) -> Result<(), &'static str> {
+        self.reference.set(motion)
     }
 
     /// Why the latest refused step was refused.
@@ -237,29 +248,58 @@ impl Controller {
             // Round stopped robots first, straight at each waypoint.
             (Some(Role::Formation | Role::Park), Some(w)) => law::go_to(p, w, ROUTE_GAIN, cap),
             (Some(Role::Formation), None) => {
+                // A travelling shape: the law runs on the moved place,
+                // plus the place's own velocity (crate::reference).
+                // While it moves, the law sees each robot's point `lead`
+                // ahead of its centre (crate::reference says why).
+                let moved = self.reference.apply(assignment, own.time_s);
+                let (assignment, feed_forward, lead, scale) = match &moved {
+                    Some(m) => (
+                        &m.assignment,
+                        m.feed_forward,
+                        m.lead * self.params.robot.projection_distance,
+                        m.feedback_scale(),
+                    ),
+                    None => (assignment, [0.0; 2], 0.0, 1.0),
+                };
+                // Waiting to set off: face the way first (in place, near
+                // the place), so no robot starts out backwards.
+                if let Some(m) = &moved
+                    && let Some(towards) = m.set_off
+                    && let Some(w) = crate::reference::turn_in_place(
+                        [own.x, own.y, own.theta],
+                        m.assignment.target,
+                        towards,
+                    )
+                {
+                    return Ok(self.unicycle(own, proximity, 0.0, w));
+                }
+                let ahead = |q: &Pose| {
+                    let (s, c) = q.theta.sin_cos();
+                    [q.x + lead * c, q.y + lead * s, q.theta]
+                };
                 let listed = assignment.neighbours();
                 let mut neighbours = [NeighbourInput::default(); MAX_NEIGHBOURS];
                 for (i, (slot, n)) in neighbours.iter_mut().zip(listed).enumerate() {
                     *slot = NeighbourInput {
                         robot: n.robot,
-                        pose: neighbour_poses
-                            .get(i)
-                            .copied()
-                            .flatten()
-                            .map(|q| [q.x, q.y, q.theta]),
+                        pose: neighbour_poses.get(i).copied().flatten().map(|q| ahead(&q)),
                         desired_distance: n.desired_distance,
                         offset: n.offset,
                     };
                 }
                 let input = LawInput {
-                    own: [own.x, own.y, own.theta],
+                    own: ahead(own),
                     time_s: own.time_s,
                     neighbours: &neighbours[..listed.len()],
                     proximity: proximity.readings(),
                     assignment,
                 };
                 match self.law.0.output(&input) {
-                    LawOutput::Velocity(u) if u[0].is_finite() && u[1].is_finite() => u,
+                    LawOutput::Velocity(u) if u[0].is_finite() && u[1].is_finite() => [
+                        feed_forward[0] + scale * u[0],
+                        feed_forward[1] + scale * u[1],
+                    ],
                     LawOutput::Unicycle { v, w } if v.is_finite() && w.is_finite() => {
                         return Ok(self.unicycle(own, proximity, v, w));
                     }

@@ -9,6 +9,7 @@ pub mod law;
 pub mod laws;
 pub mod params;
 pub mod ports;
+pub mod reference;
 pub mod route;
 pub mod runner;
 pub mod unicycle;

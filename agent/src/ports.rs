@@ -7,7 +7,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use swarm_msgs::ipc::{self, PortsError, Svc, port_error};
-use swarm_msgs::{Assignment, Command, Names, Pose, Proximity};
+use swarm_msgs::{Assignment, Command, Motion, Names, Pose, Proximity};
 
 /// What to do when a port cannot be created.
 const HINT: &str =
@@ -36,6 +36,8 @@ pub struct Ports {
     /// Echo of the assignment held, for a coordinator that attaches later.
     pub held: Publisher<Svc, Assignment, ()>,
     pub neighbours: Vec<NeighbourPort>,
+    /// The swarm-wide motion of the formed shape (docs/path.md).
+    pub motion: Subscriber<Svc, Motion, ()>,
 }
 
 impl Ports {
@@ -70,7 +72,12 @@ impl Ports {
             .publisher_builder()
             .create()
             .map_err(port_error("publisher", names.held(robot), HINT))?;
+        let motion = ipc::motion(&node, names)?
+            .subscriber_builder()
+            .create()
+            .map_err(port_error("subscriber", names.motion(), HINT))?;
         Ok(Self {
+            motion,
             held,
             robot,
             names: names.clone(),

@@ -192,6 +192,12 @@ impl Agent {
         while let Ok(Some(p)) = self.ports.proximity.receive() {
             self.proximity = *p;
         }
+        // A motion of the formed shape (sent once per motion).
+        while let Ok(Some(m)) = self.ports.motion.receive() {
+            if let Err(why) = self.controller.set_motion(*m) {
+                tracing::warn!("robot {robot}: motion of epoch {} refused: {why}", m.epoch);
+            }
+        }
         for (slot, n) in self
             .neighbour_poses
             .iter_mut()

@@ -358,6 +358,24 @@ pub fn plan(node: &Node<Svc>, names: &Names) -> Result<PubSub<[u8]>, IpcError> {
     slice_pubsub::<u8, ()>(node, &names.plan(), 4, 8, 2)
 }
 
+/// A motion of the formed shape (coordinator -> every agent): one
+/// publisher, every agent subscribed from its start, history 1, the newest
+/// sample wins (`crate::motion`).
+pub fn motion(node: &Node<Svc>, names: &Names) -> Result<PubSub<crate::Motion>, IpcError> {
+    use crate::limits::MOTION_MAX_SUBSCRIBERS;
+    pubsub::<crate::Motion>(
+        node,
+        &names.motion(),
+        Qos {
+            publishers: 1,
+            subscribers: MOTION_MAX_SUBSCRIBERS,
+            nodes: MOTION_MAX_SUBSCRIBERS + 8,
+            history: 1,
+            buffer: 1,
+        },
+    )
+}
+
 fn event_service(node: &Node<Svc>, name: &str, notifiers: usize) -> Result<Event, IpcError> {
     node.service_builder(&service_name(name)?)
         .event()

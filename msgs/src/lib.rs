@@ -12,6 +12,7 @@
 //! | [`coordinator_to_agent`] | coordinator -> one agent | `robot/K/assignment` |
 //! | [`sim_to_coordinator`] | sim -> coordinator | `sim/snapshot`, `sim/stepped` |
 //! | [`coordinator_to_sim`] | coordinator -> sim | `sim/control` |
+//! | [`motion`] | coordinator -> every agent | `motion` |
 //!
 //! Every hot-path message is a `#[repr(C)]` plain-old-data type sent through
 //! iceoryx2 zero-copy: no serialization at all. Only the rare, variable-sized
@@ -27,6 +28,7 @@ pub mod input;
 #[cfg(feature = "ipc")]
 pub mod ipc;
 pub mod limits;
+pub mod motion;
 pub mod names;
 #[cfg(feature = "ipc")]
 pub mod process;
@@ -40,6 +42,7 @@ pub use agent_to_sim::Command;
 pub use arena::{Arena, ArenaError};
 pub use coordinator_to_agent::{Assignment, Law, Neighbour, Role};
 pub use coordinator_to_sim::{SimCommand, SimControl};
+pub use motion::{Motion, MotionSample, MotionState};
 pub use names::Names;
 pub use robot_spec::{RobotSpec, RobotSpecError};
 pub use shape::{Edge, Vec2};

@@ -14,6 +14,14 @@ pub const MAX_NEIGHBOURS: usize = 16;
 /// longer way is cut; the coordinator re-plans a robot that stops short).
 pub const MAX_ROUTE: usize = 8;
 
+/// Most samples one motion of the formed shape carries (`Motion`: a
+/// drawn path is resampled to fit).
+pub const MAX_MOTION_SAMPLES: usize = 64;
+
+/// Subscribers the swarm-wide `motion` service admits: every agent and a
+/// few observers.
+pub const MOTION_MAX_SUBSCRIBERS: usize = MAX_ROBOTS + 8;
+
 /// Most robots a proximity reading reports (the nearest first).
 pub const MAX_PROXIMITY: usize = 8;
 

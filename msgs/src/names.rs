@@ -94,6 +94,11 @@ impl Names {
     pub fn taken(&self) -> String {
         format!("{PREFIX}/{}/sim/taken", self.swarm)
     }
+    /// Coordinator -> every agent: a motion of the formed shape (a path to
+    /// travel along), once per motion.
+    pub fn motion(&self) -> String {
+        format!("{PREFIX}/{}/motion", self.swarm)
+    }
     /// Coordinator -> a later coordinator (`attach`): the plan in force.
     pub fn plan(&self) -> String {
         format!("{PREFIX}/{}/coordinator/plan", self.swarm)

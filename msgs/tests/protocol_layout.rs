@@ -9,7 +9,8 @@
 use iceoryx2::prelude::ZeroCopySend;
 use std::mem::{align_of, offset_of, size_of};
 use swarm_msgs::{
-    Assignment, Command, Neighbour, Pose, Proximity, ProximityReading, SimControl, SimStatus,
+    Assignment, Command, Motion, MotionSample, Neighbour, Pose, Proximity, ProximityReading,
+    SimControl, SimStatus,
 };
 
 #[derive(Debug, PartialEq)]
@@ -102,6 +103,19 @@ fn rust_layouts() -> Vec<Layout> {
             target: [f64; 2],
             neighbours: [Neighbour; 16],
             route: [[f64; 2]; 8],
+        }),
+        layout!(MotionSample {
+            t: f64,
+            offset: [f64; 2],
+            turn: f64,
+        }),
+        layout!(Motion {
+            epoch: u64,
+            start_s: f64,
+            pivot: [f64; 2],
+            flags: u32,
+            len: u32,
+            samples: [MotionSample; 64],
         }),
         layout!(SimControl {
             seq: u64,

@@ -38,3 +38,4 @@ pub mod strokes;
 pub mod targets;
 pub mod text;
 pub mod travel_path;
+pub mod travel_plan;

@@ -91,6 +91,10 @@ fn expected(swarm: &str, neighbours: &BTreeMap<u64, Set>) -> BTreeMap<String, Al
             ),
         );
     }
+    // The motion of a travelling shape (docs/path.md): every agent
+    // listens from its start; the coordinator publishes only in a run
+    // with --path, so nobody in this one.
+    all.insert(names.motion(), Allowed::new(&[], &agents));
     all.insert(
         names.sim_control(),
         Allowed::new(

@@ -11,6 +11,7 @@ pub mod hz_cmd;
 pub mod inspect_cmd;
 pub mod keys_cmd;
 pub mod list_cmd;
+pub mod path_args;
 pub mod plan_cmd;
 pub mod replay_cmd;
 pub mod run_cmd;

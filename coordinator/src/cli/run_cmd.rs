@@ -8,6 +8,7 @@ use crate::runtime::launch::LaunchConfig;
 use crate::runtime::mcap_recorder::RecordingHeader;
 use crate::runtime::run::{Experiment, RunConfig, RunOutcome, run};
 use crate::runtime::storyboard::{Frame, Storyboard, run_storyboard};
+use crate::runtime::travel::{TravelRequest, check_fits, run_travel};
 use crate::scenario::{self, Scenario};
 use clap::parser::ValueSource;
 use clap::{ArgMatches, Args, ValueEnum};
@@ -79,6 +80,10 @@ pub struct RunOptions {
     /// --agent-robots).
     #[command(flatten)]
     pub agents: super::agent_args::AgentArgs,
+    /// Once formed, travel along a path (--path, --speed,
+    /// --turn-with-path; docs/path.md).
+    #[command(flatten)]
+    pub travel: super::path_args::PathArgs,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -254,6 +259,10 @@ fn run_planned(
             }
         );
     }
+    let travel = opts.travel.travel(&sketch.arena()?)?;
+    if let Some(t) = &travel {
+        check_travel(t, extraction, sketch, opts, extracted.len())?;
+    }
     check_files(sketch, opts)?;
     eprintln!(
         "swarm {swarm}: `coordinator list` shows it, `coordinator stop --swarm {swarm}` stops it"
@@ -310,6 +319,13 @@ fn run_planned(
             looping: opts.looping,
         };
         run_storyboard(&board, &cfg)?
+    } else if let Some(t) = travel {
+        let request = TravelRequest {
+            path: t.path,
+            params: t.params,
+            source: t.source,
+        };
+        run_travel(extraction, &request, &cfg)?
     } else {
         run(extraction, &cfg)?
     };
@@ -339,6 +355,45 @@ fn run_planned(
         anyhow::bail!("{e}");
     }
     Ok(Ending::of(r))
+}
+
+/// Refuses a `--path` run that cannot work, before anything starts: one
+/// drawing only, Rust agents on this host only (a program of
+/// `--agent-cmd` and an agent beyond a bridge do not get the motion), and
+/// a path the shape fits along inside the walls.
+fn check_travel(
+    travel: &super::path_args::Travel,
+    extraction: &Extraction,
+    sketch: &SketchArgs,
+    opts: &RunOptions,
+    drawings: usize,
+) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        drawings == 1,
+        "--path moves one formed shape: give one --sketch (or --text), not a storyboard of {drawings}"
+    );
+    anyhow::ensure!(
+        opts.agents.agent_cmd.is_none(),
+        "--path needs the Rust agents: a program of --agent-cmd does not read the motion \
+         reference (docs/path.md); leave out --agent-cmd"
+    );
+    anyhow::ensure!(
+        opts.remote.is_empty() && opts.hosts.listen.is_none(),
+        "--path works on one host only: the bridge to --remote robots and --listen hosts does \
+         not carry the motion reference yet (docs/path.md)"
+    );
+    check_fits(
+        &travel.path,
+        &extraction.targets,
+        sketch.robots,
+        &sketch.arena()?,
+    )
+    .map_err(|e| {
+        anyhow::anyhow!(
+            "in --path {}: {e}: draw a smaller shape or use a larger --arena",
+            travel.source
+        )
+    })
 }
 
 /// The report and the figure (with the sketch's `ink` under the formation).

@@ -26,4 +26,5 @@ pub mod session;
 pub mod storyboard;
 pub mod swarms;
 pub mod topic;
+pub mod travel;
 pub mod writer_thread;

@@ -78,6 +78,86 @@ pub struct RunReport {
     /// fields the last frame's.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub frames: Vec<FrameReport>,
+    /// The travel along `--path` once formed (docs/path.md); absent
+    /// without one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub travel: Option<TravelReport>,
+}
+
+/// How the formed shape travelled along `--path` (docs/path.md). Errors
+/// are measured at every step of the motion, from its start until the
+/// shape arrived at the path's end (or the run ended).
+#[derive(Debug, Clone, Serialize, Default, PartialEq)]
+pub struct TravelReport {
+    /// The path's file.
+    pub path: String,
+    /// `--speed`, m/s, and `--turn-with-path`.
+    pub speed_mps: f64,
+    pub turn_with_path: bool,
+    /// Length of the path followed (kept off the walls), metres, and how
+    /// far keeping off the walls moved the given path.
+    pub path_length_m: f64,
+    pub wall_shift_m: f64,
+    /// The straight way from where the shape formed to the path's start.
+    pub approach_m: f64,
+    /// The shape's total turn along the path, degrees (0 without
+    /// `--turn-with-path`).
+    pub turn_deg: f64,
+    /// The assignment epoch of the motion.
+    pub epoch: u64,
+    /// Simulated times: the motion started, its centroid reached the path,
+    /// the reference ended, the shape arrived at the end (None: it did not).
+    pub started_s: f64,
+    pub on_path_s: f64,
+    pub reference_end_s: f64,
+    pub arrived_s: Option<f64>,
+    /// The shape's centroid's distance to the path, metres: the largest
+    /// and the mean over the steps on the path (after the approach).
+    pub centroid_error_max_m: f64,
+    pub centroid_error_mean_m: f64,
+    /// The centroid's largest distance to where the reference had it at
+    /// the same moment, metres (how far it lagged).
+    pub lag_max_m: f64,
+    /// The worst edge error while moving: the largest over every step
+    /// of the motion of the largest | |p_i - p_j| - d_ij | over the edges.
+    pub edge_error_max_m: f64,
+    /// Contacts during the motion.
+    pub contacts: u64,
+    /// Both goals met: centroid within [`TRAVEL_GOAL_M`] of the path and
+    /// every edge within it of its length, at every step, and arrived.
+    pub goals_met: bool,
+    /// Why the travel ended, in plain words.
+    pub outcome: String,
+}
+
+/// The travel's goal for both errors, metres (issue 18).
+pub const TRAVEL_GOAL_M: f64 = 0.05;
+
+impl TravelReport {
+    /// The line `run` prints for the travel.
+    pub fn summary(&self) -> String {
+        format!(
+            "travel along {}: {:.2} m at {:.2} m/s{}, {}; centroid within {:.4} m of the path (mean {:.4} m), worst edge error {:.4} m while moving, contacts {}: {}",
+            self.path,
+            self.path_length_m,
+            self.speed_mps,
+            if self.turn_with_path {
+                format!(", turning {:.0} deg with it", self.turn_deg)
+            } else {
+                String::new()
+            },
+            self.outcome,
+            self.centroid_error_max_m,
+            self.centroid_error_mean_m,
+            self.edge_error_max_m,
+            self.contacts,
+            if self.goals_met {
+                format!("both within {TRAVEL_GOAL_M} m")
+            } else {
+                format!("NOT both within {TRAVEL_GOAL_M} m")
+            }
+        )
+    }
 }
 
 /// One frame of a storyboard run (docs/storyboard.md).
@@ -160,6 +240,10 @@ impl RunReport {
         let mut out = String::new();
         for f in &self.frames {
             out.push_str(&f.summary());
+            out.push('\n');
+        }
+        if let Some(t) = &self.travel {
+            out.push_str(&t.summary());
             out.push('\n');
         }
         out.push_str(&self.whole());

@@ -322,7 +322,6 @@ impl<'a> Watcher<'a> {
         after_faults: bool,
     ) -> Result<Formed, Ended> {
         let cfg = self.cfg;
-        let robots = cfg.launch.robots;
         let last_fault_s = if after_faults {
             self.last_fault_s
         } else {
@@ -331,37 +330,14 @@ impl<'a> Watcher<'a> {
         self.converged_at = None;
         loop {
             let r = session.supervise(|snap, f| {
-                if f.epoch != self.epoch {
-                    // Re-formed after a fault: the criterion starts over.
-                    self.epoch = f.epoch;
-                    self.epoch_since = snap.status.time_s;
-                    self.watch.reset();
-                    self.paths = vec![Vec::new(); f.robot_for_target.len()];
-                    if let Some(rec) = self.recorder.as_ref() {
-                        rec.formation(snap.status.time_s, f, &stopped_in(f, robots));
-                    }
-                }
                 // After a fault the survivors can wedge behind a stopped
                 // robot: if they have not formed within STUCK_S, plan
                 // again from here.
+                let (positions, err) = self.note(snap, f);
                 if f.epoch > self.frame_epoch && snap.status.time_s - self.epoch_since > STUCK_S {
                     return ControlFlow::Break(None);
                 }
-                let positions = positions_of(snap, &f.robot_for_target);
-                let err = max_edge_error(&positions, &f.edges);
-                if let Some(rec) = self.recorder.as_mut() {
-                    rec.step(&snap.poses);
-                }
-                if snap.status.step % 3 == 0 {
-                    for (path, p) in self.paths.iter_mut().zip(&positions) {
-                        path.push(*p);
-                    }
-                }
-                self.latencies.push(snap.status.step_latency_us);
-                let pids = &self.pids;
-                self.cost.on_step(snap, || pids.clone());
                 let (time_s, step) = (snap.status.time_s, snap.status.step);
-                self.last = snap.clone();
                 if let Some(t) = self.watch.update(time_s, err)
                     && time_s + super::schedule::AT_EPS >= last_fault_s
                 {
@@ -417,6 +393,58 @@ impl<'a> Watcher<'a> {
                 Err(e) => return Err(e),
             }
         }
+    }
+
+    /// The bookkeeping of one supervised step of formation `f`: a new epoch
+    /// (a fault re-formed it) starts the criterion and the paths over; the
+    /// step goes into the recording, the paths, the latencies and the
+    /// costs. Returns the formation robots' positions (target order) and
+    /// the worst edge error.
+    fn note(&mut self, snap: &Snapshot, f: &Formation) -> (Vec<Vec2>, f64) {
+        if f.epoch != self.epoch {
+            self.epoch = f.epoch;
+            self.epoch_since = snap.status.time_s;
+            self.watch.reset();
+            self.paths = vec![Vec::new(); f.robot_for_target.len()];
+            if let Some(rec) = self.recorder.as_ref() {
+                rec.formation(
+                    snap.status.time_s,
+                    f,
+                    &stopped_in(f, self.cfg.launch.robots),
+                );
+            }
+        }
+        let positions = positions_of(snap, &f.robot_for_target);
+        let err = max_edge_error(&positions, &f.edges);
+        if let Some(rec) = self.recorder.as_mut() {
+            rec.step(&snap.poses);
+        }
+        if snap.status.step.is_multiple_of(3) {
+            for (path, p) in self.paths.iter_mut().zip(&positions) {
+                path.push(*p);
+            }
+        }
+        self.latencies.push(snap.status.step_latency_us);
+        let pids = &self.pids;
+        self.cost.on_step(snap, || pids.clone());
+        self.last = snap.clone();
+        (positions, err)
+    }
+
+    /// Supervises step by step with the run's bookkeeping (recording,
+    /// paths, costs; [`Watcher::until_formed`] does the same) and hands
+    /// each step, its formation, the formation robots' positions and the
+    /// worst edge error to `on_step` until it breaks (a travelling shape,
+    /// [`super::travel`]).
+    pub fn follow<T>(
+        &mut self,
+        session: &mut Session,
+        mut on_step: impl FnMut(&Snapshot, &Formation, &[Vec2], f64) -> ControlFlow<T>,
+    ) -> Result<T, Ended> {
+        session.supervise(|snap, f| {
+            let (positions, err) = self.note(snap, f);
+            on_step(snap, f, &positions, err)
+        })
     }
 
     /// Shuts the swarm down and builds the report of the formation in

@@ -25,6 +25,7 @@ use std::time::{Duration, Instant};
 use swarm_msgs::ipc::PortsError;
 use swarm_msgs::{Names, SimCommand, Vec2};
 
+mod motion;
 mod recover;
 mod scheduled;
 
@@ -132,6 +133,9 @@ pub struct Session {
     adopted: bool,
     /// How every formation is planned (see [`PlanFn`]).
     plan: PlanFn,
+    /// The `motion` publisher, opened by the first travel (`session/motion.rs`).
+    motion:
+        Option<iceoryx2::port::publisher::Publisher<swarm_msgs::ipc::Svc, swarm_msgs::Motion, ()>>,
 }
 
 impl Session {
@@ -258,6 +262,7 @@ impl Session {
             scheduled_hook: None,
             adopted: false,
             plan: plan_fresh,
+            motion: None,
         })
     }
 
