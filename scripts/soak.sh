@@ -7,7 +7,7 @@
 # F counts kills the coordinator did not record as faults, agents it did not
 # restart, and a run that did not end by its time limit; X is the growth of
 # the coordinator's and the sim's resident memory from 20 s in to the end;
-# Y the files left under /dev/shm and /tmp/iceoryx2 that were not there
+# Y the files left under /dev/shm (iceoryx2 records included) that were not there
 # before. Exit 0 only if F and Y are 0.
 #
 # Usage: scripts/soak.sh [--minutes M] [--robots N] [--seed S]
@@ -37,7 +37,7 @@ ulimit -n "$(ulimit -Hn)" 2>/dev/null || true
 swarm="soak$$"
 out=$(mktemp -d)
 trap 'pkill -KILL -f -- "--swarm $swarm( |$)" 2>/dev/null || true; rm -rf "$out"' EXIT
-files() { { ls /dev/shm 2>/dev/null; find /tmp/iceoryx2 -mindepth 1 2>/dev/null; } | sort; }
+files() { { ls /dev/shm 2>/dev/null; find /dev/shm/sketchswarm -mindepth 1 2>/dev/null; } | sort; }
 files >"$out/before"
 rss_mib() { # resident memory of pid $1 in MiB (0 when gone)
   awk '/^VmRSS:/ {printf "%.1f", $2 / 1024; found = 1} END {if (!found) print 0}' "/proc/$1/status" 2>/dev/null || echo 0

@@ -38,7 +38,11 @@ pub enum RunError {
 /// Only when it has heard neither for [`RunnerConfig::silence`] does it
 /// list the nodes (reading every node's record: work that grows with the
 /// swarm) to tell a swarm that is gone from a link that is down (a bridge
-/// of a remote host stands in for the sim and the coordinator).
+/// of a remote host stands in for the sim and the coordinator). Before its
+/// first tick it never lists them: hundreds of agents starting together on
+/// a loaded machine all wait in silence, and their listings starved the
+/// sim they waited for (N = 500 never started). Until then an agent whose
+/// parent (the coordinator or host that started it) is gone ends instead.
 #[derive(Debug, Clone)]
 pub struct RunnerConfig {
     /// How often the agent wakes without a tick to read its assignment
@@ -71,6 +75,10 @@ pub struct Agent {
     proximity: Proximity,
     neighbour_poses: Vec<Option<Pose>>,
     last_tick: Instant,
+    /// Whether a tick came yet.
+    ticked: bool,
+    /// The process that started this one, at start-up.
+    parent: u32,
     /// When the coordinator was last heard (an assignment sample).
     last_heard: Instant,
     next_liveness_check: Instant,
@@ -91,6 +99,8 @@ impl Agent {
             proximity: Proximity::default(),
             neighbour_poses: Vec::new(),
             last_tick: Instant::now(),
+            ticked: false,
+            parent: std::os::unix::process::parent_id(),
             last_heard: Instant::now(),
             next_liveness_check,
             rejected_assignments: 0,
@@ -127,6 +137,7 @@ impl Agent {
                     // Drain the listener, or the WaitSet wakes again at once.
                     let _ = listener.try_wait(|_| {});
                     self.last_tick = Instant::now();
+                    self.ticked = true;
                     if let Err(e) = self.on_tick() {
                         failure = Some(e);
                         return CallbackProgression::Stop;
@@ -268,8 +279,13 @@ impl Agent {
     }
 
     /// Whether neither the sim nor the coordinator of this swarm is alive
-    /// (on a remote host, the bridge stands in for both).
+    /// (on a remote host, the bridge stands in for both). Before the first
+    /// tick: whether the process that started this one is gone (O(1); see
+    /// [`RunnerConfig`]).
     fn orphaned(&self) -> bool {
+        if !self.ticked {
+            return std::os::unix::process::parent_id() != self.parent;
+        }
         let names = &self.ports.names;
         let wanted = [names.sim_node(), names.coordinator_node()];
         let bridge = names.bridge_node_prefix();

@@ -82,7 +82,8 @@ pub fn port_error<E: core::fmt::Debug>(
 /// a separate iceoryx2 namespace on the host: its own file prefix (shared
 /// memory under /dev/shm) and its own root directory ([`domain_root`]: node
 /// and service records, event files), so two domains share no file at all,
-/// as if they were two hosts.
+/// as if they were two hosts. The default domain's root is [`ROOT`], not
+/// iceoryx2's /tmp/iceoryx2/ (see there why).
 pub fn config(domain: Option<&str>) -> Config {
     let mut cfg = Config::default();
     let event = &mut cfg.defaults.event;
@@ -98,18 +99,32 @@ pub fn config(domain: Option<&str>) -> Config {
     {
         cfg.global.prefix = prefix;
     }
-    if let Some(domain) = domain
-        && let Ok(root) = Path::new(domain_root(domain).as_bytes())
-    {
+    let root = domain.map_or_else(|| ROOT.to_string(), domain_root);
+    if let Ok(root) = Path::new(root.as_bytes()) {
         cfg.global.set_root_path(&root);
     }
     cfg
 }
 
-/// The iceoryx2 root directory of a named domain (the default domain keeps
-/// iceoryx2's own, /tmp/iceoryx2/).
+/// The iceoryx2 root directory of the default domain: node and service
+/// records, port and service tags, event sockets.
+///
+/// In memory (tmpfs), not iceoryx2's default /tmp/iceoryx2/, which is on
+/// the disk on most machines: iceoryx2 creates and fsyncs a few files there
+/// for every service, port and node, and removes them when they close
+/// (about 6,000 files for the sim of 500 robots, 20 per agent). Measured on
+/// this project's 2-core VM under a build's load: 4.4 ms to create and
+/// fsync a file on /tmp (ext4) and 3.4 ms to remove it, against 22 and 9 us
+/// on /dev/shm. That made a 500-robot swarm take minutes to start and to
+/// stop (docs/scale.md). Python agents set the same root
+/// (python/sketchswarm/agent.py).
+pub const ROOT: &str = "/dev/shm/sketchswarm/iox2/";
+
+/// The iceoryx2 root directory of a named domain, beside [`ROOT`] in
+/// memory. Short: an event socket's path (this, the domain's prefix and a
+/// 36-character name) must fit in the 108 bytes of a unix socket address.
 pub fn domain_root(domain: &str) -> String {
-    format!("/tmp/iceoryx2-domains/{domain}/")
+    format!("/dev/shm/sketchswarm/d/{domain}/")
 }
 
 /// The file prefix of a domain's shared memory under /dev/shm. A named
@@ -157,9 +172,14 @@ pub fn create_node(name: &str, domain: Option<&str>) -> Result<Node<Svc>, IpcErr
 /// Creates the node of a swarm member (an agent or the sim) without
 /// iceoryx2's clean-up of dead nodes on creation and destruction: that
 /// clean-up lists every node and parses each one's record, so with N
-/// members starting together it costs O(N^2) (seconds at N = 500). The
-/// coordinator does the clean-up instead: when its node is created (before
-/// it starts the swarm) and when it watches for dead agents.
+/// members starting together it costs O(N^2) (seconds at N = 500). Nor
+/// when it opens a service: iceoryx2 then looks at every node attached to
+/// the service to see whether it died, and a swarm-wide service such as
+/// `cmd_ready` has all N agents attached: N agents opening it cost O(N^2)
+/// again (each look is three file lookups; at N = 500 the agents spent
+/// minutes at it). The coordinator does the clean-up instead: when its
+/// node is created (before it starts the swarm) and when it watches for
+/// dead agents.
 pub fn create_member_node(name: &str, domain: Option<&str>) -> Result<Node<Svc>, IpcError> {
     build_node(name, domain, false)
 }
@@ -170,6 +190,7 @@ fn build_node(name: &str, domain: Option<&str>, cleanup: bool) -> Result<Node<Sv
     let mut cfg = config(domain);
     cfg.global.node.cleanup_dead_nodes_on_creation = cleanup;
     cfg.global.node.cleanup_dead_nodes_on_destruction = cleanup;
+    cfg.global.service.cleanup_dead_nodes_on_open = cleanup;
     NodeBuilder::new()
         .name(&node_name)
         .config(&cfg)

@@ -36,6 +36,9 @@ from .payloads import (
 MAX_ROBOTS = 1024
 MAX_NEIGHBOURS = 16
 POSE_MAX_SUBSCRIBERS = MAX_NEIGHBOURS + 8
+# iceoryx2's root directory for the swarm's records and event sockets, in
+# memory rather than iceoryx2's default on the disk (msgs/src/ipc.rs ROOT).
+IOX_ROOT = "/dev/shm/sketchswarm/iox2/"
 ROBOT_SERVICE_MAX_NODES = MAX_NEIGHBOURS + 12
 
 LIVENESS_CHECK_S = 1.0
@@ -78,6 +81,7 @@ class Tick:
 
 def _config():
     cfg = iox.config.default()
+    cfg.global_cfg.root_path = iox.Path.new(IOX_ROOT)
     # As msgs/src/ipc.rs config() sets them (these matter when this process
     # is the first to open a service).
     ev = cfg.defaults.event
@@ -92,6 +96,8 @@ def _config():
     node = cfg.global_cfg.node
     node.cleanup_dead_nodes_on_creation = False
     node.cleanup_dead_nodes_on_destruction = False
+    # Nor when it opens a service (msgs/src/ipc.rs create_member_node says why).
+    cfg.global_cfg.service.cleanup_dead_nodes_on_open = False
     return cfg
 
 
@@ -162,6 +168,8 @@ class Agent:
         self._last_tick = now
         self._last_heard = now
         self._next_look = now
+        self._ticked = False
+        self._parent = os.getppid()
         self.rejected_assignments = 0
         self.rejected_poses = 0
         self.steps = 0
@@ -256,6 +264,7 @@ class Agent:
                 continue
             self._tick.try_wait()
             self._last_tick = time.monotonic()
+            self._ticked = True
             tick = self._on_tick()
             if tick is None:
                 continue
@@ -405,6 +414,11 @@ class Agent:
         self._held.send_copy(newest)
 
     def _orphaned(self):
+        # Before the first tick, no node listing (it grows with the swarm
+        # and, done by hundreds of agents waiting together, starved the
+        # sim): the agent ends only if the process that started it is gone.
+        if not self._ticked:
+            return os.getppid() != self._parent
         now = time.monotonic()
         if (now - self._last_tick < SILENCE_S or now - self._last_heard < SILENCE_S
                 or now < self._next_look):

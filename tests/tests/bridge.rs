@@ -103,7 +103,7 @@ fn first_domain_files(pid: u32) -> (Vec<String>, usize) {
     let shm = paths.iter().filter(|p| p.starts_with("/dev/shm/")).count();
     let foreign = paths
         .into_iter()
-        .filter(|p| p.starts_with(&first) || p.starts_with("/tmp/iceoryx2/"))
+        .filter(|p| p.starts_with(&first) || p.starts_with(ipc::ROOT))
         .collect();
     (foreign, shm)
 }

@@ -5,7 +5,8 @@
 use e2e::{assert_success, letter_a, run_report, serial};
 use std::time::Duration;
 
-/// Files under /dev/shm and /tmp/iceoryx2-domains belonging to `domain`.
+/// Files under /dev/shm belonging to `domain`: its shared memory and its
+/// iceoryx2 root directory.
 fn domain_files(domain: &str) -> Vec<String> {
     let prefix = format!("ioxd_{domain}_");
     let mut files: Vec<String> = std::fs::read_dir("/dev/shm")
@@ -14,7 +15,7 @@ fn domain_files(domain: &str) -> Vec<String> {
         .map(|e| e.file_name().to_string_lossy().into_owned())
         .filter(|n| n.starts_with(&prefix))
         .collect();
-    let root = format!("/tmp/iceoryx2-domains/{domain}");
+    let root = swarm_msgs::ipc::domain_root(domain);
     if std::path::Path::new(&root).exists() {
         files.push(root);
     }

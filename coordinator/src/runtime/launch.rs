@@ -209,12 +209,9 @@ impl Swarm {
         )?)
     }
 
-    /// Starts the sim and the agents.
-    pub fn spawn(cfg: &LaunchConfig) -> Result<Self, LaunchError> {
-        Self::spawn_pausing(cfg, &[])
-    }
-
-    /// [`Self::spawn`] with a sim that pauses itself at `pause_at`.
+    /// Starts the sim (pausing itself at `pause_at`) and what remote agents
+    /// need (bridges, joined hosts); [`Self::wait_ready`] starts the agents
+    /// once the sim is up.
     pub fn spawn_pausing(cfg: &LaunchConfig, pause_at: &[f64]) -> Result<Self, LaunchError> {
         // Fail before starting anything if a program is missing.
         program("sim")?;
@@ -222,20 +219,29 @@ impl Swarm {
         let remote = RemoteHost::start(&cfg.swarm, cfg.domain.as_deref(), &cfg.remote)?;
         let hosts = HostSet::start(cfg)?;
         let sim = Self::spawn_sim_pausing(cfg, None, pause_at, 0)?;
-        let agents = (0..cfg.robots)
-            .map(|k| match hosts.as_ref().and_then(|h| h.host_of(k)) {
+        // The agents start in `wait_ready`, once the sim is up.
+        Ok(Self {
+            sim,
+            agents: Vec::new(),
+            remote,
+            hosts,
+            cfg: cfg.clone(),
+        })
+    }
+
+    /// Starts every agent of this machine (those of a joined host are its
+    /// host's to start: a placeholder stands for each).
+    fn spawn_agents(&mut self) -> Result<(), LaunchError> {
+        let cfg = &self.cfg;
+        let hosts = self.hosts.as_ref();
+        self.agents = (0..cfg.robots)
+            .map(|k| match hosts.and_then(|h| h.host_of(k)) {
                 // Not a child of ours: its host reports its death.
                 Some(host) => Ok(ChildProcess::none(format!("agent {k} (host {host})"))),
                 None => Self::spawn_agent(cfg, k),
             })
             .collect::<Result<Vec<_>, _>>()?;
-        Ok(Self {
-            sim,
-            agents,
-            remote,
-            hosts,
-            cfg: cfg.clone(),
-        })
+        Ok(())
     }
 
     /// A swarm whose processes someone else started (`coordinator attach`).
@@ -280,8 +286,14 @@ impl Swarm {
         self.agents.iter().map(ChildProcess::pid).collect()
     }
 
-    /// Waits until the sim publishes and every agent still running answered
-    /// a step.
+    /// Waits until the sim publishes, then starts the agents and waits until
+    /// every agent still running answered a step; each of the two within
+    /// `timeout`.
+    ///
+    /// The sim comes first: it opens four services per robot, and with
+    /// hundreds of agents starting beside it on two cores it got so little
+    /// of them that it did not publish in time (N = 500). Once it is up an
+    /// agent opens services that exist and hears its tick at once.
     pub fn wait_ready(
         &mut self,
         ports: &Ports,
@@ -289,6 +301,19 @@ impl Swarm {
     ) -> Result<Snapshot, LaunchError> {
         let start = Instant::now();
         let mut last: Option<Snapshot> = None;
+        if self.agents.is_empty() && self.cfg.robots > 0 {
+            while last.is_none() {
+                if let Some(status) = self.sim.try_exited() {
+                    return Err(LaunchError::SimExited(status.to_string()));
+                }
+                if start.elapsed() >= timeout {
+                    return Err(LaunchError::SimSilent(start.elapsed().as_secs_f64()));
+                }
+                last = ports.next_snapshot(Duration::from_millis(50));
+            }
+            self.spawn_agents()?;
+        }
+        let start = Instant::now();
         while start.elapsed() < timeout {
             if let Some(status) = self.sim.try_exited() {
                 return Err(LaunchError::SimExited(status.to_string()));

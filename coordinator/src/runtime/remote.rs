@@ -183,7 +183,7 @@ impl RemoteHost {
 
     /// Stops both bridges (after the agents, so their last words cross),
     /// then removes every file of the second host's domain: nothing of a
-    /// run is left in /dev/shm or /tmp/iceoryx2-domains afterwards.
+    /// run is left in /dev/shm afterwards.
     pub fn shutdown(&mut self, grace: Duration) {
         for b in &mut self.bridges {
             b.child.stop(grace);

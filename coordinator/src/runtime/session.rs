@@ -343,7 +343,9 @@ impl Session {
         let mut settle = SETTLE_STEPS;
         let mut acked_at: Option<Instant> = None;
         let start = Instant::now();
-        let limit = Duration::from_secs(10);
+        // Every agent opens its new neighbours' pose services on the way:
+        // a few seconds per hundred agents on two cores in a debug build.
+        let limit = Duration::from_secs(10) + Duration::from_millis(20 * live as u64);
         let mut resent = Instant::now();
         while start.elapsed() < limit {
             if resent.elapsed() > Duration::from_millis(500) {

@@ -59,7 +59,10 @@ pub struct SwarmView {
 
 /// Why the swarms could not be listed.
 #[derive(Debug, thiserror::Error)]
-#[error("cannot list the iceoryx2 nodes: {0}. Check that /tmp/iceoryx2 is readable")]
+#[error(
+    "cannot list the iceoryx2 nodes: {0}. Check that {root} is readable",
+    root = swarm_msgs::ipc::ROOT
+)]
 pub struct ListError(String);
 
 /// Every swarm with a live process on this machine (the default domain),
