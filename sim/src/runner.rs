@@ -244,14 +244,15 @@ impl Runner {
     /// coordinator slowed down (writing a recording to a busy disk) would
     /// otherwise miss steps, and judge its criterion late. Waits only for a
     /// coordinator that said what it took, and at most `supervisor_wait`
-    /// without progress; a Pause or Shutdown received meanwhile ends the
-    /// wait (and is returned).
+    /// without progress, and not once its node is dead; a Pause or Shutdown
+    /// received meanwhile ends the wait (and is returned).
     fn wait_for_supervisor(&mut self, stop: &Arc<AtomicBool>) -> Option<SimCommand> {
         if self.cfg.mode != Mode::Lockstep {
             return None;
         }
         let step = self.world.step_count();
         let mut since = Instant::now();
+        let mut looked = Instant::now();
         loop {
             let mut newest = None;
             while let Ok(Some(s)) = self.ports.taken.receive() {
@@ -280,12 +281,44 @@ impl Runner {
                 self.supervisor_silent = true;
                 return None;
             }
+            // A dead coordinator takes no step again: go on at once (a
+            // coordinator that attaches later says what it takes).
+            if looked.elapsed() >= self.cfg.deadline {
+                looked = Instant::now();
+                if !self.coordinator_alive() {
+                    tracing::info!("the coordinator is gone; stepping on without it");
+                    self.supervisor_silent = true;
+                    return None;
+                }
+            }
             match self.read_control() {
                 Some(SimCommand::Run) | None => {}
                 other => return other,
             }
             std::thread::sleep(Duration::from_millis(1));
         }
+    }
+
+    /// Whether this swarm's coordinator node is alive.
+    fn coordinator_alive(&self) -> bool {
+        let me = self.ports.node.name().as_str().to_string();
+        let coordinator = format!("{}-coordinator", me.trim_end_matches("-sim"));
+        let mut alive = false;
+        let _ = iceoryx2::prelude::Node::<swarm_msgs::ipc::Svc>::list(
+            self.ports.node.config(),
+            |state| {
+                use iceoryx2::node::NodeView;
+                if let iceoryx2::prelude::NodeState::Alive(view) = &state
+                    && let Some(d) = view.details()
+                    && d.name().as_str() == coordinator
+                {
+                    alive = true;
+                    return iceoryx2::prelude::CallbackProgression::Stop;
+                }
+                iceoryx2::prelude::CallbackProgression::Continue
+            },
+        );
+        alive
     }
 
     /// Whether, for several looks in a row, no other process of this swarm
