@@ -6,8 +6,10 @@
 //! 1. The path is kept clear of the walls for the shape's radius
 //!    ([`Path::inside`], plus [`WALL_CLEARANCE_M`] for the robots'
 //!    bodies), so the shape never reaches a wall whatever its turn.
-//! 2. A drawn stroke is followed from its end nearer the shape; the shape
-//!    first goes straight from where it stands to the path's start (the
+//! 2. The shape waits [`DWELL_S`] where it stands (its robots turn to
+//!    face the way they will set off, `agent/src/reference.rs`). A drawn
+//!    stroke is followed from its end nearer the shape; the shape then
+//!    goes straight from where it stands to the path's start (the
 //!    approach), waits there [`DWELL_S`] so that it settles on the path,
 //!    then goes along the path.
 //! 3. With `turn`, the shape turns with the path's tangent, measured over
@@ -29,8 +31,8 @@ use swarm_msgs::{Arena, MotionSample, Vec2};
 /// the walls do not bend the shape.
 pub const WALL_CLEARANCE_M: f64 = 0.1;
 
-/// After the approach, the shape waits this long at the path's start,
-/// seconds.
+/// Before it sets off and after the approach, the shape waits this long,
+/// seconds (at the path's start: so that it settles on the path).
 pub const DWELL_S: f64 = 2.0;
 
 /// The path's tangent (for `--turn-with-path`) is the direction over this
@@ -65,7 +67,7 @@ pub struct TravelPlan {
     /// Length of the straight approach to the path's start, metres.
     pub approach_m: f64,
     /// Seconds after the start at which the shape leaves the path's start
-    /// (after the approach and the wait there; 0 without an approach).
+    /// (after the first wait, the approach and the wait there).
     pub on_path_s: f64,
     /// The reference: offsets from the pivot and turns, timed.
     pub samples: Vec<MotionSample>,
@@ -106,7 +108,7 @@ pub fn plan_travel(
     }
     let followed = Path::new(&way)?;
     // Room for the approach and the wait at the start.
-    let followed = resample(&followed, MAX_MOTION_SAMPLES - 2)?;
+    let followed = resample(&followed, MAX_MOTION_SAMPLES - 3)?;
     let approach_m = (followed.waypoints()[0] - pivot).norm();
     let headings = if params.turn {
         tangents(&followed)
@@ -125,9 +127,15 @@ pub fn plan_travel(
             .zip(&headings)
             .map(|(p, h)| (*p, h - headings[0])),
     );
-    let mut samples = Vec::with_capacity(points.len());
-    let mut t = 0.0;
-    let mut on_path_s = 0.0;
+    let mut samples = Vec::with_capacity(points.len() + 2);
+    // The wait before setting off.
+    samples.push(MotionSample {
+        t: 0.0,
+        offset: (points[0].0 - pivot).into(),
+        turn: points[0].1,
+    });
+    let mut t = DWELL_S;
+    let mut on_path_s = DWELL_S;
     for (k, (p, turn)) in points.iter().enumerate() {
         if k > 0 {
             let (q, before) = points[k - 1];
@@ -222,14 +230,14 @@ mod tests {
         let plan = plan_travel(&path, &square(v(-0.8, 0.3)), &Arena::default(), params).unwrap();
         // Starts at (-0.8, 0): 0.3 m below the shape's centroid.
         assert!((plan.approach_m - 0.3).abs() < 1e-9);
-        assert!((plan.on_path_s - 3.0 - DWELL_S).abs() < 1e-9);
-        assert!((plan.duration_s() - (0.3 + 1.6) / 0.1 - DWELL_S).abs() < 1e-9);
+        assert!((plan.on_path_s - 3.0 - 2.0 * DWELL_S).abs() < 1e-9);
+        assert!((plan.duration_s() - (0.3 + 1.6) / 0.1 - 2.0 * DWELL_S).abs() < 1e-9);
         let last = plan.samples.last().unwrap();
         assert!((last.offset[0] - 1.6).abs() < 1e-9 && (last.offset[1] + 0.3).abs() < 1e-9);
         assert!(plan.samples.iter().all(|s| s.turn == 0.0));
         // As every agent evaluates it: the centroid moves at 0.1 m/s.
         let m = Motion::new(1, 2.0, plan.pivot.into(), 0, &plan.samples);
-        let s = m.at(2.0 + DWELL_S + 10.0);
+        let s = m.at(2.0 + 2.0 * DWELL_S + 10.0);
         assert!((s.velocity[0] - 0.1).abs() < 1e-9 && s.velocity[1].abs() < 1e-9);
     }
 
