@@ -93,7 +93,18 @@ extern "C" fn kill_launched() {
     };
     for (pid, profile) in launched.iter() {
         e2e::signal(*pid, libc::SIGKILL);
-        let _ = std::fs::remove_dir_all(profile);
+        // SAFETY: waitpid(2) on a child of this process (headless_chrome
+        // spawned it and never waits for it): it is reaped, not left a
+        // zombie.
+        unsafe { libc::waitpid(*pid as libc::pid_t, std::ptr::null_mut(), 0) };
+        // Its renderers may still write into the profile for a moment
+        // after it is gone.
+        for _ in 0..40 {
+            if std::fs::remove_dir_all(profile).is_ok() || !profile.exists() {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
     }
 }
 
