@@ -166,31 +166,50 @@ pub fn remove_domain(domain: &str) -> std::io::Result<usize> {
 /// (iceoryx2's default), which is what the coordinator, the bridge and the
 /// tools want.
 pub fn create_node(name: &str, domain: Option<&str>) -> Result<Node<Svc>, IpcError> {
-    build_node(name, domain, true)
+    build_node(name, domain, Cleanup::Always)
 }
 
-/// Creates the node of a swarm member (an agent or the sim) without
-/// iceoryx2's clean-up of dead nodes on creation and destruction: that
-/// clean-up lists every node and parses each one's record, so with N
-/// members starting together it costs O(N^2) (seconds at N = 500). Nor
-/// when it opens a service: iceoryx2 then looks at every node attached to
-/// the service to see whether it died, and a swarm-wide service such as
-/// `cmd_ready` has all N agents attached: N agents opening it cost O(N^2)
-/// again (each look is three file lookups; at N = 500 the agents spent
-/// minutes at it). The coordinator does the clean-up instead: when its
-/// node is created (before it starts the swarm) and when it watches for
-/// dead agents.
+/// Creates the node of an agent without iceoryx2's clean-up of dead nodes
+/// on creation and destruction: that clean-up lists every node and parses
+/// each one's record, so with N agents starting together it costs O(N^2)
+/// (seconds at N = 500). Nor when it opens a service: iceoryx2 then looks
+/// at every node attached to the service to see whether it died, and a
+/// swarm-wide service such as `cmd_ready` has all N agents attached: N
+/// agents opening it cost O(N^2) again (each look is three file lookups;
+/// at N = 500 the agents spent minutes at it). The coordinator does the
+/// clean-up instead: when its node is created (before it starts the swarm)
+/// and when it watches for dead agents (before it restarts one).
 pub fn create_member_node(name: &str, domain: Option<&str>) -> Result<Node<Svc>, IpcError> {
-    build_node(name, domain, false)
+    build_node(name, domain, Cleanup::Never)
 }
 
-fn build_node(name: &str, domain: Option<&str>, cleanup: bool) -> Result<Node<Svc>, IpcError> {
+/// Creates the sim's node: no clean-up on creation and destruction (as
+/// [`create_member_node`]), but when it opens a service, so that a sim
+/// started after one that crashed takes over its ports (one sim among the
+/// nodes of each service: a single process's cost, not N's).
+pub fn create_sim_node(name: &str, domain: Option<&str>) -> Result<Node<Svc>, IpcError> {
+    build_node(name, domain, Cleanup::OnOpen)
+}
+
+/// When a node reclaims what dead nodes left.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Cleanup {
+    /// On creation, on destruction and on opening a service (iceoryx2's
+    /// default).
+    Always,
+    /// Only on opening a service.
+    OnOpen,
+    Never,
+}
+
+fn build_node(name: &str, domain: Option<&str>, cleanup: Cleanup) -> Result<Node<Svc>, IpcError> {
     set_log_level(LogLevel::Error);
     let node_name = NodeName::new(name).map_err(|_| IpcError::Name(name.to_string()))?;
     let mut cfg = config(domain);
-    cfg.global.node.cleanup_dead_nodes_on_creation = cleanup;
-    cfg.global.node.cleanup_dead_nodes_on_destruction = cleanup;
-    cfg.global.service.cleanup_dead_nodes_on_open = cleanup;
+    let always = cleanup == Cleanup::Always;
+    cfg.global.node.cleanup_dead_nodes_on_creation = always;
+    cfg.global.node.cleanup_dead_nodes_on_destruction = always;
+    cfg.global.service.cleanup_dead_nodes_on_open = cleanup != Cleanup::Never;
     NodeBuilder::new()
         .name(&node_name)
         .config(&cfg)

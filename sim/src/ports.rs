@@ -33,7 +33,7 @@ pub struct Ports {
 impl Ports {
     /// Opens (or creates) every service of `robots` robots under `names`.
     pub fn open(names: &Names, robots: usize, domain: Option<&str>) -> Result<Self, PortsError> {
-        let node = ipc::create_member_node(&names.sim_node(), domain)?;
+        let node = ipc::create_sim_node(&names.sim_node(), domain)?;
         let mut poses = Vec::with_capacity(robots);
         let mut proximity = Vec::with_capacity(robots);
         let mut ticks = Vec::with_capacity(robots);

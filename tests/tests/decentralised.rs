@@ -95,6 +95,15 @@ fn expected(swarm: &str, neighbours: &BTreeMap<u64, Set>) -> BTreeMap<String, Al
     // listens from its start; the coordinator publishes only in a run
     // with --path, so nobody in this one.
     all.insert(names.motion(), Allowed::new(&[], &agents));
+    // Which step the coordinator took off its snapshot queue, so that a
+    // lockstep sim does not run past what it can read (docs/protocol.md).
+    all.insert(
+        names.taken(),
+        Allowed::new(
+            std::slice::from_ref(&coordinator),
+            std::slice::from_ref(&sim),
+        ),
+    );
     all.insert(
         names.sim_control(),
         Allowed::new(
@@ -221,6 +230,8 @@ fn roles(swarm: &str) -> BTreeMap<String, (Set, Set)> {
     }
     pubsub!(ipc::snapshot(&node, &names), names.snapshot());
     pubsub!(ipc::sim_control(&node, &names), names.sim_control());
+    pubsub!(ipc::taken(&node, &names), names.taken());
+    pubsub!(ipc::motion(&node, &names), names.motion());
     event!(ipc::command_ready(&node, &names), names.command_ready());
     event!(ipc::stepped(&node, &names), names.stepped());
     out

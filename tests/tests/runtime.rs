@@ -373,3 +373,105 @@ fn two_hundred_robot_processes_on_two_cores_form_the_dense_grid() {
     distinct.dedup();
     assert_eq!(distinct.len(), 200, "one process per robot");
 }
+
+/// Nodes of iceoryx2's default domain whose name starts with `swarm`'s
+/// (its sim, coordinator and agents), dead or alive.
+fn nodes_of(swarm: &str) -> usize {
+    use iceoryx2::node::NodeView;
+    use iceoryx2::prelude::*;
+    let prefix = format!("{swarm}-");
+    let mut count = 0;
+    let _ = Node::<swarm_msgs::ipc::Svc>::list(&swarm_msgs::ipc::config(None), |state| {
+        let details = match &state {
+            NodeState::Alive(v) => v.details().clone(),
+            NodeState::Dead(v) => v.details().clone(),
+            _ => None,
+        };
+        if details.is_some_and(|d| d.name().as_str().starts_with(&prefix)) {
+            count += 1;
+        }
+        CallbackProgression::Continue
+    });
+    count
+}
+
+/// Start-up and shutdown at scale (issue 20): 500 agent processes pinned to
+/// two cores start, every one answers a step, and the swarm stops again,
+/// leaving no process and no iceoryx2 node behind, all within the bound.
+/// Before the sim was started ahead of the agents and iceoryx2's records
+/// moved to memory (docs/scale.md), this run ended "the sim published
+/// nothing within 35 s" after 11 minutes, 7 of them spent stopping agents.
+#[test]
+fn five_hundred_agent_processes_start_and_stop_within_the_bound() {
+    let _g = serial();
+    let hard = {
+        let mut l = libc::rlimit {
+            rlim_cur: 0,
+            rlim_max: 0,
+        };
+        // SAFETY: getrlimit writes into the struct given.
+        unsafe { libc::getrlimit(libc::RLIMIT_NOFILE, &mut l) };
+        l.rlim_max
+    };
+    assert!(
+        hard >= 17_000,
+        "500 robots need about 17,000 open files (the sim holds about 28 per robot) but the hard limit is {hard}: raise it (ulimit -Hn 65536 as root) and run again"
+    );
+    let swarm = format!("n500x{}", std::process::id());
+    let grid = sketch("grid_dense.png");
+    let args = [
+        "run",
+        "--sketch",
+        &grid,
+        "--robots",
+        "500",
+        "--arena",
+        "12",
+        "8",
+        "--d-min",
+        "0.3",
+        "--seed",
+        "1",
+        "--max-sim-time",
+        "1",
+        "--hold",
+        "0.5",
+        "--swarm",
+        &swarm,
+    ];
+    let started = std::time::Instant::now();
+    let (r, out) = Run::start_pinned("n500", &args).finish(Duration::from_secs(300));
+    let took = started.elapsed();
+    // Exit 1: the 1 s limit ends the run before the shape forms, as it
+    // should; a start-up failure would be exit 2 and no report.
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "stderr:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(r["converged"], false, "{r:#}");
+    assert_eq!(r["robots"], 500, "{r:#}");
+    let pids = r["agent_pids"].as_array().expect("agent_pids");
+    let mut distinct: Vec<u64> = pids.iter().filter_map(|p| p.as_u64()).collect();
+    distinct.sort_unstable();
+    distinct.dedup();
+    assert_eq!(distinct.len(), 500, "one process per robot");
+    assert!(
+        r["stepping_steps"].as_u64().unwrap_or(0) > 0,
+        "the swarm never stepped: {r:#}"
+    );
+    assert!(
+        r["faults"].as_array().is_some_and(|f| f.is_empty()),
+        "no agent may be lost at start-up: {:#}",
+        r["faults"]
+    );
+    let left = processes_matching(&format!("--swarm {swarm} "));
+    assert!(left.is_empty(), "processes left: {left:?}");
+    assert_eq!(nodes_of(&swarm), 0, "iceoryx2 nodes of {swarm} left");
+    eprintln!(
+        "500 agents: start-up {:.1} s, the whole run {:.1} s",
+        r["startup_s"].as_f64().unwrap_or(f64::NAN),
+        took.as_secs_f64()
+    );
+}

@@ -236,6 +236,9 @@ impl Host {
                 Some(a) => !a.running && r.generation > a.generation,
             };
             if start {
+                if active.agents.contains_key(&r.robot) {
+                    reclaim_dead_nodes(&plan.swarm, &active.domain);
+                }
                 let child = spawn_agent(&plan, &active.domain, r.robot)?;
                 active.agents.insert(
                     r.robot,
@@ -357,6 +360,15 @@ impl Host {
 }
 
 /// Starts robot `k`'s agent of `plan` in this host's domain.
+/// Reclaims what dead nodes left in the host's `domain` (a killed agent's
+/// ports), so that the agent started in its place can take them: agents do
+/// not clean up after others (docs/scale.md). Creating a node does it.
+fn reclaim_dead_nodes(swarm: &str, domain: &str) {
+    if let Err(e) = swarm_msgs::ipc::create_node(&format!("{swarm}-host-cleanup"), Some(domain)) {
+        eprintln!("host: cannot reclaim the dead agent's ports: {e}");
+    }
+}
+
 fn spawn_agent(plan: &Plan, domain: &str, k: u32) -> Result<ChildProcess, SpawnError> {
     let mut args = vec![
         "--swarm".to_string(),
