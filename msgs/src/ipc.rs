@@ -160,6 +160,29 @@ pub fn remove_domain(domain: &str) -> std::io::Result<usize> {
     Ok(removed)
 }
 
+/// Reclaims the resources of the dead nodes in `domain` whose name starts
+/// with `prefix` (a killed agent's ports), so that a process started in its
+/// place can take them again; returns how many. Agents do not do this for
+/// others (see [`create_member_node`]), so whoever restarts one calls this
+/// first. Lists the domain's nodes: O(nodes), once per restart.
+pub fn reclaim_dead_nodes(domain: Option<&str>, prefix: &str) -> usize {
+    use iceoryx2::node::NodeView;
+    let mut reclaimed = 0;
+    let _ = Node::<Svc>::list(&config(domain), |state| {
+        if let NodeState::Dead(view) = state
+            && view
+                .details()
+                .as_ref()
+                .is_some_and(|d| d.name().as_str().starts_with(prefix))
+            && view.try_remove_stale_resources().is_ok()
+        {
+            reclaimed += 1;
+        }
+        CallbackProgression::Continue
+    });
+    reclaimed
+}
+
 /// Creates the node of one process. Logging from iceoryx2 itself is limited
 /// to errors; the product logs through `tracing`. The node reclaims the
 /// resources of dead nodes when it is created and when it is dropped

@@ -261,9 +261,21 @@ impl Swarm {
             hosts.respawn(k);
             return Ok(());
         }
-        let new = Self::spawn_agent(&self.cfg, k)?;
-        let mut old = std::mem::replace(&mut self.agents[k], new);
+        let placeholder = ChildProcess::none(format!("agent {k}"));
+        let mut old = std::mem::replace(&mut self.agents[k], placeholder);
         old.stop(Duration::from_millis(100));
+        // The dead agent's ports, or the new one cannot take them (agents
+        // leave cleaning up to the coordinator: docs/scale.md).
+        let domain = if self.cfg.remote.contains(&k) {
+            Some(super::remote::domain_of(&self.cfg.swarm))
+        } else {
+            self.cfg.domain.clone()
+        };
+        let node = swarm_msgs::Names::new(&self.cfg.swarm).map(|n| n.agent_node(k as u32));
+        if let Ok(node) = node {
+            swarm_msgs::ipc::reclaim_dead_nodes(domain.as_deref(), &node);
+        }
+        self.agents[k] = Self::spawn_agent(&self.cfg, k)?;
         Ok(())
     }
 

@@ -237,7 +237,10 @@ impl Host {
             };
             if start {
                 if active.agents.contains_key(&r.robot) {
-                    reclaim_dead_nodes(&plan.swarm, &active.domain);
+                    // The dead agent's ports, or the new one cannot take
+                    // them (agents do not clean up after others).
+                    let node = format!("{}-agent-{}", plan.swarm, r.robot);
+                    swarm_msgs::ipc::reclaim_dead_nodes(Some(&active.domain), &node);
                 }
                 let child = spawn_agent(&plan, &active.domain, r.robot)?;
                 active.agents.insert(
@@ -360,15 +363,6 @@ impl Host {
 }
 
 /// Starts robot `k`'s agent of `plan` in this host's domain.
-/// Reclaims what dead nodes left in the host's `domain` (a killed agent's
-/// ports), so that the agent started in its place can take them: agents do
-/// not clean up after others (docs/scale.md). Creating a node does it.
-fn reclaim_dead_nodes(swarm: &str, domain: &str) {
-    if let Err(e) = swarm_msgs::ipc::create_node(&format!("{swarm}-host-cleanup"), Some(domain)) {
-        eprintln!("host: cannot reclaim the dead agent's ports: {e}");
-    }
-}
-
 fn spawn_agent(plan: &Plan, domain: &str, k: u32) -> Result<ChildProcess, SpawnError> {
     let mut args = vec![
         "--swarm".to_string(),
