@@ -12,6 +12,7 @@ use crate::{Assignment, Command, Pose, Proximity, SimControl, SimStatus};
 use iceoryx2::config::Config;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
+use std::time::Duration;
 
 /// The iceoryx2 service flavour every process uses (inter-process).
 pub type Svc = ipc::Service;
@@ -162,25 +163,37 @@ pub fn remove_domain(domain: &str) -> std::io::Result<usize> {
 
 /// Reclaims the resources of the dead nodes in `domain` whose name starts
 /// with `prefix` (a killed agent's ports), so that a process started in its
-/// place can take them again; returns how many. Agents do not do this for
-/// others (see [`create_member_node`]), so whoever restarts one calls this
-/// first. Lists the domain's nodes: O(nodes), once per restart.
-pub fn reclaim_dead_nodes(domain: Option<&str>, prefix: &str) -> usize {
+/// place can take them again. Agents do not do this for others (see
+/// [`create_member_node`]), so whoever restarts one calls this first.
+/// Another process may be reclaiming the same node at the same moment (a
+/// bridge, the coordinator), and then the node is not gone yet: looks
+/// again until none is left or `within` has passed. Whether none is left.
+/// Each look lists the domain's nodes: O(nodes), once per restart.
+pub fn reclaim_dead_nodes(domain: Option<&str>, prefix: &str, within: Duration) -> bool {
     use iceoryx2::node::NodeView;
-    let mut reclaimed = 0;
-    let _ = Node::<Svc>::list(&config(domain), |state| {
-        if let NodeState::Dead(view) = state
-            && view
-                .details()
-                .as_ref()
-                .is_some_and(|d| d.name().as_str().starts_with(prefix))
-            && view.try_remove_stale_resources().is_ok()
-        {
-            reclaimed += 1;
+    let deadline = std::time::Instant::now() + within;
+    loop {
+        let mut left = 0;
+        let _ = Node::<Svc>::list(&config(domain), |state| {
+            if let NodeState::Dead(view) = state
+                && view
+                    .details()
+                    .as_ref()
+                    .is_some_and(|d| d.name().as_str().starts_with(prefix))
+            {
+                left += 1;
+                let _ = view.try_remove_stale_resources();
+            }
+            CallbackProgression::Continue
+        });
+        if left == 0 {
+            return true;
         }
-        CallbackProgression::Continue
-    });
-    reclaimed
+        if std::time::Instant::now() >= deadline {
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
 }
 
 /// Creates the node of one process. Logging from iceoryx2 itself is limited

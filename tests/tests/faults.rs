@@ -303,10 +303,15 @@ fn a_robot_walled_in_by_stopped_robots_is_routed_round_them() {
             String::from_utf8_lossy(&out.stderr)
         )
     });
-    // Every waypoint keeps clear of the wall (the planner keeps 0.19 m).
+    // Every waypoint keeps clear of the wall (the planner keeps 0.19 m),
+    // where its robots stopped: they drove a little before their agents
+    // were killed, and the further the later the kills land.
+    let at = |k: usize| -> [f64; 2] {
+        let p = &r["final_positions"][k];
+        [p[0].as_f64().unwrap(), p[1].as_f64().unwrap()]
+    };
     for w in &routed.route[..routed.route_len as usize] {
-        for stopped in WALLED_IN.lines().take(3) {
-            let p: Vec<f64> = stopped.split(',').map(|v| v.parse().unwrap()).collect();
+        for p in (0..3).map(at) {
             assert!(
                 (w[0] - p[0]).hypot(w[1] - p[1]) > 0.15,
                 "waypoint {w:?} is on a stopped robot at {p:?}"

@@ -334,6 +334,21 @@ fn realtime_steps_at_thirty_hertz_and_the_cost_fields_add_up() {
     );
 }
 
+/// `run` of `robots` robots on the dense grid at d_min 0.3 m in an arena of
+/// `arena` metres (seed 1), then `extra`: the stress runs' settings
+/// (scripts/stress.sh).
+fn dense_grid(robots: usize, arena: [&str; 2], extra: &[&str]) -> Vec<String> {
+    let grid = sketch("grid_dense.png");
+    let n = robots.to_string();
+    let base = ["run", "--sketch", &grid, "--robots", &n, "--arena"];
+    let tail = ["--d-min", "0.3", "--seed", "1"];
+    [&base[..], &arena[..], &tail[..], extra]
+        .concat()
+        .into_iter()
+        .map(str::to_string)
+        .collect()
+}
+
 /// The largest run of the suite: 200 robots, 201 processes (the sim and
 /// an agent each; the coordinator makes 202), pinned to two cores, form
 /// the dense grid within their bounds. The suite's debug build, not a
@@ -343,23 +358,8 @@ fn realtime_steps_at_thirty_hertz_and_the_cost_fields_add_up() {
 #[test]
 fn two_hundred_robot_processes_on_two_cores_form_the_dense_grid() {
     let _g = serial();
-    let grid = sketch("grid_dense.png");
-    let args = [
-        "run",
-        "--sketch",
-        &grid,
-        "--robots",
-        "200",
-        "--arena",
-        "9.6",
-        "6",
-        "--d-min",
-        "0.3",
-        "--seed",
-        "1",
-        "--max-sim-time",
-        "120",
-    ];
+    let args = dense_grid(200, ["9.6", "6"], &["--max-sim-time", "120"]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let (r, out) = Run::start_pinned("n200", &args).finish(Duration::from_secs(420));
     assert_success(&out);
     assert_formed_by(&r, 200);
@@ -418,27 +418,9 @@ fn five_hundred_agent_processes_start_and_stop_within_the_bound() {
         "500 robots need about 17,000 open files (the sim holds about 28 per robot) but the hard limit is {hard}: raise it (ulimit -Hn 65536 as root) and run again"
     );
     let swarm = format!("n500x{}", std::process::id());
-    let grid = sketch("grid_dense.png");
-    let args = [
-        "run",
-        "--sketch",
-        &grid,
-        "--robots",
-        "500",
-        "--arena",
-        "12",
-        "8",
-        "--d-min",
-        "0.3",
-        "--seed",
-        "1",
-        "--max-sim-time",
-        "1",
-        "--hold",
-        "0.5",
-        "--swarm",
-        &swarm,
-    ];
+    let extra = ["--max-sim-time", "1", "--hold", "0.5", "--swarm", &swarm];
+    let args = dense_grid(500, ["12", "8"], &extra);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let started = std::time::Instant::now();
     let (r, out) = Run::start_pinned("n500", &args).finish(Duration::from_secs(300));
     let took = started.elapsed();

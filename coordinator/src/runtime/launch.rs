@@ -273,7 +273,7 @@ impl Swarm {
         };
         let node = swarm_msgs::Names::new(&self.cfg.swarm).map(|n| n.agent_node(k as u32));
         if let Ok(node) = node {
-            swarm_msgs::ipc::reclaim_dead_nodes(domain.as_deref(), &node);
+            swarm_msgs::ipc::reclaim_dead_nodes(domain.as_deref(), &node, Duration::from_secs(1));
         }
         self.agents[k] = Self::spawn_agent(&self.cfg, k)?;
         Ok(())

@@ -240,7 +240,11 @@ impl Host {
                     // The dead agent's ports, or the new one cannot take
                     // them (agents do not clean up after others).
                     let node = format!("{}-agent-{}", plan.swarm, r.robot);
-                    swarm_msgs::ipc::reclaim_dead_nodes(Some(&active.domain), &node);
+                    swarm_msgs::ipc::reclaim_dead_nodes(
+                        Some(&active.domain),
+                        &node,
+                        Duration::from_secs(1),
+                    );
                 }
                 let child = spawn_agent(&plan, &active.domain, r.robot)?;
                 active.agents.insert(
