@@ -101,6 +101,19 @@ fn wait_line(lines: &Receiver<String>, needle: &str, limit: Duration) -> String 
     );
 }
 
+/// Starts host "b" (up to 3 robots) in the second namespace and waits
+/// until it names the robots of `swarm` it was handed: the host and that
+/// line (`robots_of` reads it).
+fn host_b_joined(net: &Net, keys: &Path, swarm: &str) -> (Guard, String) {
+    let b = host(net, &net.spaces[1], keys, "b", 3);
+    let line = wait_line(
+        &b.stderr_lines(),
+        &format!("swarm {swarm}, robots"),
+        Duration::from_secs(60),
+    );
+    (b, line)
+}
+
 /// The robots a host line `host b: swarm S, robots [2, 3, 5]` names.
 fn robots_of(line: &str) -> Vec<u64> {
     let list = line.rsplit('[').next().unwrap_or("").trim_end_matches(']');
@@ -246,12 +259,7 @@ fn a_peer_without_keys_is_refused_and_reaches_no_robot() {
             "90",
         ],
     );
-    let b = host(&net, &net.spaces[1], &keys, "b", 3);
-    let line = wait_line(
-        &b.stderr_lines(),
-        &format!("swarm {swarm}, robots"),
-        Duration::from_secs(60),
-    );
+    let (_b, line) = host_b_joined(&net, &keys, &swarm);
     let robots: Vec<String> = robots_of(&line).iter().map(u64::to_string).collect();
     let robots = robots.join(",");
     let mut snaps = Snapshots::open(&swarm, Duration::from_secs(30));
@@ -334,12 +342,7 @@ fn a_killed_host_is_a_fault_of_its_robots() {
             "60",
         ],
     );
-    let b = host(&net, &net.spaces[1], &keys, "b", 3);
-    let line = wait_line(
-        &b.stderr_lines(),
-        &format!("swarm {swarm}, robots"),
-        Duration::from_secs(60),
-    );
+    let (b, line) = host_b_joined(&net, &keys, &swarm);
     let robots = robots_of(&line);
     let mut snaps = Snapshots::open(&swarm, Duration::from_secs(30));
     snaps.wait_moving(0.05, Duration::from_secs(30));
@@ -390,12 +393,7 @@ fn letter_a_with_host_b(
     args.extend(["--hosts", "b"]);
     args.extend_from_slice(extra);
     let (run, report) = coordinator(&net, &keys, name, &args);
-    let b = host(&net, &net.spaces[1], &keys, "b", 3);
-    let line = wait_line(
-        &b.stderr_lines(),
-        &format!("swarm {swarm}, robots"),
-        Duration::from_secs(60),
-    );
+    let (b, line) = host_b_joined(&net, &keys, &swarm);
     let robots = robots_of(&line);
     assert_eq!(robots.len(), 3, "{line}");
     let mut snaps = Snapshots::open(&swarm, Duration::from_secs(30));
@@ -684,12 +682,7 @@ fn letter_a_across_an_impaired_link(name: &str, mode: &str) {
             "--mode", mode,
         ],
     );
-    let b = host(&net, &net.spaces[1], &keys, "b", 3);
-    let line = wait_line(
-        &b.stderr_lines(),
-        &format!("swarm {swarm}, robots"),
-        Duration::from_secs(60),
-    );
+    let (_b, line) = host_b_joined(&net, &keys, &swarm);
     let robots = robots_of(&line);
     assert_eq!(robots.len(), 3, "{line}");
     let (r, stderr) = finish(run, &report);
