@@ -28,6 +28,8 @@ echo "|---|---|---|---|---|---|---|"
 declare -A sum_cov sum_gap
 count=0
 for png in examples/sketches/*.png; do
+  # The thousand-robot lattice is a stress case, not a drawing to read.
+  [ "$(basename "$png")" = grid_huge.png ] && continue
   row="| $(basename "$png" .png) "
   for mode in corners strokes; do
     json=$("$bin" plan --sketch "$png" --robots "$robots" --d-min "$d_min" --targets "$mode" --json -)

@@ -2,58 +2,70 @@
 # Scale on two cores: N agent processes (each its own OS process) in
 # lockstep, for each N, plus a realtime run for the 30 Hz period's jitter.
 #
-# Usage: scripts/stress.sh [--robots 20,100,200,500] [--realtime N] [--out DIR] [--quiet]
+# Usage: scripts/stress.sh [--robots 20,100,200,500] [--realtime N[,N...]] [--realtime-time S]
+#                          [--out DIR] [--quiet]
+# Each realtime run lasts S simulated (and wall-clock) seconds, 30 unless given.
 # On a terminal a line on stderr says which run starts (--quiet: none).
 # SKETCHSWARM_BIN_DIR=DIR uses the binaries in DIR (examples in DIR/examples)
 # instead of building release ones (the test suite runs it on its debug build).
 #
 # One line per N on stdout:
 #   stress: N=100 steps_per_s=X p50_us=A p99_us=B agent_private_mib=M startup_s=S converged=yes|no
-# then the realtime line, the wake-up chain bound, and a Markdown table
+# then one line per realtime size,
+#   stress: realtime N=500 period_p50_us=A period_p99_us=B (target 33333) steps=S
+# the wake-up chain bound, and a Markdown table
 # (also written to DIR/table.md, with DIR/table.csv and the figure
-# DIR/stress.png: cost per step against N). DIR defaults to target/stress.
+# DIR/stress.png: cost per step against N; with realtime sizes, also
+# DIR/realtime.csv and DIR/realtime.png: the period's p50 and p99 against
+# N). DIR defaults to target/stress.
 #
-# Every run uses examples/sketches/grid_dense.png with d_min 0.3 m, in an
-# arena that gives at least N targets (see arena_for below).
+# Every run uses a lattice sketch with d_min 0.3 m, in an arena that gives
+# at least N targets (see setup_for below). A size whose swarm cannot have
+# enough open files here is not run, and its line says so and why.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-sizes=20,100,200,500 realtime_n=200 out=target/stress quiet=0
+sizes=20,100,200,500 realtime_n=200 realtime_s=30 out=target/stress quiet=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --quiet|-q) quiet=1; shift ;;
     --robots) sizes=$2; shift 2 ;;
     --realtime) realtime_n=$2; shift 2 ;;
+    --realtime-time) realtime_s=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
-    *) echo "usage: scripts/stress.sh [--robots 20,100,200,500] [--realtime N] [--out DIR] [--quiet]" >&2; exit 2 ;;
+    *) echo "usage: scripts/stress.sh [--robots 20,100,200,500] [--realtime N[,N...]] [--realtime-time S] [--out DIR] [--quiet]" >&2; exit 2 ;;
   esac
 done
 mkdir -p "$out"
 
-# The arena (metres) in which grid_dense.png gives at least N targets at
-# d_min 0.3 (measured with `coordinator plan`: 33, 134, 303, 507 targets).
-arena_for() {
+# The sketch and arena (metres) that give at least N targets at d_min 0.3
+# (measured with `coordinator plan`: grid_dense.png gives 33, 134, 303 and
+# 507 targets, grid_huge.png 1,024; examples/sketches/README.md).
+setup_for() {
   local n=$1
-  if [ "$n" -le 33 ]; then echo "3.2 2"
-  elif [ "$n" -le 134 ]; then echo "6.4 4"
-  elif [ "$n" -le 303 ]; then echo "9.6 6"
-  elif [ "$n" -le 507 ]; then echo "12 8"
-  else echo "stress: N=$n is more than the 507 targets grid_dense.png gives" >&2; exit 2
+  if [ "$n" -le 33 ]; then echo "grid_dense 3.2 2"
+  elif [ "$n" -le 134 ]; then echo "grid_dense 6.4 4"
+  elif [ "$n" -le 303 ]; then echo "grid_dense 9.6 6"
+  elif [ "$n" -le 507 ]; then echo "grid_dense 12 8"
+  elif [ "$n" -le 1024 ]; then echo "grid_huge 20 12.5"
+  else echo "stress: N=$n is more than the 1,024 robots a swarm can have" >&2; exit 2
   fi
 }
+for n in ${sizes//,/ } ${realtime_n//,/ }; do setup_for "$n" >/dev/null; done
 
 # The sim holds about 28 descriptors per robot (iceoryx2 segments and event
-# sockets; BENCHMARKS "Open files per process"), the coordinator asks for
-# 32 per robot plus 256: raise the soft limit to the hard one and say so
-# if that is still too low.
-largest=$(tr ',' '\n' <<<"$sizes,$realtime_n" | sort -n | tail -n1)
-need=$(( largest * 32 + 256 ))
+# sockets; BENCHMARKS "Open files per process"), and the coordinator refuses
+# a swarm whose need (runtime/fd_limit.rs) is over the hard limit: raise the
+# soft limit to the hard one, and name the sizes that cannot run here.
 hard=$(ulimit -Hn)
-if [ "$hard" != unlimited ] && [ "$hard" -lt "$need" ]; then
-  echo "stress: N=$largest needs about $need open files but the hard limit is $hard." >&2
-  echo "        Raise it (e.g. 'ulimit -Hn $need' as root, or LimitNOFILE in systemd) and run again." >&2
-  exit 1
-fi
 ulimit -n "$hard"
+# Whether N robots fit under the hard limit; if not, prints why on stdout.
+fits() {
+  local n=$1 need=$(( $1 * 32 + 256 ))
+  if [ "$hard" != unlimited ] && [ "$hard" -lt "$need" ]; then
+    echo "needs about $need open files but the hard limit is $hard (raise it, e.g. 'ulimit -Hn $need' as root or LimitNOFILE in systemd)"
+    return 1
+  fi
+}
 
 if [ -n "${SKETCHSWARM_BIN_DIR:-}" ]; then
   bin=$SKETCHSWARM_BIN_DIR
@@ -84,12 +96,16 @@ progress() {
 }
 stress_started=$(date +%s)
 for n in ${sizes//,/ }; do
+  if ! why=$(fits "$n"); then
+    echo "stress: N=$n not run: $why"
+    continue
+  fi
   progress "lockstep N = $n"
-  read -r w h <<<"$(arena_for "$n")"
+  read -r sketch w h <<<"$(setup_for "$n")"
   report="$out/lockstep-$n.json"
   rm -f "$report"
   status=0
-  $pin "$bin/coordinator" run --sketch examples/sketches/grid_dense.png --robots "$n" \
+  $pin "$bin/coordinator" run --sketch "examples/sketches/$sketch.png" --robots "$n" \
       --arena "$w" "$h" --d-min 0.3 --mode lockstep --seed 1 --max-sim-time 300 \
       --swarm "stress$$-$n" --report "$report" >"$out/lockstep-$n.log" 2>&1 || status=$?
   if [ ! -f "$report" ]; then
@@ -122,28 +138,45 @@ PY
 done
 
 # Realtime: does the 30 Hz period hold?
-progress "realtime N = $realtime_n"
-read -r w h <<<"$(arena_for "$realtime_n")"
-report="$out/realtime-$realtime_n.json"
-rm -f "$report"
-$pin "$bin/coordinator" run --sketch examples/sketches/grid_dense.png --robots "$realtime_n" \
-    --arena "$w" "$h" --d-min 0.3 --mode realtime --seed 1 --max-sim-time 30 \
-    --swarm "stress$$-rt" --report "$report" >"$out/realtime.log" 2>&1 || true
-if [ -f "$report" ]; then
-  python3 - "$report" "$realtime_n" <<'PY'
+echo "n,period_p50_us,period_p99_us" >"$out/realtime.csv"
+for n in ${realtime_n//,/ }; do
+  if ! why=$(fits "$n"); then
+    echo "stress: realtime N=$n not run: $why"
+    continue
+  fi
+  progress "realtime N = $n"
+  read -r sketch w h <<<"$(setup_for "$n")"
+  report="$out/realtime-$n.json"
+  rm -f "$report"
+  $pin "$bin/coordinator" run --sketch "examples/sketches/$sketch.png" --robots "$n" \
+      --arena "$w" "$h" --d-min 0.3 --mode realtime --seed 1 --max-sim-time "$realtime_s" \
+      --swarm "stress$$-rt$n" --report "$report" >"$out/realtime-$n.log" 2>&1 || true
+  if [ -f "$report" ]; then
+    python3 - "$report" "$n" "$out" <<'PY'
 import json, sys
-r = json.load(open(sys.argv[1]))
-print(f"stress: realtime N={sys.argv[2]} period_p50_us={r['step_period_p50_us']} "
+r = json.load(open(sys.argv[1])); n = sys.argv[2]
+print(f"stress: realtime N={n} period_p50_us={r['step_period_p50_us']} "
       f"period_p99_us={r['step_period_p99_us']} (target 33333) steps={r['stepping_steps']}")
+with open(f"{sys.argv[3]}/realtime.csv", "a") as f:
+    f.write(f"{n},{r['step_period_p50_us']},{r['step_period_p99_us']}\n")
 PY
-else
-  echo "stress: realtime N=$realtime_n failed; see $out/realtime.log" >&2
-fi
+  else
+    echo "stress: realtime N=$n failed; see $out/realtime-$n.log" >&2
+  fi
+done
 
 {
   echo "| N | arena (m) | targets | lockstep steps/s | step latency p50 / p99 (us) | CPU s per step | agent private MiB | start-up s | converge: sim s / wall s | step / (N x chain) |"
   echo "|---|---|---|---|---|---|---|---|---|---|"
   cat "$out/rows.md"
 } | tee "$out/table.md"
-"$bin/examples/stress_figure" "$out/table.csv" "$out/stress.png" >/dev/null
-echo "stress: table in $out/table.md, figure in $out/stress.png"
+if [ "$(wc -l <"$out/table.csv")" -le 1 ]; then
+  echo "stress: no lockstep run finished; no table or figure" >&2
+  exit 1
+elif [ "$(wc -l <"$out/realtime.csv")" -gt 1 ]; then
+  "$bin/examples/stress_figure" "$out/table.csv" "$out/stress.png" "$out/realtime.csv" "$out/realtime.png" >/dev/null
+  echo "stress: table in $out/table.md, figures in $out/stress.png and $out/realtime.png"
+else
+  "$bin/examples/stress_figure" "$out/table.csv" "$out/stress.png" >/dev/null
+  echo "stress: table in $out/table.md, figure in $out/stress.png"
+fi

@@ -238,6 +238,19 @@ fn grid_dense(pen: &mut Pen) {
     }
 }
 
+/// A 43 x 27 lattice at a 29 px pitch (1,161 crossings): the thousand-robot
+/// case, in a 16 x 10 m arena at `d_min` 0.3 m.
+fn grid_huge(pen: &mut Pen) {
+    for i in 0..43 {
+        let x = 31.0 + 29.0 * i as f64;
+        pen.stroke(&[(x, 23.0), (x, 777.0)]);
+    }
+    for j in 0..27 {
+        let y = 23.0 + 29.0 * j as f64;
+        pen.stroke(&[(31.0, y), (1249.0, y)]);
+    }
+}
+
 /// Draws one sketch with the given pen.
 type Draw = fn(&mut Pen);
 
@@ -247,7 +260,7 @@ fn main() -> anyhow::Result<()> {
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/sketches"));
     std::fs::create_dir_all(&out)?;
-    let sketches: [(&str, Draw); 10] = [
+    let sketches: [(&str, Draw); 11] = [
         ("letter_a", letter_a),
         ("square", square),
         ("triangle", triangle),
@@ -258,6 +271,7 @@ fn main() -> anyhow::Result<()> {
         ("zigzag", zigzag),
         ("grid_dense", grid_dense),
         ("big_house", big_house),
+        ("grid_huge", grid_huge),
     ];
     let big = TargetParams {
         d_min: 0.3,
@@ -266,10 +280,14 @@ fn main() -> anyhow::Result<()> {
         margin: 0.2,
         ..TargetParams::default()
     };
+    let huge = TargetParams {
+        arena: swarm_msgs::Arena::centered(16.0, 10.0)?,
+        ..big.clone()
+    };
     println!(
-        "| sketch | targets (default: 3.2 x 2.0 m, d_min 0.35, N 20) | targets (N unlimited) | targets (12 x 8 m, d_min 0.3, N 2000) |"
+        "| sketch | targets (default: 3.2 x 2.0 m, d_min 0.35, N 20) | targets (N unlimited) | targets (12 x 8 m, d_min 0.3, N 2000) | targets (16 x 10 m, d_min 0.3, N 2000) |"
     );
-    println!("|---|---|---|---|");
+    println!("|---|---|---|---|---|");
     for (seed, (name, draw)) in sketches.iter().enumerate() {
         let mut pen = Pen::new(seed as u64 + 1);
         draw(&mut pen);
@@ -284,11 +302,13 @@ fn main() -> anyhow::Result<()> {
             },
         )?;
         let dense = extract_targets(&pen.img, &big)?;
+        let huge = extract_targets(&pen.img, &huge)?;
         println!(
-            "| {name}.png | {} | {} | {} |",
+            "| {name}.png | {} | {} | {} | {} |",
             default.targets.len(),
             unlimited.targets.len(),
-            dense.targets.len()
+            dense.targets.len(),
+            huge.targets.len()
         );
     }
     Ok(())

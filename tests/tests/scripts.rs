@@ -11,8 +11,13 @@ use std::time::Duration;
 
 /// `scripts/NAME ARGS` on this build's binaries, within `limit`.
 fn script(name: &str, args: &[&str], limit: Duration) -> Output {
+    script_in(&mut Command::new("bash"), name, args, limit)
+}
+
+/// The same, started by `launcher` (which ends by running bash).
+fn script_in(launcher: &mut Command, name: &str, args: &[&str], limit: Duration) -> Output {
     let out = Guard::spawn(
-        Command::new("bash")
+        launcher
             .arg(repo_root().join("scripts").join(name))
             .args(args)
             .env("SKETCHSWARM_BIN_DIR", bin_dir())
@@ -74,17 +79,23 @@ fn a_chaos_trial_kills_an_agent_and_the_survivors_reform() {
     assert!(trial.contains("converged faults=1"), "{trial}");
 }
 
+/// The pass runs under a hard limit of 2,048 open files, in which a swarm of
+/// 100 robots cannot have enough (it needs about 3,456): the script must say
+/// so for that size and go on with the others.
 #[test]
 fn a_stress_pass_measures_lockstep_realtime_and_draws_its_figure() {
     let _g = serial();
     let dir = scratch("stress-script");
-    let out = script(
+    let out = script_in(
+        Command::new("prlimit").args(["--nofile=2048:2048", "bash"]),
         "stress.sh",
         &[
             "--robots",
-            "20",
+            "20,100",
             "--realtime",
-            "20",
+            "20,10",
+            "--realtime-time",
+            "5",
             "--out",
             dir.to_str().unwrap(),
         ],
@@ -104,11 +115,35 @@ fn a_stress_pass_measures_lockstep_realtime_and_draws_its_figure() {
         .unwrap_or_else(|| panic!("no realtime line:\n{stdout}"));
     assert!(number(realtime, "period_p50_us") >= 33_000.0, "{realtime}");
     assert!(number(realtime, "steps") > 0.0, "{realtime}");
+    let second = stdout
+        .lines()
+        .find(|l| l.starts_with("stress: realtime N=10 "))
+        .unwrap_or_else(|| panic!("no line for the second realtime size:\n{stdout}"));
+    assert!(
+        number(second, "period_p99_us") >= number(second, "period_p50_us"),
+        "{second}"
+    );
+    let refused = stdout
+        .lines()
+        .find(|l| l.starts_with("stress: N=100 not run: "))
+        .unwrap_or_else(|| panic!("N = 100 does not fit in 2,048 files, yet:\n{stdout}"));
+    assert!(
+        refused.contains("3456") && refused.contains("2048"),
+        "{refused}"
+    );
     let table = std::fs::read_to_string(dir.join("table.md")).expect("table.md");
     assert!(
         table.lines().any(|l| l.starts_with("| 20 | 3.2 x 2 |")),
         "{table}"
     );
-    let figure = std::fs::read(dir.join("stress.png")).expect("stress.png");
-    assert!(figure.starts_with(b"\x89PNG"), "stress.png is not a PNG");
+    for name in ["stress.png", "realtime.png"] {
+        let figure = std::fs::read(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(figure.starts_with(b"\x89PNG"), "{name} is not a PNG");
+    }
+    let periods = std::fs::read_to_string(dir.join("realtime.csv")).expect("realtime.csv");
+    assert_eq!(
+        periods.lines().count(),
+        3,
+        "a header and two rows:\n{periods}"
+    );
 }

@@ -40,7 +40,7 @@ pub enum LawArg {
 )]
 pub struct TrialsArgs {
     /// A sketch file or a directory of sketches (default: the bundled
-    /// examples/sketches/*.png except grid_dense and big_house).
+    /// examples/sketches/*.png except grid_dense, grid_huge and big_house).
     #[arg(long)]
     pub sketches: Option<PathBuf>,
     /// Trials per combination; trial t forms sketch t mod (number of

@@ -15,6 +15,7 @@ mod check;
 pub(crate) mod metric;
 pub mod plan_figure;
 mod raster;
+pub mod realtime_figure;
 pub mod run_figure;
 pub mod stress_figure;
 

@@ -1,6 +1,7 @@
 //! The sketches a batch forms: one file, every PNG/JPEG of a directory, or
-//! the bundled ones (`examples/sketches/`, without `grid_dense`, a stress
-//! case for the extractor rather than a shape anyone draws, and without
+//! the bundled ones (`examples/sketches/`, without `grid_dense` and
+//! `grid_huge`, stress cases for the extractor and the runtime rather than
+//! shapes anyone draws, and without
 //! `big_house`, the demo's drawing for the stroke mode, so that the default
 //! set stays the one earlier measurements used).
 
@@ -11,7 +12,7 @@ use std::path::{Path, PathBuf};
 use swarm_msgs::input::read_bounded;
 
 /// Bundled sketches left out of the default set.
-pub const EXCLUDED_BY_DEFAULT: &[&str] = &["grid_dense", "big_house"];
+pub const EXCLUDED_BY_DEFAULT: &[&str] = &["grid_dense", "grid_huge", "big_house"];
 
 /// Why the sketches could not be read.
 #[derive(Debug, thiserror::Error)]
