@@ -79,6 +79,18 @@ pub fn port_error<E: core::fmt::Debug>(
     }
 }
 
+/// Connections a subscriber keeps to publishers that are gone while it
+/// still holds samples from them. iceoryx2 allocates room for these on the
+/// heap for every subscriber, beside one per possible publisher, and each
+/// takes about 3.6 KiB: its default of 128 made every subscriber 460 KiB,
+/// two thirds of an agent's private memory (ten subscribers) and most of
+/// the sim's (one per robot). This product's subscribers hold at most the
+/// 2 samples iceoryx2 lets them borrow (`subscriber_max_borrowed_samples`,
+/// which the buffer must not be smaller than), and a publisher goes away
+/// only when its process ends or a port is replaced, so a few suffice. A
+/// local setting: processes with other values still connect.
+const EXPIRED_CONNECTIONS: usize = 4;
+
 /// The iceoryx2 configuration of this product, for one domain. A domain is
 /// a separate iceoryx2 namespace on the host: its own file prefix (shared
 /// memory under /dev/shm) and its own root directory ([`domain_root`]: node
@@ -95,6 +107,7 @@ pub fn config(domain: Option<&str>) -> Config {
     let ps = &mut cfg.defaults.publish_subscribe;
     ps.max_subscribers = POSE_MAX_SUBSCRIBERS;
     ps.max_nodes = ROBOT_SERVICE_MAX_NODES;
+    ps.subscriber_expired_connection_buffer = EXPIRED_CONNECTIONS;
     if let Some(domain) = domain
         && let Ok(prefix) = FileName::new(domain_prefix(Some(domain)).as_bytes())
     {
