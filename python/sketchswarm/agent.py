@@ -92,6 +92,9 @@ def _config():
     ps = cfg.defaults.publish_subscribe
     ps.max_subscribers = POSE_MAX_SUBSCRIBERS
     ps.max_nodes = ROBOT_SERVICE_MAX_NODES
+    # Room for 4 gone publishers per subscriber, not 128: 460 KiB of heap
+    # per subscriber otherwise (msgs/src/ipc.rs EXPIRED_CONNECTIONS).
+    ps.subscriber_expired_connection_buffer = 4
     # A member of a swarm leaves dead nodes to the coordinator and the sim.
     node = cfg.global_cfg.node
     node.cleanup_dead_nodes_on_creation = False
