@@ -29,9 +29,11 @@ from .payloads import (
     ROLE_PARK,
     Assignment,
     Command,
+    Motion,
     Pose,
     Proximity,
 )
+from .reference import Reference, turn_in_place
 
 MAX_ROBOTS = 1024
 MAX_NEIGHBOURS = 16
@@ -40,6 +42,8 @@ POSE_MAX_SUBSCRIBERS = MAX_NEIGHBOURS + 8
 # memory rather than iceoryx2's default on the disk (msgs/src/ipc.rs ROOT).
 IOX_ROOT = "/dev/shm/sketchswarm/iox2/"
 ROBOT_SERVICE_MAX_NODES = MAX_NEIGHBOURS + 12
+# msgs/src/limits.rs MOTION_MAX_SUBSCRIBERS: every agent and a few observers.
+MOTION_MAX_SUBSCRIBERS = MAX_ROBOTS + 8
 
 LIVENESS_CHECK_S = 1.0
 SILENCE_S = 5.0
@@ -66,6 +70,12 @@ class Tick:
       numbers (the paper's k, the guarded law's k_d, the speed cap);
     - ``epoch``, ``law`` (0 paper, 1 guarded): of the assignment;
       ``assignment``: the raw ctypes ``Assignment``.
+
+    While the formed shape travels along a path (``run --path``,
+    docs/path.md), ``target`` and ``offsets`` are the moved ones, and
+    ``me`` and ``neighbours`` are the robots' points up to 0.05 m ahead of
+    their centres; the package adds the shape's own velocity to what your
+    law sets (reference.py).
     """
 
     __slots__ = (
@@ -117,6 +127,9 @@ class Names:
     def cmd_ready(self):
         return f"{self.root}/sim/cmd_ready"
 
+    def motion(self):
+        return f"{self.root}/motion"
+
     def agent_node(self, k):
         return f"{self.swarm}-agent-{k}"
 
@@ -161,6 +174,11 @@ class Agent:
             .subscriber_builder().create()
         self._held = self._pubsub(n.robot(robot, "held"), Assignment, 1, 4, 8, 1, 2) \
             .publisher_builder().create()
+        self._motion = self._pubsub(n.motion(), Motion, 1, MOTION_MAX_SUBSCRIBERS,
+                                    MOTION_MAX_SUBSCRIBERS + 8, 1, 1).subscriber_builder().create()
+        self._reference = Reference()
+        self._moved = None
+        self.rejected_motions = 0
         self.assignment = Assignment.idle(robot)
         self._neighbours = {}  # J -> [subscriber, newest Pose or None]
         self._own = None
@@ -280,7 +298,7 @@ class Agent:
         for name in ("_neighbours",):
             getattr(self, name).clear()
         for name in ("_own_pose", "_proximity", "_tick", "_command", "_ready",
-                     "_assignment_sub", "_held"):
+                     "_assignment_sub", "_held", "_motion"):
             port = getattr(self, name, None)
             if port is not None:
                 port.delete()
@@ -336,6 +354,9 @@ class Agent:
         if a.role != ROLE_FORMATION:
             self._send(own, 0.0, 0.0)
             return None
+        moved = self._moved = self._travel(own, a, readings)
+        if moved is False:
+            return None
         t = Tick()
         t.robot = k
         t.step = own.step
@@ -359,7 +380,33 @@ class Agent:
         t.epoch = a.epoch
         t.law = a.law
         t.assignment = a
+        if moved is not None:
+            t.target = moved.target
+            t.offsets = moved.offsets
+            t.me = moved.ahead(t.me)
+            t.neighbours = {j: moved.ahead(q) for j, q in t.neighbours.items()}
         return t
+
+    def _travel(self, own, a, readings):
+        """The formation robot's assignment moved by the motion it holds
+        (reference.py), None when there is none to follow, or False when
+        the robot, waiting to set off, turned in place this step."""
+        while True:
+            s = self._motion.receive()
+            if s is None:
+                break
+            why = self._reference.set(s.payload().contents)
+            if why is not None:
+                self.rejected_motions += 1
+        moved = self._reference.apply(a, own.time_s)
+        if moved is None or moved.set_off is None:
+            return moved
+        pose = (own.x, own.y, own.theta)
+        w = turn_in_place(pose, moved.target, moved.set_off)
+        if w is None:
+            return moved
+        self._send(own, *control.unicycle_command(0.0, w, pose, readings, self.arena))
+        return False
 
     def _answer_law(self, tick):
         own = self._own
@@ -370,7 +417,10 @@ class Agent:
         elif wanted[0] == "unicycle":
             v, w = wanted[1], wanted[2]
         elif math.isfinite(wanted[1]) and math.isfinite(wanted[2]):
-            v, w = control.velocity_command((wanted[1], wanted[2]), tick.me, tick.proximity,
+            u = (wanted[1], wanted[2])
+            if self._moved is not None:
+                u = self._moved.drive(u)
+            v, w = control.velocity_command(u, (own.x, own.y, own.theta), tick.proximity,
                                             self.assignment.max_speed, self.arena)
         else:
             v, w = 0.0, 0.0

@@ -249,6 +249,17 @@ def velocity_command(u, pose, readings, max_speed, arena):
     return v, w
 
 
+def unicycle_command(v, w, pose, readings, arena):
+    """A unicycle command ``(v, w)`` of the robot at ``pose`` through the
+    wheel limits and the barrier's bound on forward speed, no speed cap
+    beyond the robot's own (agent/src/controller.rs ``unicycle``): how a
+    robot waiting to set off along a path turns in place."""
+    constraints = Constraints(arena, (pose[0], pose[1]), _near(readings))
+    v, w = limit_wheels(v, w)
+    v = constraints.clamp_along((math.cos(pose[2]), math.sin(pose[2])), v)
+    return v, w
+
+
 class RouteProgress:
     """How far along its route round stopped robots a robot is
     (agent/src/route.rs); starts over with every epoch."""

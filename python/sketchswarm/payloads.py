@@ -13,6 +13,7 @@ MAX_PROXIMITY = 8
 MAX_NEIGHBOURS = 16
 MAX_ROUTE = 8
 RETIRED_WORDS = 16
+MAX_MOTION_SAMPLES = 64
 
 FLAG_HALTED = 1
 
@@ -207,7 +208,43 @@ class SimStatus(ctypes.Structure):
         return "sketchswarm::SimStatus"
 
 
-ALL = [Pose, ProximityReading, Proximity, Command, Neighbour, Assignment, SimControl, SimStatus]
+class MotionSample(ctypes.Structure):
+    """One sample of a motion's reference: seconds after ``start_s``, the
+    shape's offset (m) and turn about the pivot (rad): 32 bytes."""
+
+    _fields_ = [
+        ("t", ctypes.c_double),
+        ("offset", ctypes.c_double * 2),
+        ("turn", ctypes.c_double),
+    ]
+
+    @staticmethod
+    def type_name():
+        return "sketchswarm::MotionSample"
+
+
+class Motion(ctypes.Structure):
+    """Coordinator -> every agent, once per motion of the formed shape
+    (docs/path.md; reference.py evaluates it): 2088 bytes."""
+
+    FLAG_TURN = 1
+
+    _fields_ = [
+        ("epoch", ctypes.c_uint64),
+        ("start_s", ctypes.c_double),
+        ("pivot", ctypes.c_double * 2),
+        ("flags", ctypes.c_uint32),
+        ("len", ctypes.c_uint32),
+        ("samples", MotionSample * MAX_MOTION_SAMPLES),
+    ]
+
+    @staticmethod
+    def type_name():
+        return "sketchswarm::Motion"
+
+
+ALL = [Pose, ProximityReading, Proximity, Command, Neighbour, Assignment, SimControl, SimStatus,
+       MotionSample, Motion]
 
 
 def _finite(v):

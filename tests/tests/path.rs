@@ -99,8 +99,8 @@ fn a_path_that_cannot_be_followed_is_refused_before_anything_starts() {
         (&["--path", bad.to_str().unwrap()], "line 2 of the path CSV"),
         (&["--path", &wave, "--speed", "0.5"], "--speed 0.5"),
         (
-            &["--path", &wave, "--agent-cmd", "/bin/true"],
-            "--path needs the Rust agents",
+            &["--path", &wave, "--remote", "1"],
+            "--path works on one host only",
         ),
     ];
     for (extra, says) in cases {

@@ -6,7 +6,11 @@
 //! and wheel limits are a port of the Rust ones), and all seven take the
 //! places the Rust agents take; a
 //! Python agent killed with SIGKILL is a dead robot the others re-form
-//! without; one that sends NaN is refused and counted by the sim.
+//! without; one that sends NaN is refused and counted by the sim; and
+//! along a path (`run --path`, docs/path.md) the Python agents follow the
+//! motion as the Rust ones do: the star travels along the wave on the very
+//! trajectory of the Rust agents, and with every robot a Python process
+//! meets both tracking goals.
 //!
 //! The Python is `.venv/bin/python` at the repository root
 //! (`examples/python/setup_venv.sh` makes it; `scripts/test.sh` runs
@@ -24,7 +28,8 @@ use std::mem::{align_of, offset_of, size_of};
 use std::process::Command;
 use std::time::Duration;
 use swarm_msgs::{
-    Assignment, Command as Cmd, Neighbour, Pose, Proximity, ProximityReading, SimControl, SimStatus,
+    Assignment, Command as Cmd, Motion, MotionSample, Neighbour, Pose, Proximity, ProximityReading,
+    SimControl, SimStatus,
 };
 
 const RUN_LIMIT: Duration = Duration::from_secs(240);
@@ -70,11 +75,13 @@ fn rust_layouts() -> Vec<RustLayout> {
             epoch, robot, role, law, neighbour_count, gain, displacement_gain, max_speed,
             target_index, route_len, target, neighbours, route,
         }),
-        rust_layout!(SimControl as "SimControl" { seq, command, _reserved, retired }),
+        rust_layout!(SimControl as "SimControl" { seq, command, _reserved, retired, bridged }),
         rust_layout!(SimStatus as "SimStatus" {
             step, time_s, contacts, rejected_commands, clamped_commands, halted, robots,
             step_latency_us, responsive, paused, min_epoch, epoch_lagging, mode, step_period_us,
         }),
+        rust_layout!(MotionSample as "MotionSample" { t, offset, turn }),
+        rust_layout!(Motion as "Motion" { epoch, start_s, pivot, flags, len, samples }),
     ]
 }
 
@@ -392,4 +399,137 @@ fn a_python_agent_that_sends_nan_is_refused_and_counted() {
     let rejected = r["rejected_commands"].as_u64().unwrap();
     assert!(rejected >= 60, "rejected {rejected}: {r:#}");
     assert!(r["faults"].as_array().unwrap().is_empty(), "{r:#}");
+}
+
+/// The star (8 robots, seed 1) formed and then travelling along the
+/// bundled wave in lockstep, `extra` added: its report, output and
+/// recorded trajectory.
+fn star_wave_run(name: &str, extra: &[&str]) -> (Value, std::process::Output, Vec<Vec<f64>>) {
+    let dir = scratch(name);
+    let record = dir.join("run.csv");
+    let (star, record_arg) = (e2e::sketch("star.png"), record.display().to_string());
+    let wave = e2e::repo_root().join("examples/paths/wave.csv");
+    let wave = wave.display().to_string();
+    let mut args = vec!["--sketch", &star, "--robots", "8", "--path", &wave];
+    args.extend([
+        "--hold",
+        "0.5",
+        "--mode",
+        "lockstep",
+        "--record",
+        &record_arg,
+    ]);
+    args.extend_from_slice(extra);
+    let (r, out) = run_report(name, &args, RUN_LIMIT);
+    (r, out, trajectory(&record))
+}
+
+/// The report's travel met both goals (centroid within 0.05 m of the path,
+/// every edge within 0.05 m of its length over the motion) and arrived.
+#[track_caller]
+fn assert_travelled(r: &Value) {
+    let t = &r["travel"];
+    assert!(t.is_object(), "no travel in the report: {r:#}");
+    let number = |k: &str| t[k].as_f64().unwrap_or_else(|| panic!("{k}: {t:#}"));
+    let (centroid, edge) = (number("centroid_error_max_m"), number("edge_error_max_m"));
+    assert!(
+        centroid <= 0.05,
+        "centroid {centroid} m off the path: {t:#}"
+    );
+    assert!(
+        edge <= 0.05,
+        "an edge {edge} m off its length while moving: {t:#}"
+    );
+    assert!(t["arrived_s"].is_f64(), "did not arrive: {t:#}");
+    assert_eq!(t["goals_met"], true, "{t:#}");
+    assert_eq!(t["contacts"], 0, "{t:#}");
+    assert!((number("path_length_m") - 1.66).abs() < 0.02, "{t:#}");
+}
+
+#[test]
+fn three_python_agents_among_eight_travel_along_a_path_as_the_rust_ones_do() {
+    let _serial = serial();
+    let cmd = agent_cmd("guarded_law.py");
+    let (r, out, python) =
+        star_wave_run("pypath3", &["--agent-cmd", &cmd, "--agent-robots", "1,4,6"]);
+    assert_success(&out);
+    assert_formed_by(&r, 8);
+    assert_travelled(&r);
+    let (rr, out, rust) = star_wave_run("pypath3rust", &[]);
+    assert_success(&out);
+    assert_travelled(&rr);
+    // The same evaluation of the motion (sketchswarm/reference.py, a port
+    // of agent/src/reference.rs): the same trajectory. The formation is
+    // the same step for step; the motion sets off once the sim has
+    // paused, which lands a step or so apart from run to run, so the
+    // travel is compared from each run's own start.
+    let start = |r: &Value| r["travel"]["started_s"].as_f64().unwrap();
+    let (formed, travel) = split_at_travel(&python, &rust, start(&r), start(&rr));
+    assert!(
+        formed < 1e-6,
+        "the Python agents formed {formed:.3e} m away from the Rust agents' paths"
+    );
+    assert!(
+        travel < 1e-3,
+        "the Python agents travelled {travel:.3e} m away from the Rust agents' paths"
+    );
+    eprintln!("apart: {formed:.3e} m while forming, {travel:.3e} m while travelling");
+}
+
+/// How far apart two recorded runs are, metres: the largest distance over
+/// the steps before either's motion started (`a_start_s`, `b_start_s`,
+/// simulated seconds), and over the motion, each run's steps counted from
+/// its own start (as long as both last).
+fn split_at_travel(a: &[Vec<f64>], b: &[Vec<f64>], a_start_s: f64, b_start_s: f64) -> (f64, f64) {
+    use std::collections::HashMap;
+    let at = |t: &[Vec<f64>]| -> HashMap<(i64, i64), (f64, f64)> {
+        t.iter()
+            .map(|r| ((r[0] as i64, r[2] as i64), (r[3], r[4])))
+            .collect()
+    };
+    let (pa, pb) = (at(a), at(b));
+    let step_of = |t: &[Vec<f64>], s: f64| {
+        t.iter()
+            .find(|r| r[1] >= s - 1e-9)
+            .map_or(i64::MAX, |r| r[0] as i64)
+    };
+    let (sa, sb) = (step_of(a, a_start_s), step_of(b, b_start_s));
+    let apart = |p: (f64, f64), q: (f64, f64)| (p.0 - q.0).hypot(p.1 - q.1);
+    let (mut formed, mut travel) = (0.0f64, 0.0f64);
+    for (&(step, robot), &p) in &pb {
+        if step < sa.min(sb) {
+            if let Some(&q) = pa.get(&(step, robot)) {
+                formed = formed.max(apart(p, q));
+            }
+        } else if step >= sb
+            && let Some(&q) = pa.get(&(step - sb + sa, robot))
+        {
+            travel = travel.max(apart(p, q));
+        }
+    }
+    (formed, travel)
+}
+
+#[test]
+fn eight_python_agents_travel_along_a_path_within_both_goals() {
+    let _serial = serial();
+    let cmd = agent_cmd("guarded_law.py");
+    let (r, out, _) = star_wave_run("pypath8", &["--agent-cmd", &cmd]);
+    assert_success(&out);
+    assert_formed_by(&r, 8);
+    assert_eq!(r["reflected"], false, "{r:#}");
+    assert_travelled(&r);
+    // It stands at the path's end, (0.8, 0).
+    let finals = r["final_positions"].as_array().unwrap();
+    let n = finals.len() as f64;
+    let (cx, cy) = finals.iter().fold((0.0, 0.0), |(x, y), p| {
+        (
+            x + p[0].as_f64().unwrap() / n,
+            y + p[1].as_f64().unwrap() / n,
+        )
+    });
+    assert!(
+        (cx - 0.8).abs() < 0.03 && cy.abs() < 0.03,
+        "the shape ended at ({cx}, {cy})"
+    );
 }

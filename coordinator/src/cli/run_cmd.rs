@@ -358,9 +358,10 @@ fn run_planned(
 }
 
 /// Refuses a `--path` run that cannot work, before anything starts: one
-/// drawing only, Rust agents on this host only (a program of
-/// `--agent-cmd` and an agent beyond a bridge do not get the motion), and
-/// a path the shape fits along inside the walls.
+/// drawing only, agents on this host only (an agent beyond a bridge does
+/// not get the motion), and a path the shape fits along inside the walls.
+/// Rust agents and the Python package (python/sketchswarm/reference.py)
+/// both follow the motion.
 fn check_travel(
     travel: &super::path_args::Travel,
     extraction: &Extraction,
@@ -371,11 +372,6 @@ fn check_travel(
     anyhow::ensure!(
         drawings == 1,
         "--path moves one formed shape: give one --sketch (or --text), not a storyboard of {drawings}"
-    );
-    anyhow::ensure!(
-        opts.agents.agent_cmd.is_none(),
-        "--path needs the Rust agents: a program of --agent-cmd does not read the motion \
-         reference (docs/path.md); leave out --agent-cmd"
     );
     anyhow::ensure!(
         opts.remote.is_empty() && opts.hosts.listen.is_none(),
