@@ -136,6 +136,21 @@ pub struct Scenario {
     pub report: Option<PathBuf>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub figure: Option<PathBuf>,
+    /// Once formed, travel along this path (`--path`, docs/path.md): a
+    /// drawing of one stroke or a CSV of waypoints, relative to the
+    /// scenario file.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub path: Option<PathBuf>,
+    /// How fast the shape travels along the path, m/s (`--speed`).
+    #[serde(
+        default,
+        deserialize_with = "speed",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub speed: Option<f64>,
+    /// Turn the shape with the path's direction (`--turn-with-path`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub turn_with_path: Option<bool>,
     /// The fault schedule, `[[fault]]` tables.
     #[serde(default, rename = "fault", skip_serializing_if = "Vec::is_empty")]
     pub faults: Vec<Fault>,
@@ -238,6 +253,13 @@ fn positive<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
             "{v} is not usable: give a positive number"
         )))
     }
+}
+
+fn speed<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    let v = number(d)?;
+    crate::cli::path_args::check_speed(v)
+        .map(|()| Some(v))
+        .map_err(|e| D::Error::custom(format!("speed = {e}")))
 }
 
 fn positive_f32<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f32>, D::Error> {
@@ -361,9 +383,22 @@ impl Scenario {
         let dir = std::path::absolute(&dir).unwrap_or(dir);
         let at_line =
             |key: &str| line_of(&text, key).map_or(String::new(), |l| format!(" (line {l})"));
+        let how = [
+            ("speed", scenario.speed.is_some()),
+            ("turn_with_path", scenario.turn_with_path.is_some()),
+        ];
+        if let Some((key, _)) = how.iter().find(|(_, set)| *set && scenario.path.is_none()) {
+            anyhow::bail!(
+                "in the scenario {origin}: {key}{} says how the shape travels along a path, but no \
+                 path is given: add path = \"PATH.csv\" (or a drawing of one stroke, relative to \
+                 the scenario file) or leave {key} out",
+                at_line(key)
+            );
+        }
         for (key, p) in [
             ("sketch", &mut scenario.sketch),
             ("initial", &mut scenario.initial),
+            ("path", &mut scenario.path),
         ] {
             if let Some(rel) = p.take() {
                 let abs = dir.join(&rel);
@@ -494,6 +529,17 @@ impl Scenario {
         );
         set(&mut run.respawn, given("respawn"), self.respawn);
         set(
+            &mut run.travel.path,
+            given("path"),
+            self.path.clone().map(Some),
+        );
+        set(&mut run.travel.speed, given("speed"), self.speed.map(Some));
+        set(
+            &mut run.travel.turn_with_path,
+            given("turn_with_path"),
+            self.turn_with_path,
+        );
+        set(
             &mut run.record,
             given("record"),
             self.record.clone().map(Some),
@@ -621,6 +667,9 @@ impl Scenario {
             record: run.record.clone(),
             report: run.report.clone(),
             figure: run.figure.clone(),
+            path: run.travel.path.as_deref().map(abs),
+            speed: run.travel.path.as_ref().map(|_| run.travel.speed()),
+            turn_with_path: run.travel.path.as_ref().map(|_| run.travel.turn_with_path),
             faults: self.faults.clone(),
         }
     }
@@ -691,6 +740,9 @@ mode = "lockstep"
 hold = 1
 max_sim_time = 60
 respawn = false
+path = "wave.csv"
+speed = 0.08
+turn_with_path = true
 [gains]
 paper = 10
 [[fault]]
@@ -710,6 +762,8 @@ respawn = [3]
         assert_eq!(s.faults[0].kill, vec![3, 7]);
         assert_eq!(s.faults[1].respawn, vec![3]);
         assert_eq!(s.gains.unwrap().paper, Some(10.0));
+        assert_eq!(s.path.as_deref(), Some(Path::new("wave.csv")));
+        assert_eq!((s.speed, s.turn_with_path), (Some(0.08), Some(true)));
         // TOML and JSON round trips give the same scenario.
         assert_eq!(Scenario::from_toml(&s.to_toml(), "again").unwrap(), s);
         assert_eq!(Scenario::from_report(&s.to_json(), "json").unwrap(), s);
@@ -724,6 +778,7 @@ respawn = [3]
             ("sketch = \"a.png\"\n[[fault]]\nat = 1\nkil = [2]\n", "kil"),
             ("sketch = \"a.png\"\nmax_sim_time = 0\n", "seconds"),
             ("sketch = \"a.png\"\nagent_law = \"nope\"\n", "rendezvous"),
+            ("sketch = \"a.png\"\nspeed = 0.2\n", "at most 0.12 m/s"),
         ] {
             let e = Scenario::from_toml(text, "x.toml").unwrap_err().to_string();
             assert!(e.contains(says), "{text}: {e}");

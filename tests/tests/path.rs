@@ -3,8 +3,9 @@
 //! travels along the bundled wave and meets both tracking goals (its
 //! centroid within 0.05 m of the path and every edge within 0.05 m of its
 //! length at every step of the motion), with no contact and not mirrored,
-//! and ends at the path's end; a path that cannot be followed is refused
-//! before anything starts.
+//! and ends at the path's end; a storyboard plays its three frames and
+//! then its last frame travels the same way; a path that cannot be
+//! followed is refused before anything starts.
 
 use e2e::{coordinator, repo_root, run_report, scratch, serial, sketch};
 use serde_json::Value;
@@ -95,12 +96,17 @@ fn a_path_that_cannot_be_followed_is_refused_before_anything_starts() {
     std::fs::write(&bad, "0,0\n0.5,zero\n").unwrap();
     let star = sketch("star.png");
     let wave = wave();
-    let cases: [(&[&str], &str); 3] = [
+    let triangle = sketch("triangle.png");
+    let cases: [(&[&str], &str); 4] = [
         (&["--path", bad.to_str().unwrap()], "line 2 of the path CSV"),
         (&["--path", &wave, "--speed", "0.5"], "--speed 0.5"),
         (
             &["--path", &wave, "--remote", "1"],
             "--path works on one host only",
+        ),
+        (
+            &["--sketch", &triangle, "--loop", "--path", &wave],
+            "--loop never comes to it",
         ),
     ];
     for (extra, says) in cases {
@@ -111,4 +117,65 @@ fn a_path_that_cannot_be_followed_is_refused_before_anything_starts() {
         assert!(stderr.contains(says), "{extra:?}: {stderr}");
         assert!(!stderr.contains("swarm run"), "a swarm started: {stderr}");
     }
+}
+
+#[test]
+fn a_storyboard_plays_its_frames_and_then_the_last_travels_along_the_wave() {
+    let _serial = serial();
+    let path = wave();
+    let frames = ["house.png", "letter_a.png", "star.png"].map(sketch);
+    let (r, out) = run_report(
+        "path-board",
+        &[
+            "--sketch",
+            &frames[0],
+            "--sketch",
+            &frames[1],
+            "--sketch",
+            &frames[2],
+            "--robots",
+            "8",
+            "--path",
+            &path,
+            "--hold",
+            "0.5",
+            "--mode",
+            "lockstep",
+            "--max-sim-time",
+            "240",
+        ],
+        LIMIT,
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert_eq!(r["converged"], true, "{r:#}");
+    assert_eq!(r["contacts"], 0, "robots touched: {r:#}");
+    // Every frame formed, in order, none mirrored.
+    let played = r["frames"].as_array().expect("frames in the report");
+    assert_eq!(played.len(), 3, "{r:#}");
+    for (k, (f, drawing)) in played.iter().zip(&frames).enumerate() {
+        assert_eq!(f["frame"], k, "{f:#}");
+        assert_eq!(f["drawing"], drawing.as_str(), "{f:#}");
+        assert_eq!(f["converged"], true, "frame {k}: {f:#}");
+        assert_eq!(f["reflected"], false, "frame {k}: {f:#}");
+    }
+    // Then the last frame, the star, travelled along the wave within both
+    // goals, setting off once it had formed.
+    let t = &r["travel"];
+    assert!(t.is_object(), "no travel in the report: {r:#}");
+    assert_eq!(t["goals_met"], true, "{t:#}");
+    assert_eq!(t["contacts"], 0, "{t:#}");
+    let star = &played[2];
+    let formed = f64_of(&star["started_s"]) + f64_of(&star["time_to_form_s"]);
+    assert!(f64_of(&t["started_s"]) >= formed, "{t:#} {star:#}");
+    assert!((f64_of(&t["path_length_m"]) - 1.66).abs() < 0.02, "{t:#}");
+    let finals = r["final_positions"].as_array().unwrap();
+    let n = finals.len() as f64;
+    let (cx, cy) = finals.iter().fold((0.0, 0.0), |(x, y), p| {
+        (x + f64_of(&p[0]) / n, y + f64_of(&p[1]) / n)
+    });
+    assert!(
+        (cx - 0.8).abs() < 0.03 && cy.abs() < 0.03,
+        "the shape ended at ({cx}, {cy})"
+    );
 }

@@ -3,7 +3,10 @@
 //! simulated times in lockstep gives the same run twice; a bad key is
 //! refused naming it and its line; a report repeats its run; a changed
 //! sketch is refused; a scheduled sim crash keeps the clock, and a
-//! scheduled coordinator crash leaves a swarm that `attach` takes over.
+//! scheduled coordinator crash leaves a swarm that `attach` takes over;
+//! a scenario's `path` (relative to the file), `speed` and
+//! `turn_with_path` make the formed shape travel, and `--again` repeats
+//! the motion.
 
 use e2e::{coordinator, faults, letter_a, read_json, run_report, serial};
 use serde_json::Value;
@@ -155,6 +158,21 @@ fn a_scenario_with_a_bad_key_or_value_is_refused_naming_it() {
         (
             "sketch = \"nowhere.png\"\n".to_string(),
             "nowhere.png",
+            true,
+        ),
+        (
+            format!("sketch = \"{sketch}\"\npath = \"nowhere.csv\"\n"),
+            "path = \"nowhere.csv\"",
+            true,
+        ),
+        (
+            format!("sketch = \"{sketch}\"\npath = \"{sketch}\"\nspeed = 0.5\n"),
+            "speed = 0.5 m/s cannot be followed",
+            true,
+        ),
+        (
+            format!("sketch = \"{sketch}\"\nturn_with_path = true\n"),
+            "no path is given: add path = ",
             true,
         ),
     ] {
@@ -344,4 +362,93 @@ kill_coordinator = true
         "the clock went on from the crash: {r:#}"
     );
     drop(run);
+}
+
+#[test]
+fn a_scenario_with_a_path_travels_and_again_repeats_the_motion() {
+    let _g = serial();
+    let dir = e2e::scratch("scenario-path");
+    std::fs::create_dir_all(dir.join("paths")).unwrap();
+    std::fs::copy(e2e::sketch("star.png"), dir.join("star.png")).unwrap();
+    let wave = e2e::repo_root().join("examples/paths/wave.csv");
+    std::fs::copy(&wave, dir.join("paths/wave.csv")).unwrap();
+    let exp = dir.join("travel.toml");
+    std::fs::write(
+        &exp,
+        "sketch = \"star.png\"\nrobots = 8\nmode = \"lockstep\"\nhold = 0.5\n\
+         path = \"paths/wave.csv\"\nspeed = 0.08\nturn_with_path = false\n",
+    )
+    .unwrap();
+    let args = ["--scenario", path_str(&exp), "--swarm", "scenpath0"];
+    let (first, out) = run_report("scenario-path-0", &args, LIMIT);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    let t = &first["travel"];
+    assert!(
+        t.is_object(),
+        "the scenario's path was not travelled: {first:#}"
+    );
+    assert_eq!(t["goals_met"], true, "{t:#}");
+    assert_eq!(t["speed_mps"], 0.08, "{t:#}");
+    assert_eq!(t["turn_with_path"], false, "{t:#}");
+    // The path was taken relative to the scenario file; the report's
+    // scenario holds it by absolute path, with the speed in force.
+    let resolved = &first["scenario"];
+    let embedded = resolved["path"].as_str().unwrap_or_default();
+    assert_eq!(
+        Path::new(embedded),
+        dir.join("paths/wave.csv").canonicalize().unwrap(),
+        "{resolved:#}"
+    );
+    assert_eq!(resolved["speed"], 0.08, "{resolved:#}");
+    // At 0.08 m/s the 1.66 m of the wave take at least 20 s once on it.
+    let on_path = t["on_path_s"].as_f64().unwrap();
+    let arrived = t["arrived_s"].as_f64().unwrap();
+    assert!(arrived - on_path >= 1.66 / 0.08 - 0.5, "{t:#}");
+
+    // --again from the report alone (the scenario file gone): the same
+    // run, motion and all. (The same formation step for step; the motion
+    // sets off once the sim has paused, which in lockstep lands a step or
+    // two apart from run to run, so the travel is the same within that.)
+    let first_report = dir.join("first.json");
+    std::fs::write(&first_report, serde_json::to_vec(&first).unwrap()).unwrap();
+    std::fs::remove_file(&exp).unwrap();
+    let args = ["--again", path_str(&first_report), "--swarm", "scenpath1"];
+    let (again, out) = run_report("scenario-path-1", &args, LIMIT);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert_eq!(first["assignment"], again["assignment"]);
+    for key in ["path", "speed", "turn_with_path", "sketch"] {
+        assert_eq!(first["scenario"][key], again["scenario"][key], "{key}");
+    }
+    let ta = &again["travel"];
+    assert_eq!(ta["goals_met"], true, "{ta:#}");
+    for key in ["path", "speed_mps", "turn_with_path", "path_length_m"] {
+        assert_eq!(t[key], ta[key], "travel.{key} differs");
+    }
+    let near = |key: &str, by: f64| {
+        let (a, b) = (t[key].as_f64().unwrap(), ta[key].as_f64().unwrap());
+        assert!((a - b).abs() <= by, "travel.{key}: {a} then {b}");
+    };
+    near("started_s", 0.1);
+    near("arrived_s", 0.1);
+    near("centroid_error_max_m", 0.005);
+    near("edge_error_max_m", 0.005);
+    let finals = |r: &Value| r["final_positions"].as_array().unwrap().clone();
+    for (p, q) in finals(&first).iter().zip(finals(&again)) {
+        let d = (p[0].as_f64().unwrap() - q[0].as_f64().unwrap())
+            .hypot(p[1].as_f64().unwrap() - q[1].as_f64().unwrap());
+        assert!(d < 0.01, "ended {d} m apart: {p} and {q}");
+    }
+    // A flag overrides the report's speed, and its path is checked again.
+    let out = coordinator(
+        &["run", "--again", path_str(&first_report), "--speed", "0.3"],
+        Duration::from_secs(30),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("--speed 0.3 m/s cannot be followed"),
+        "{stderr}"
+    );
 }

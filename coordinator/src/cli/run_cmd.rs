@@ -146,6 +146,9 @@ pub fn run_cmd(args: &RunArgs, matches: Option<&ArgMatches>) -> anyhow::Result<E
     let mut sketch = args.sketch.clone();
     let mut opts = args.run.clone();
     base.apply(&mut sketch, &mut opts, given);
+    if base.path.is_some() && !given("path") {
+        opts.travel.scenario = Some(origin.clone());
+    }
     let drawings = read_frames(&sketch)?;
     if let Some(sha) = expect_sha.filter(|_| !given("sketch") && !given("text")) {
         let now = drawings_sha256(&drawings);
@@ -261,7 +264,9 @@ fn run_planned(
     }
     let travel = opts.travel.travel(&sketch.arena()?)?;
     if let Some(t) = &travel {
-        check_travel(t, extraction, sketch, opts, extracted.len())?;
+        // A storyboard's last frame is the shape that travels.
+        let last = &extracted[extracted.len() - 1].1;
+        check_travel(t, last, sketch, opts)?;
     }
     check_files(sketch, opts)?;
     eprintln!(
@@ -306,6 +311,11 @@ fn run_planned(
             faults: plan.faults,
         },
     };
+    let travel = travel.map(|t| TravelRequest {
+        path: t.path,
+        params: t.params,
+        source: t.source,
+    });
     let outcome = if extracted.len() > 1 {
         let board = Storyboard {
             frames: extracted
@@ -317,14 +327,10 @@ fn run_planned(
                 })
                 .collect(),
             looping: opts.looping,
+            travel,
         };
         run_storyboard(&board, &cfg)?
-    } else if let Some(t) = travel {
-        let request = TravelRequest {
-            path: t.path,
-            params: t.params,
-            source: t.source,
-        };
+    } else if let Some(request) = travel {
         run_travel(extraction, &request, &cfg)?
     } else {
         run(extraction, &cfg)?
@@ -357,21 +363,23 @@ fn run_planned(
     Ok(Ending::of(r))
 }
 
-/// Refuses a `--path` run that cannot work, before anything starts: one
-/// drawing only, agents on this host only (an agent beyond a bridge does
-/// not get the motion), and a path the shape fits along inside the walls.
-/// Rust agents and the Python package (python/sketchswarm/reference.py)
-/// both follow the motion.
+/// Refuses a `--path` run that cannot work, before anything starts: a
+/// storyboard that ends (its last frame travels; `--loop` has no last
+/// frame), agents on this host only (an agent beyond a bridge does not
+/// get the motion), and a path the shape of `extraction` (the last
+/// frame's) fits along inside the walls. Rust agents and the Python
+/// package (python/sketchswarm/reference.py) both follow the motion.
 fn check_travel(
     travel: &super::path_args::Travel,
     extraction: &Extraction,
     sketch: &SketchArgs,
     opts: &RunOptions,
-    drawings: usize,
 ) -> anyhow::Result<()> {
     anyhow::ensure!(
-        drawings == 1,
-        "--path moves one formed shape: give one --sketch (or --text), not a storyboard of {drawings}"
+        !opts.looping,
+        "{} moves a storyboard's last frame, and --loop never comes to it: leave out --loop \
+         or the path",
+        opts.travel.named()
     );
     anyhow::ensure!(
         opts.remote.is_empty() && opts.hosts.listen.is_none(),
@@ -386,8 +394,8 @@ fn check_travel(
     )
     .map_err(|e| {
         anyhow::anyhow!(
-            "in --path {}: {e}: draw a smaller shape or use a larger --arena",
-            travel.source
+            "in {}: {e}: draw a smaller shape or use a larger --arena",
+            opts.travel.named()
         )
     })
 }

@@ -13,12 +13,17 @@
 //! searches proper rotations only, so no frame is ever a mirror image,
 //! and the agents' barrier keeps every robot clear of the others, as in
 //! any run.
+//!
+//! With a path (`--path`, docs/path.md) the last frame, once formed, travels
+//! along it as a single drawing does ([`super::travel::travel_formed`]),
+//! and the report has the travel besides the frames.
 
 pub mod continuity;
 
 use super::report::{FrameReport, RunReport};
 use super::run::{RunConfig, RunOutcome, Watcher, realized_shape, start_recorded};
 use super::session::Ended;
+use super::travel::{TravelRequest, travel_formed};
 use planner::formation::Formation;
 use std::time::Instant;
 use swarm_msgs::Vec2;
@@ -32,11 +37,13 @@ pub struct Frame {
 }
 
 /// The frames in order; `looping` plays them again and again until the
-/// run's time limit or a signal.
+/// run's time limit or a signal; `travel`: the last frame then travels
+/// along a path (not with `looping`).
 #[derive(Debug, Clone)]
 pub struct Storyboard {
     pub frames: Vec<Frame>,
     pub looping: bool,
+    pub travel: Option<TravelRequest>,
 }
 
 /// The robots of `before`'s shape that are in `after`'s too.
@@ -49,12 +56,18 @@ pub fn kept_in_shape(before: &Formation, after: &Formation) -> usize {
 }
 
 /// Starts the swarm, forms every frame in order (again and again with
-/// `looping`), shuts the swarm down; the report has one entry per frame
-/// formed and the whole run's figures, its shape those of the last frame.
+/// `looping`), travels along the path with the last (with `travel`),
+/// shuts the swarm down; the report has one entry per frame formed, the
+/// travel, and the whole run's figures, its shape those of the last
+/// frame.
 pub fn run_storyboard(board: &Storyboard, cfg: &RunConfig) -> anyhow::Result<RunOutcome> {
     anyhow::ensure!(
         !board.frames.is_empty(),
         "the storyboard has no frames: give --sketch FILE once per frame"
+    );
+    anyhow::ensure!(
+        board.travel.is_none() || !board.looping,
+        "a looping storyboard has no last frame to travel along the path: leave out --loop or --path"
     );
     let wall = Instant::now();
     let (recorder, mut session) = start_recorded(cfg)?;
@@ -160,13 +173,26 @@ pub fn run_storyboard(board: &Storyboard, cfg: &RunConfig) -> anyhow::Result<Run
         }
         k += 1;
     };
-    let mut outcome = watcher.finish(session, ended);
-    let report = &mut outcome.report;
     let all_formed = entries.iter().all(|e| e.converged || e.cut_short);
     let played = entries.len() / n;
+    // The last frame formed: with a path it travels now.
+    let travel = board.travel.as_ref().filter(|_| all_formed && played >= 1);
+    let travelling = travel.is_some() && last_formed_at.is_some();
+    let mut outcome = match (travel, last_formed_at) {
+        (Some(travel), Some(t)) => travel_formed(session, watcher, t, travel, cfg)?,
+        _ => watcher.finish(session, ended),
+    };
+    let report = &mut outcome.report;
+    let travel_text = travelling.then(|| report.outcome.clone());
+    let travel_ok = report.converged;
     report.converged = !report.interrupted && all_formed && played >= 1;
+    if travelling {
+        report.converged &= travel_ok;
+    }
     report.convergence_time_s = last_formed_at;
-    report.outcome = if report.converged && !board.looping {
+    report.outcome = if let Some(text) = travel_text {
+        format!("formed the {n} frames in order; the last {text}")
+    } else if report.converged && !board.looping {
         format!(
             "formed the {n} frames in order, the last at {:.1} s of simulated time",
             last_formed_at.unwrap_or(report.sim_time_s)

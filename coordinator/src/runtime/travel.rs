@@ -14,6 +14,7 @@
 
 use super::report::{TRAVEL_GOAL_M, TravelReport};
 use super::run::{Formed, RunConfig, RunOutcome, Watcher, start_recorded};
+use super::session::Session;
 use planner::targets::Extraction;
 use planner::travel_path::{Path, PathError};
 use planner::travel_plan::{TravelParams, WALL_CLEARANCE_M, plan_travel};
@@ -104,6 +105,23 @@ pub fn run_travel(
             return Ok(outcome);
         }
     };
+    let mut outcome = travel_formed(session, watcher, formed_at, travel, cfg)?;
+    outcome.close_recording();
+    Ok(outcome)
+}
+
+/// The travel of a shape formed at simulated time `formed_at` (a single
+/// drawing's, or a storyboard's last frame): plans the motion, sends it,
+/// measures it, holds the shape at the path's end, shuts the swarm down.
+/// The report has the travel's figures; the recording is left open for
+/// the caller to add to and close.
+pub fn travel_formed(
+    mut session: Session,
+    mut watcher: Watcher,
+    formed_at: f64,
+    travel: &TravelRequest,
+    cfg: &RunConfig,
+) -> anyhow::Result<RunOutcome> {
     session.mark_reconverged(formed_at);
     let placed = session
         .formation()
@@ -141,7 +159,6 @@ pub fn run_travel(
         outcome.report.outcome = "an agent died as the motion went out; the rest re-formed \
                                   where they stood and the path was not travelled"
             .to_string();
-        outcome.close_recording();
         return Ok(outcome);
     };
     watcher.begin(&session);
@@ -246,6 +263,5 @@ pub fn run_travel(
         format!("formed in {formed_at:.1} s; the travel: {}", report.outcome)
     };
     r.travel = Some(report);
-    outcome.close_recording();
     Ok(outcome)
 }
