@@ -150,6 +150,51 @@ pub fn open(link: &LinkOptions) -> Result<zenoh::Session, LinkError> {
         .map_err(|e| LinkError::Open(e.to_string()))
 }
 
+/// [`open`], given up when `stop` is set first (None then): Zenoh's open
+/// of a client whose router is not up (a host started before its
+/// coordinator) retries until the router answers and cannot be
+/// interrupted, so it runs on a thread of its own while this one looks at
+/// `stop` every [`RECV_SLICE`]. A thread given up on ends with the process
+/// (or, should the router answer later, closes the session it opened).
+/// `waiting` is called once if the open is not done within `patience`.
+pub fn open_unless_stopped(
+    link: &LinkOptions,
+    stop: &std::sync::atomic::AtomicBool,
+    patience: Duration,
+    waiting: impl FnOnce(),
+) -> Result<Option<zenoh::Session>, LinkError> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    let options = link.clone();
+    std::thread::Builder::new()
+        .name("zenoh-open".into())
+        .spawn(move || {
+            if let Err(std::sync::mpsc::SendError(Ok(session))) = tx.send(open(&options)) {
+                // Nobody waits for it any more.
+                let _ = session.close().wait();
+            }
+        })
+        .map_err(|e| LinkError::Open(format!("no thread to open it on: {e}")))?;
+    let start = std::time::Instant::now();
+    let mut waiting = Some(waiting);
+    loop {
+        match rx.recv_timeout(RECV_SLICE) {
+            Ok(opened) => return opened.map(Some),
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                return Err(LinkError::Open("the opening thread ended".into()));
+            }
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
+        }
+        if stop.load(std::sync::atomic::Ordering::Relaxed) {
+            return Ok(None);
+        }
+        if start.elapsed() >= patience
+            && let Some(w) = waiting.take()
+        {
+            w();
+        }
+    }
+}
+
 /// How long a blocking Zenoh receive waits before the loop looks at its
 /// stop flag again.
 pub const RECV_SLICE: Duration = Duration::from_millis(50);

@@ -1,5 +1,5 @@
-//! Coordinator -> sim traffic: run, pause, shut down, and which robots are
-//! out of the swarm.
+//! Coordinator -> sim traffic: run, pause, shut down, which robots are
+//! out of the swarm, and which robots' agents run behind a bridge and live.
 
 use crate::limits::MAX_ROBOTS;
 
@@ -18,7 +18,8 @@ pub enum SimCommand {
     Shutdown = 2,
 }
 
-/// Words of the [`SimControl::retired`] bit set.
+/// Words of the [`SimControl::retired`] and [`SimControl::bridged`] bit
+/// sets.
 pub const RETIRED_WORDS: usize = MAX_ROBOTS.div_ceil(64);
 
 /// Published on `sim/control` (history 1). Each message carries the whole
@@ -41,6 +42,31 @@ pub struct SimControl {
     /// wait for them, refuses commands for them (whoever sends them) and
     /// holds them still, as the obstacles the planner takes them for.
     pub retired: [u64; RETIRED_WORDS],
+    /// Robots whose agent runs in another iceoryx2 domain, behind a bridge
+    /// (`--remote`, or a host that joined over Zenoh), and lives as far as
+    /// the coordinator knows (its process runs and its host is heard), one
+    /// bit each as in `retired`. The sim cannot see such an agent's node,
+    /// so in lockstep it waits for these as for a local agent whose node
+    /// is alive, while a bridge of the swarm lives next to it.
+    pub bridged: [u64; RETIRED_WORDS],
+}
+
+/// Robot `k`'s bit in a set of [`RETIRED_WORDS`] words.
+fn bit(set: &[u64; RETIRED_WORDS], k: usize) -> bool {
+    k < MAX_ROBOTS && set[k / 64] & (1 << (k % 64)) != 0
+}
+
+/// Sets or clears robot `k`'s bit (ids past [`MAX_ROBOTS`] are ignored).
+fn set_bit(set: &mut [u64; RETIRED_WORDS], k: usize, on: bool) {
+    if k >= MAX_ROBOTS {
+        return;
+    }
+    let b = 1 << (k % 64);
+    if on {
+        set[k / 64] |= b;
+    } else {
+        set[k / 64] &= !b;
+    }
 }
 
 impl SimControl {
@@ -51,25 +77,29 @@ impl SimControl {
             command: command as u32,
             _reserved: 0,
             retired: [0; RETIRED_WORDS],
+            bridged: [0; RETIRED_WORDS],
         }
     }
 
     /// Whether robot `k` is out of the swarm.
     pub fn is_retired(&self, k: usize) -> bool {
-        k < MAX_ROBOTS && self.retired[k / 64] & (1 << (k % 64)) != 0
+        bit(&self.retired, k)
     }
 
     /// Marks robot `k` out of the swarm (or back in).
     pub fn set_retired(&mut self, k: usize, retired: bool) {
-        if k >= MAX_ROBOTS {
-            return;
-        }
-        let bit = 1 << (k % 64);
-        if retired {
-            self.retired[k / 64] |= bit;
-        } else {
-            self.retired[k / 64] &= !bit;
-        }
+        set_bit(&mut self.retired, k, retired);
+    }
+
+    /// Whether robot `k`'s agent runs behind a bridge and lives (see
+    /// [`SimControl::bridged`]).
+    pub fn is_bridged(&self, k: usize) -> bool {
+        bit(&self.bridged, k)
+    }
+
+    /// Marks robot `k`'s agent as one behind a bridge that lives (or not).
+    pub fn set_bridged(&mut self, k: usize, bridged: bool) {
+        set_bit(&mut self.bridged, k, bridged);
     }
 
     /// The command, if it is a known one.
@@ -99,5 +129,18 @@ mod tests {
         assert!(!c.is_retired(64) && c.is_retired(63));
         c.set_retired(MAX_ROBOTS, true);
         assert!(!c.is_retired(MAX_ROBOTS));
+    }
+
+    #[test]
+    fn the_bridged_set_is_apart_from_the_retired_one() {
+        let mut c = SimControl::new(1, SimCommand::Run);
+        c.set_bridged(65, true);
+        assert!(c.is_bridged(65) && !c.is_retired(65) && !c.is_bridged(64));
+        c.set_retired(3, true);
+        assert!(!c.is_bridged(3));
+        c.set_bridged(65, false);
+        assert!(!c.is_bridged(65));
+        c.set_bridged(MAX_ROBOTS, true);
+        assert!(!c.is_bridged(MAX_ROBOTS));
     }
 }

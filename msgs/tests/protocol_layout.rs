@@ -122,6 +122,7 @@ fn rust_layouts() -> Vec<Layout> {
             command: u32,
             _reserved: u32,
             retired: [u64; 16],
+            bridged: [u64; 16],
         }),
         layout!(SimStatus {
             step: u64,

@@ -169,13 +169,14 @@ class Assignment(ctypes.Structure):
 
 
 class SimControl(ctypes.Structure):
-    """Coordinator -> sim (a robot's process never opens it): 144 bytes."""
+    """Coordinator -> sim (a robot's process never opens it): 272 bytes."""
 
     _fields_ = [
         ("seq", ctypes.c_uint64),
         ("command", ctypes.c_uint32),
         ("_reserved", ctypes.c_uint32),
         ("retired", ctypes.c_uint64 * RETIRED_WORDS),
+        ("bridged", ctypes.c_uint64 * RETIRED_WORDS),
     ]
 
     @staticmethod

@@ -2,6 +2,7 @@
 //! behind the `sim` binary's iceoryx2 services ([`ports`], [`runner`]).
 
 pub mod initial;
+pub mod liveness;
 pub mod physics;
 pub mod ports;
 pub mod runner;

@@ -1,6 +1,7 @@
 //! The simulator's main loop: publish the step's poses, wait for the
 //! agents' commands (lockstep) or for the next period (realtime), integrate.
 
+use crate::liveness::Liveness;
 use crate::physics::World;
 use crate::ports::Ports;
 use crate::step::{advance, observe};
@@ -135,6 +136,8 @@ pub struct Runner {
     /// The coordinator stopped taking steps for `supervisor_wait`: not
     /// waited for until it takes a new one.
     supervisor_silent: bool,
+    /// Whose agents live, for a lockstep step waiting on silent ones.
+    liveness: Liveness,
 }
 
 impl Runner {
@@ -142,6 +145,7 @@ impl Runner {
         let n = world.len();
         cfg.pause_at.sort_by(f64::total_cmp);
         let paused = !cfg.start_running;
+        let liveness = Liveness::new(ports.node.name().as_str());
         Self {
             world,
             ports,
@@ -159,6 +163,7 @@ impl Runner {
             orphan_looks: 0,
             taken: None,
             supervisor_silent: false,
+            liveness,
         }
     }
 
@@ -359,14 +364,16 @@ impl Runner {
     /// Applies the latest control message (its command and the robots it
     /// retires); returns its command.
     fn read_control(&mut self) -> Option<SimCommand> {
-        let mut newest = None;
+        let mut newest = self.liveness.take_unread();
         while let Ok(Some(sample)) = self.ports.control.receive() {
             newest = Some(*sample);
         }
         let last = newest.and_then(|c| c.command());
         if let Some(c) = newest {
             self.apply_retired(&c);
+            self.liveness.apply(&c);
         }
+        self.rejoin_bridged();
         match last {
             Some(SimCommand::Run) => {
                 if self.paused {
@@ -389,6 +396,23 @@ impl Runner {
     fn rejoin_all(&mut self) {
         for a in &mut self.agents {
             if !a.retired && a.last_step.is_some() {
+                a.responsive = true;
+            }
+        }
+    }
+
+    /// Lockstep: a robot behind a bridge that the coordinator says lives,
+    /// not waited for, that answered within the deadline (its link is
+    /// back): waited for again (see `liveness.rs`).
+    fn rejoin_bridged(&mut self) {
+        if self.cfg.mode != Mode::Lockstep || !self.liveness.any_marked() {
+            return;
+        }
+        for (k, a) in self.agents.iter_mut().enumerate() {
+            if !a.responsive
+                && self.liveness.marked(k)
+                && a.answered.is_some_and(|t| t.elapsed() < self.cfg.deadline)
+            {
                 a.responsive = true;
             }
         }
@@ -537,9 +561,10 @@ impl Runner {
         None
     }
 
-    /// At the deadline: every agent waited for and silent whose node is not
-    /// alive (its process ended) is no longer waited for. Whether any silent
-    /// one is left that lives.
+    /// At the deadline: every agent waited for and silent that is not alive
+    /// (its process ended, or, behind a bridge, the coordinator no longer
+    /// says it lives: `liveness.rs`) is no longer waited for. Whether any
+    /// silent one is left that lives.
     fn skip_dead_silent(&mut self, step: u64) -> bool {
         let silent: Vec<usize> = (0..self.agents.len())
             .filter(|&k| self.agents[k].responsive && self.agents[k].pending.is_none())
@@ -547,27 +572,8 @@ impl Runner {
         if silent.is_empty() {
             return false;
         }
-        let me = self.ports.node.name().as_str().to_string();
-        let prefix = format!("{}-agent-", me.trim_end_matches("-sim"));
-        let mut alive = vec![false; self.agents.len()];
-        let _ = iceoryx2::prelude::Node::<swarm_msgs::ipc::Svc>::list(
-            self.ports.node.config(),
-            |state| {
-                use iceoryx2::node::NodeView;
-                if let iceoryx2::prelude::NodeState::Alive(view) = &state
-                    && let Some(d) = view.details()
-                    && let Some(k) = d
-                        .name()
-                        .as_str()
-                        .strip_prefix(&prefix)
-                        .and_then(|k| k.parse::<usize>().ok())
-                    && k < alive.len()
-                {
-                    alive[k] = true;
-                }
-                iceoryx2::prelude::CallbackProgression::Continue
-            },
-        );
+        self.liveness.peek(&self.ports.control);
+        let alive = self.liveness.alive(&self.ports.node, self.agents.len());
         let mut waiting = false;
         for k in silent {
             if alive[k] {

@@ -12,9 +12,12 @@
 //! - [`netns`]: network namespaces joined by veth pairs, removed on drop;
 //! - [`netem`]: latency and loss on such a link (`tc netem`, or a
 //!   userspace wire over TUN where the kernel has no netem).
+//! - [`host_domains`]: the iceoryx2 domains hosts leave, removed once
+//!   nothing uses them.
 
 mod drain;
 pub mod guard;
+pub mod host_domains;
 pub mod netem;
 pub mod netns;
 pub mod paths;

@@ -5,7 +5,9 @@
 //!
 //! [`Net::new`] first removes the namespaces earlier test runs left behind
 //! (their pid is gone), then makes the new ones; [`Net`]'s `Drop` deletes
-//! every namespace it made, also when the test panics. Making them needs
+//! every namespace it made, also when the test panics. Both also remove
+//! the iceoryx2 domains of hosts that nothing uses any more
+//! ([`crate::host_domains`]). Making them needs
 //! root (CI runs as root): when it fails the test fails, naming the
 //! command, rather than being skipped.
 //!
@@ -135,6 +137,13 @@ impl Net {
         if stale > 0 {
             eprintln!("removed {stale} namespace(s) left by earlier test runs");
         }
+        let domains = crate::host_domains::remove_dead(None, Duration::ZERO);
+        if !domains.is_empty() {
+            eprintln!(
+                "removed {} host domain(s) left by earlier test runs",
+                domains.len()
+            );
+        }
         let pid = std::process::id();
         // Namespaces of this process already made by an earlier test in
         // the same binary are that test's: a fresh letter range per Net.
@@ -238,6 +247,11 @@ impl Drop for Net {
                 .stderr(Stdio::null())
                 .status();
         }
+        // The iceoryx2 domains of this test's hosts (SIGKILLed by their
+        // guards, they could not remove them): once their processes are
+        // gone.
+        let owner = std::process::id().to_string();
+        crate::host_domains::remove_dead(Some(&owner), Duration::from_secs(5));
     }
 }
 

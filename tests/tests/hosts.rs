@@ -166,6 +166,74 @@ fn namespaces_are_made_joined_and_removed() {
     }
 }
 
+/// A `sim` holding an iceoryx2 node and services in `domain` (it exits by
+/// itself some seconds after, with nobody to serve).
+fn sim_in(domain: &str) -> Guard {
+    let g = Guard::spawn(
+        Command::new(binary("sim"))
+            .args(["--swarm", "hdom", "--robots", "1", "--domain", domain])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped()),
+    );
+    let made = e2e::wait_until(Duration::from_secs(10), || {
+        e2e::host_domains::in_use(domain) && e2e::host_domains::files_of(domain) > 2
+    });
+    assert!(made, "the sim made its files in {domain}");
+    g
+}
+
+/// The iceoryx2 domains of hosts: a dead one left by an earlier run is
+/// removed when a `Net` is made, a live one is not; the files of a real
+/// host SIGKILLed by its guard (so it could not remove them) are there
+/// until the test's `Net` is dropped, and gone after.
+#[test]
+fn host_domains_are_removed_once_nothing_uses_them() {
+    use e2e::host_domains::files_of;
+    let _serial = serial();
+    let pid = std::process::id();
+    let (stale, live) = (format!("old{pid}-h-x"), format!("cur{pid}-h-y"));
+    drop(sim_in(&stale)); // SIGKILL: its files stay, its node is dead
+    assert!(files_of(&stale) > 0, "a killed sim leaves its files");
+    let running = sim_in(&live);
+    let domain;
+    {
+        let net = Net::new(2);
+        assert_eq!(files_of(&stale), 0, "the dead domain was removed");
+        assert!(files_of(&live) > 0, "the live domain was kept");
+        drop(running);
+        net.wait_linked();
+        let keys = keys("hosts_domains");
+        let swarm = format!("hdm{pid}");
+        domain = format!("{swarm}-h-b");
+        let (_run, _report) = coordinator(
+            &net,
+            &keys,
+            "hosts_domains",
+            &[
+                "--sketch",
+                &letter_a(),
+                "--robots",
+                "7",
+                "--swarm",
+                &swarm,
+                "--hosts",
+                "b",
+                "--mode",
+                "realtime",
+                "--hold",
+                "60",
+            ],
+        );
+        let (_b, _) = host_b_joined(&net, &keys, &swarm);
+        let made = e2e::wait_until(Duration::from_secs(20), || files_of(&domain) > 10);
+        assert!(made, "the host's agents made their files in {domain}");
+        // The guards go first (SIGKILL to the host and its agents), then
+        // the net.
+    }
+    assert_eq!(files_of(&domain), 0, "the host's domain {domain} is gone");
+    assert_eq!(files_of(&live), 0, "so is the sim's, once it was killed");
+}
+
 /// The coordinator and the sim in A, a host with 3 of the 7 robots in B:
 /// the letter "a" forms, no contact; the host's agents run in B, in the
 /// host's own domain, and crossing edges are reported.
@@ -308,8 +376,8 @@ fn a_peer_without_keys_is_refused_and_reaches_no_robot() {
 /// The host process SIGKILLed while the swarm forms: its agents and bridge
 /// die with it, it falls silent, and after --host-timeout its 3 robots
 /// are faults (detected by "host") and the other 4 re-form.
-/// Realtime: --host-timeout is wall-clock, and a lockstep sim, which does
-/// not wait for robots whose processes it cannot see, could run out of
+/// Realtime: --host-timeout is wall-clock, and a lockstep sim, which stops
+/// waiting for a silent host's robots after a second, could run out of
 /// simulated time before the host counts as lost.
 #[test]
 fn a_killed_host_is_a_fault_of_its_robots() {
@@ -402,22 +470,28 @@ fn letter_a_with_host_b(
 }
 
 /// The veth link to B set down for 3 s (shorter than --host-timeout),
-/// then up: the host's robots halt while it is down (the local ones do
-/// not), and the formation resumes and forms with every robot, no fault.
-#[test]
-fn the_link_down_for_three_seconds_the_host_robots_halt_and_the_formation_resumes() {
+/// then up, in `mode`: the host's robots halt while it is down (the local
+/// ones do not), and the formation resumes and forms with every robot, no
+/// fault. `halt_within`: how long after the cut they must have halted.
+fn link_down_for_three_seconds(name: &str, mode: &str, max_sim: &str, halt_within: Duration) {
     let _serial = serial();
     let (net, _keys, run, report, _b, robots) = letter_a_with_host_b(
-        "hostscut",
-        &["--seed", "2", "--mode", "realtime", "--max-sim-time", "60"],
+        name,
+        &["--seed", "2", "--mode", mode, "--max-sim-time", max_sim],
     );
-    let swarm = format!("hostscut{}", std::process::id());
+    let swarm = format!("{name}{}", std::process::id());
     let mut watch = Snapshots::open(&swarm, Duration::from_secs(10));
     let cut = Instant::now();
     net.set_link(1, false);
     let stopped = watch
-        .wait_for(Duration::from_millis(1500), |s| halted(s, &robots))
-        .unwrap_or_else(|| panic!("the host's robots did not halt within 1.5 s of the cut"));
+        .wait_for(halt_within, |s| halted(s, &robots))
+        .unwrap_or_else(|| {
+            panic!("the host's robots did not halt within {halt_within:?} of the cut")
+        });
+    eprintln!(
+        "{mode}: the host's robots halted {:.2} s after the cut",
+        cut.elapsed().as_secs_f64()
+    );
     let later = watch
         .wait_for(Duration::from_millis(1500), |s| {
             s.status.step >= stopped.status.step + 30
@@ -445,6 +519,22 @@ fn the_link_down_for_three_seconds_the_host_robots_halt_and_the_formation_resume
     assert_eq!(r["targets"], 7, "{r:#}");
     assert!(faults(&r, "agent").is_empty(), "{r:#}\n{stderr}");
     assert!(!stderr.contains("lost"), "{stderr}");
+}
+
+/// Realtime: the link down for 3 s (see [`link_down_for_three_seconds`]).
+#[test]
+fn the_link_down_for_three_seconds_the_host_robots_halt_and_the_formation_resumes() {
+    link_down_for_three_seconds("hostscut", "realtime", "60", Duration::from_millis(1500));
+}
+
+/// Lockstep: the sim waits for the host's robots only while their host is
+/// heard, so a second after the cut it steps on without them (the local
+/// robots go on, the host's halt), and once the link is back and they
+/// answer again it waits for them again and the letter forms. The local
+/// robots race on during the cut: room in --max-sim-time.
+#[test]
+fn the_link_down_for_three_seconds_in_lockstep_the_local_robots_go_on() {
+    link_down_for_three_seconds("hostscutls", "lockstep", "600", Duration::from_secs(4));
 }
 
 /// The link cut for longer than --host-timeout: the host is lost, its

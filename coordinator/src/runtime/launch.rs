@@ -386,6 +386,20 @@ impl Swarm {
         }
     }
 
+    /// The robots whose agents run in another domain, behind a bridge, and
+    /// live as far as this coordinator knows (`--remote`: see
+    /// [`RemoteHost::linked`]; hosts: [`HostSet::linked`]).
+    pub fn bridged(&mut self) -> Vec<usize> {
+        let mut bridged = Vec::new();
+        if let Some(remote) = &mut self.remote {
+            bridged.extend(remote.linked(&mut self.agents));
+        }
+        if let Some(hosts) = &mut self.hosts {
+            bridged.extend(hosts.linked());
+        }
+        bridged
+    }
+
     /// Robots of a lost host that came back (see [`HostSet::take_back`]).
     pub fn robots_back(&mut self) -> Vec<usize> {
         self.hosts

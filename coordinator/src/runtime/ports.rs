@@ -124,6 +124,22 @@ impl Ports {
         self.send_control();
     }
 
+    /// Tells the sim which robots' agents run behind a bridge and live
+    /// (`bridged`: their ids; see [`SimControl::bridged`]): a lockstep sim
+    /// waits for those as for local agents whose nodes it sees alive.
+    /// Sends only when the set changed.
+    pub fn set_bridged(&mut self, bridged: &[usize]) {
+        let mut next = self.control_msg;
+        next.bridged = [0; swarm_msgs::coordinator_to_sim::RETIRED_WORDS];
+        for &k in bridged {
+            next.set_bridged(k, true);
+        }
+        if next.bridged != self.control_msg.bridged {
+            self.control_msg = next;
+            self.send_control();
+        }
+    }
+
     /// Records the command in force without sending it (a coordinator that
     /// attaches to a running swarm starts from what the sim does).
     pub fn assume_command(&mut self, command: SimCommand) {

@@ -152,6 +152,29 @@ impl RemoteHost {
         }
     }
 
+    /// The remote robots whose agents live as far as this coordinator
+    /// knows: both bridges run and the agent's process (`agents[k]`, a
+    /// child of ours) runs. The sim waits for exactly these in lockstep
+    /// (`SimControl::bridged`).
+    pub fn linked(&mut self, agents: &mut [ChildProcess]) -> Vec<usize> {
+        let bridges = self
+            .bridges
+            .iter_mut()
+            .all(|b| b.child.pid() != 0 && b.child.try_exited().is_none());
+        if !bridges {
+            return Vec::new();
+        }
+        self.robots
+            .iter()
+            .copied()
+            .filter(|&k| {
+                agents
+                    .get_mut(k)
+                    .is_some_and(|a| a.pid() != 0 && a.try_exited().is_none())
+            })
+            .collect()
+    }
+
     /// The sides restarted since the last call (each one a fault), and
     /// when the bridge that was replaced had ended.
     pub fn take_restarted(&mut self) -> Vec<(&'static str, Option<ExitTime>)> {

@@ -47,6 +47,9 @@ pub enum HostError {
 /// The coordinator silent this long: the host says its agents hold.
 const COORDINATOR_SILENT: Duration = Duration::from_secs(3);
 
+/// Waiting this long for a first coordinator, the host says so.
+const WAIT_NOTICE: Duration = Duration::from_secs(2);
+
 /// One agent the host runs.
 struct Agent {
     child: ChildProcess,
@@ -84,19 +87,37 @@ pub fn run(opts: HostOptions) -> Result<(), HostError> {
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(sig, Arc::clone(&stop)).map_err(HostError::Signal)?;
     }
-    let session = link::open(&LinkOptions {
+    eprintln!(
+        "host {}: joining the coordinator at {} (up to {} robots); Ctrl-C stops",
+        opts.name, opts.connect, opts.max_robots
+    );
+    let link = LinkOptions {
         endpoints: Endpoints {
             connect: vec![opts.connect.clone()],
             listen: Vec::new(),
         },
         mode: Mode::Client,
         tls: opts.tls.clone(),
-    })?;
+    };
+    // Until a coordinator listens there, Zenoh's open waits; a signal
+    // still stops the host.
+    let waiting = || {
+        eprintln!(
+            "host {}: no coordinator answers at {} yet; waiting for one (start `coordinator run ... --listen` there{})",
+            opts.name,
+            opts.connect,
+            if opts.tls.is_some() {
+                ", with the keys this host's were made with"
+            } else {
+                ""
+            }
+        )
+    };
+    let Some(session) = link::open_unless_stopped(&link, &stop, WAIT_NOTICE, waiting)? else {
+        eprintln!("host {}: stopping", opts.name);
+        return Ok(());
+    };
     let plans = link::subscribe(&session, protocol::plan_key(&opts.name))?;
-    eprintln!(
-        "host {}: joining the coordinator at {} (up to {} robots); Ctrl-C stops",
-        opts.name, opts.connect, opts.max_robots
-    );
     let mut host = Host {
         opts,
         session,

@@ -88,6 +88,13 @@ pub struct HostSet {
     reported: Option<(usize, usize)>,
 }
 
+/// A host not heard for this long (4 hellos) no longer has its robots
+/// waited for by a lockstep sim ([`HostSet::linked`]): while its link is
+/// down the local robots go on, as they do in realtime. Well above the
+/// hello's delays across a slow, lossy link (p99 0.3 s at 20 ms and 1%
+/// loss each way); `--host-timeout` then decides when it is lost.
+const QUIET: Duration = Duration::from_secs(1);
+
 /// A free TCP port on 127.0.0.1.
 fn free_port() -> Result<u16, SpawnError> {
     let no_port = |source| SpawnError::Spawn {
@@ -486,6 +493,33 @@ impl HostSet {
                 self.members[i].name
             ),
         }
+    }
+
+    /// The robots whose agents run on a host and live as far as this
+    /// coordinator knows: the host is heard (within [`QUIET`]) and not
+    /// lost, its hello for this swarm says the agent runs, the coordinator
+    /// wants it running, and the host's bridge here runs. The sim waits
+    /// for exactly these in lockstep (`SimControl::bridged`).
+    pub fn linked(&mut self) -> Vec<usize> {
+        let quiet = QUIET.min(self.timeout);
+        let mut linked = Vec::new();
+        for m in &mut self.members {
+            if m.lost.is_some() || m.heard.elapsed() >= quiet || m.bridge.try_exited().is_some() {
+                continue;
+            }
+            let Some(h) = m
+                .last
+                .as_ref()
+                .filter(|h| h.swarm.as_deref() == Some(self.swarm.as_str()))
+            else {
+                continue;
+            };
+            linked.extend(m.robots.keys().copied().filter(|&k| {
+                m.wanted.get(&k).copied().unwrap_or(false)
+                    && h.agent(k as u32).is_some_and(|a| a.running)
+            }));
+        }
+        linked
     }
 
     /// Robots whose agent a host reported dead, or whose host was lost,

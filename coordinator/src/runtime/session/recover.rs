@@ -136,8 +136,12 @@ impl Session {
     }
 
     /// Restarts a dead bridge and records the fault; the remote agents hold
-    /// still meanwhile (no ticks) and go on when the link is back.
+    /// still meanwhile (no ticks) and go on when the link is back. Tells
+    /// the sim which agents behind bridges live (a lockstep sim waits for
+    /// them).
     pub(super) fn recover_bridges(&mut self) {
+        let bridged = self.swarm.bridged();
+        self.ports.set_bridged(&bridged);
         let Some(host) = self.swarm.remote.as_mut() else {
             return;
         };
