@@ -18,6 +18,12 @@
 // - The storyboard: Add frame keeps the drawing (the PNG Done would send,
 //   and its options); Play forms the frames in turn over the same API as
 //   Done, each from where the robots stand, holding each formed one.
+// - Once a shape has formed: Draw path (one stroke over the arena) and Go
+//   send it along the path (POST /api/path); Move lets the mouse or a
+//   finger drag it (Shift-drag or the round handle turns it, two fingers
+//   move and turn it) and the swarm follows live (POST /api/drag, at most
+//   one pose in flight). The frames' `reference` says where the shared
+//   reference has the shape; its rings and ink are drawn there.
 // The arena itself is drawn by arena.js, which the replay page shares.
 "use strict";
 
@@ -26,6 +32,8 @@ const INK_WIDTH_M = Arena.INK_WIDTH_M;
 const MIN_STEP_M = 0.004;   // points closer than this are not kept
 const STUDY_KEY = "sketchswarm-study"; // the tab's participant (sessionStorage)
 const MAX_FRAMES = 12;      // frames a storyboard may hold
+const DRAG_EVERY_MS = 80;   // a drag pose at most this often
+const HANDLE_M = 0.18;      // the turn handle stands this far beyond the shape
 
 const S = {
   cfg: null,
@@ -58,6 +66,20 @@ const S = {
   trails: [],
   localError: null,   // a refusal shown until the next action
   planning: false,
+  sending: false,     // a Done's request is under way (one per drawing)
+  sendingVersion: -1, // the drawing version it sends
+  path: null,         // the path drawn for Go: {points: [[x, y], ...] metres}
+  pathMode: false,    // Draw path pressed: the next stroke is the path
+  pathActive: null,   // the pointer drawing the path
+  pathSent: null,     // Go's answer: {epoch, path, from, start, length_m, ...}
+  going: false,       // Go's request is under way
+  moveMode: false,    // Move pressed: the pointer drags the shape
+  drag: null,         // the hand on the shape: {pointers: Map id -> [x, y], start, base, turning}
+  dragPose: null,     // the newest pose the hand gave {offset: [x, y], turn}, as the server kept it
+  dragWant: null,     // a pose not sent yet: {pose, release}
+  dragBusy: false,    // a drag request is under way
+  dragLastMs: 0,
+  dragSent: 0,        // drag requests answered (the tests read it)
   study: null,        // {token, participant, drawings}
   options: { upright: true, targets: "strokes", connections: false },
   rot: false,         // the arena drawn a quarter turn (phones held upright)
@@ -143,7 +165,29 @@ function renderArena() {
     if (S.formedBase) ink.image = { img: S.formedBase.img, rect: S.formedBase.rect };
     S.overlay = { rotation_deg: S.placement.rotation_deg, translation: S.placement.translation.slice() };
   }
+  const moved = movedMap();
+  const f = S.formation;
+  const pivot = f && f.placed.length ? Arena.centroid(f.placed) : null;
+  let ghost = null, handle = null;
+  if (f && pivot && S.drag && S.dragPose) {
+    const g = Arena.poseMap(pivot, poseTriple(S.dragPose));
+    ghost = f.placed.map(g);
+  }
+  if (f && pivot && S.moveMode && (shapeFormed() || S.drag)) {
+    const pose = S.dragPose && S.drag ? poseTriple(S.dragPose) : currentPose();
+    handle = handleAt(f, pivot, pose);
+  }
+  let path = null;
+  if (S.pathSent && S.frame && S.pathSent.epoch === S.frame.epoch) {
+    path = { points: S.pathSent.path, approach: [S.pathSent.from, S.pathSent.start], sent: true };
+  } else if (S.path) {
+    path = { points: S.path.points, sent: false };
+  }
   Arena.draw($("arena").getContext("2d"), S, {
+    moved,
+    path,
+    ghost,
+    handle,
     preview: pv,
     connections: S.options.connections,
     formation: S.formation,
@@ -154,6 +198,40 @@ function renderArena() {
     // While a new drawing is being made, the shape in force steps back.
     past: hasDrawing() && !S.formedInk,
   });
+}
+
+// ---------------------------------------------------------------- the shape's pose
+
+// The pose the frames say the shared reference has the shape in: [x, y, turn].
+function currentPose() {
+  return S.frame && S.frame.reference && S.frame.epoch === S.formationEpoch ? S.frame.reference : [0, 0, 0];
+}
+
+function poseTriple(p) { return [p.offset[0], p.offset[1], p.turn]; }
+
+// Where the reference has the placed points now (p -> p').
+function movedMap() {
+  const f = S.formation;
+  if (!f || !f.placed.length) return null;
+  const pose = currentPose();
+  if (!pose[0] && !pose[1] && !pose[2]) return null;
+  return Arena.poseMap(Arena.centroid(f.placed), pose);
+}
+
+// The turn handle of the shape at `pose`: beyond its farthest place, in
+// the direction of the shape's own "up" (turned with it).
+function handleAt(f, pivot, pose) {
+  const r = f.placed.reduce((m, q) => Math.max(m, Math.hypot(q[0] - pivot[0], q[1] - pivot[1])), 0);
+  const from = [pivot[0] + pose[0], pivot[1] + pose[1]];
+  const a = pose[2] + Math.PI / 2;
+  return { from, at: [from[0] + (r + HANDLE_M) * Math.cos(a), from[1] + (r + HANDLE_M) * Math.sin(a)] };
+}
+
+// Whether the shape in force stands formed (or arrived at its path's
+// end): what Go and Move wait for.
+function shapeFormed() {
+  const st = S.frame ? S.frame.state : "";
+  return !!S.formation && S.frame && S.frame.epoch > 0 && (st === "formed" || st === "arrived");
 }
 
 function frameLoop() {
@@ -211,7 +289,18 @@ function notes() {
   const count = $("count"), hintEl = $("hint");
   let c = "", h = "", warn = false, n = 0;
   const f = S.formation;
-  if (S.formedInk && f && own()) {
+  if (S.pathMode) {
+    h = "Draw one line over the arena: the shape will travel along it. Then press Go.";
+  } else if (S.moveMode) {
+    h = "Drag the shape with the mouse or a finger; to turn it, Shift-drag, drag the round handle or use two fingers. Press Move again to draw.";
+  } else if (S.frame && S.frame.state === "travelling") {
+    h = "The shape travels along the blue line. Drawing a new shape stops it and re-forms from where the robots are.";
+  } else if (S.frame && S.frame.state === "arrived") {
+    h = "Arrived. Draw another path and press Go, press Move to drag the shape, or draw a new shape.";
+  } else if (S.path && !S.pathSent && !S.going) {
+    h = shapeFormed() ? "Press Go: the shape will travel along the blue line."
+      : "Go waits until the shape has formed.";
+  } else if (S.formedInk && f && own()) {
     n = f.placed.length;
     c = n === N ? `All ${robots(N)} form your drawing`
       : `${n} of ${robots(N)} form your drawing, ${N - n} spare`;
@@ -220,7 +309,9 @@ function notes() {
     const moved = pl && Math.hypot(pl.translation[0], pl.translation[1]) > 0.05;
     const state = S.frame.state;
     const where = turned ? "moved and turned to where the robots" : "moved to where the robots";
-    if (state === "formed") {
+    if (state === "formed" && S.frame.reference) {
+      h = "Formed where you put it. Draw a path and press Go, drag it again, or draw a new shape.";
+    } else if (state === "formed") {
       h = moved || turned
         ? `Formed. Your drawing (grey) was ${where} stood, so they drove as little as possible. Draw again for a new shape.`
         : "Formed: the robots took your drawing where you drew it. Draw again for a new shape.";
@@ -276,6 +367,13 @@ function updateControls() {
   $("clear").disabled = empty || playing;
   $("newline").disabled = S.strokes.length === 0 || !!S.formedInk || playing;
   $("newline").setAttribute("aria-pressed", String(S.joinNext));
+  const shape = !!S.formation && !!S.frame && S.frame.epoch > 0;
+  $("drawpath").disabled = !shape || playing;
+  $("drawpath").setAttribute("aria-pressed", String(S.pathMode));
+  $("go").disabled = !S.path || playing || S.going || S.pathMode;
+  $("move").disabled = !shape || playing;
+  $("move").setAttribute("aria-pressed", String(S.moveMode));
+  $("stage").dataset.mode = S.moveMode ? "move" : S.pathMode ? "path" : "draw";
 }
 
 // ---------------------------------------------------------------- server
@@ -414,6 +512,14 @@ async function formDrawing(drawing) {
   S.joinNext = false;
   S.kept = 0;
   S.trails = [];
+  // A new shape: the path and the drag were the old one's.
+  S.path = null;
+  S.pathSent = null;
+  S.pathMode = false;
+  S.moveMode = false;
+  S.drag = null;
+  S.dragPose = null;
+  S.dragWant = null;
   if (S.study) {
     S.study.drawings += 1;
     $("finish").disabled = false;
@@ -431,19 +537,31 @@ async function currentDrawing() {
   };
 }
 
+// Done. One request per drawing: the guard is taken before anything is
+// awaited, the button is turned off at once, and a drawing already sent
+// (the same version) is not sent again unless it did not form. (The
+// double send once reported under load was the browser test counting the
+// page's GET /api/formation as a drawing; tests/tests/page/mod.rs says so.)
 async function done() {
-  if (S.planning || S.play || !hasDrawing() || (S.formedInk && !resendable())) return;
+  if (S.sending || S.planning || S.play || !hasDrawing()) return;
+  if (S.formedInk && !resendable()) return;
+  if (S.sentVersion === S.version && !resendable()) return;
+  const version = S.version;
+  S.sending = true;
+  S.sendingVersion = version;
+  $("done").disabled = true;
   S.planning = true;
   S.localError = null;
   showStatus();
   try {
-    const version = S.version;
     await formDrawing(await currentDrawing());
     S.sentVersion = version;
   } catch (e) {
     S.localError = e.message;
+  } finally {
+    S.sending = false;
+    S.planning = false;
   }
-  S.planning = false;
   S.dirty = true;
   showStatus();
 }
@@ -584,6 +702,8 @@ function togglePlay() {
   if (S.frames.length === 0 || S.planning) return;
   S.localError = null;
   S.playLog = [];
+  S.moveMode = false;
+  S.pathMode = false;
   S.play = { index: 0, epoch: 0, phase: "forming", timer: 0 };
   playFrame(S.play);
 }
@@ -689,7 +809,10 @@ function addPoint(stroke, p) {
 }
 
 function onDown(ev) {
-  if (S.active || S.planning || S.play || (ev.pointerType === "mouse" && ev.button !== 0)) return;
+  if (ev.pointerType === "mouse" && ev.button !== 0) return;
+  if (S.moveMode) return dragDown(ev);
+  if (S.pathMode) return pathDown(ev);
+  if (S.active || S.planning || S.play) return;
   ev.preventDefault();
   $("ink").setPointerCapture(ev.pointerId);
   if (S.freshNext) {
@@ -711,6 +834,13 @@ function onDown(ev) {
 }
 
 function onMove(ev) {
+  if (S.drag && S.drag.pointers.has(ev.pointerId)) return dragMove(ev);
+  if (S.pathActive === ev.pointerId) {
+    const events = ev.getCoalescedEvents ? ev.getCoalescedEvents() : [ev];
+    for (const e of (events.length ? events : [ev])) addPoint(S.path, pointAt(e));
+    S.dirty = true;
+    return;
+  }
   if (!S.active || ev.pointerId !== S.active.pointerId) return;
   const events = ev.getCoalescedEvents ? ev.getCoalescedEvents() : [ev];
   for (const e of (events.length ? events : [ev])) addPoint(S.active.stroke, pointAt(e));
@@ -719,10 +849,204 @@ function onMove(ev) {
 }
 
 function onUp(ev) {
+  if (S.drag && S.drag.pointers.has(ev.pointerId)) return dragUp(ev);
+  if (S.pathActive === ev.pointerId) {
+    addPoint(S.path, pointAt(ev));
+    S.pathActive = null;
+    S.pathMode = false;
+    S.dirty = true;
+    showStatus();
+    return;
+  }
   if (!S.active || ev.pointerId !== S.active.pointerId) return;
   addPoint(S.active.stroke, pointAt(ev));
   S.active = null;
   changed();
+}
+
+// ---------------------------------------------------------------- path and Go
+
+function toggleDrawPath() {
+  if ($("drawpath").disabled) return;
+  S.pathMode = !S.pathMode;
+  S.moveMode = false;
+  S.localError = null;
+  showStatus();
+}
+
+// The first point of a new path (it replaces the one drawn before).
+function pathDown(ev) {
+  if (S.pathActive !== null && S.pathActive !== undefined) return;
+  ev.preventDefault();
+  $("ink").setPointerCapture(ev.pointerId);
+  S.path = { points: [pointAt(ev)] };
+  S.pathSent = null;
+  S.pathActive = ev.pointerId;
+  S.localError = null;
+  S.dirty = true;
+  showStatus();
+}
+
+function speed() {
+  const v = Number($("speed").value);
+  return Number.isFinite(v) && v > 0 ? v : 0.1;
+}
+
+// Go: the formed shape travels along the path (the server plans it from
+// where the shape stands and refuses, in words, what cannot be followed).
+async function go() {
+  if (!S.path || S.going || S.play) return;
+  S.going = true;
+  S.localError = null;
+  showStatus();
+  try {
+    const body = JSON.stringify({ points: S.path.points, speed: speed() });
+    S.pathSent = await api("/api/path", body, true);
+    S.moveMode = false;
+    S.drag = null;
+    S.dragPose = null;
+  } catch (e) {
+    S.localError = e.message;
+  }
+  S.going = false;
+  S.dirty = true;
+  showStatus();
+}
+
+// ---------------------------------------------------------------- drag
+
+function toggleMove() {
+  if ($("move").disabled) return;
+  S.moveMode = !S.moveMode;
+  S.pathMode = false;
+  S.localError = null;
+  S.dirty = true;
+  showStatus();
+}
+
+function angleOf(a, b) { return Math.atan2(b[1] - a[1], b[0] - a[0]); }
+
+// The hand's pose of the shape from where its pointers are now.
+function handPose() {
+  const d = S.drag, f = S.formation;
+  const pivot = Arena.centroid(f.placed);
+  const ids = [...d.pointers.keys()];
+  const now = ids.map((id) => d.pointers.get(id));
+  const [bx, by, bt] = d.base;
+  if (ids.length >= 2) {
+    const a0 = d.start.get(ids[0]), b0 = d.start.get(ids[1]);
+    const mid0 = [(a0[0] + b0[0]) / 2, (a0[1] + b0[1]) / 2];
+    const mid = [(now[0][0] + now[1][0]) / 2, (now[0][1] + now[1][1]) / 2];
+    const turn = angleOf(now[0], now[1]) - angleOf(a0, b0);
+    return { offset: [bx + mid[0] - mid0[0], by + mid[1] - mid0[1]], turn: bt + turn };
+  }
+  const p0 = d.start.get(ids[0]), p = now[0];
+  if (d.turning) {
+    const c = [pivot[0] + bx, pivot[1] + by];
+    return { offset: [bx, by], turn: bt + angleOf(c, p) - angleOf(c, p0) };
+  }
+  return { offset: [bx + p[0] - p0[0], by + p[1] - p0[1]], turn: bt };
+}
+
+// A pointer goes down on the arena in Move: it takes the shape (a second
+// finger joins: move and turn with two).
+function dragDown(ev) {
+  if (!shapeFormed() && !S.drag && !(S.dragPose && S.frame && S.frame.state === "moving")) {
+    S.localError = "The shape has not formed yet: wait until the status says Formed, then drag it";
+    showStatus();
+    return;
+  }
+  ev.preventDefault();
+  $("ink").setPointerCapture(ev.pointerId);
+  const p = pointAt(ev);
+  const f = S.formation;
+  if (!f) return;
+  const pivot = Arena.centroid(f.placed);
+  if (!S.drag) {
+    const base = S.dragPose ? poseTriple(S.dragPose) : currentPose().slice();
+    const h = handleAt(f, pivot, base);
+    const onHandle = Math.hypot(p[0] - h.at[0], p[1] - h.at[1]) < 0.12;
+    S.drag = { pointers: new Map(), start: new Map(), base, turning: ev.shiftKey || onHandle };
+    S.dragPose = { offset: [base[0], base[1]], turn: base[2] };
+  } else {
+    // Re-based: the pose so far, from the pointers as they are now.
+    const pose = handPose();
+    S.drag.base = poseTriple(pose);
+    for (const [id, q] of S.drag.pointers) S.drag.start.set(id, q.slice());
+  }
+  S.drag.pointers.set(ev.pointerId, p);
+  S.drag.start.set(ev.pointerId, p.slice());
+  S.localError = null;
+  S.dirty = true;
+  showStatus();
+}
+
+function dragMove(ev) {
+  S.drag.pointers.set(ev.pointerId, pointAt(ev));
+  if (ev.shiftKey && S.drag.pointers.size === 1 && !S.drag.turning) {
+    S.drag.base = poseTriple(handPose());
+    S.drag.start.set(ev.pointerId, pointAt(ev));
+    S.drag.turning = true;
+  }
+  const pose = handPose();
+  S.dragPose = pose;
+  sendDrag(pose, false);
+  S.dirty = true;
+}
+
+function dragUp(ev) {
+  const d = S.drag;
+  d.pointers.set(ev.pointerId, pointAt(ev));
+  const pose = handPose();
+  d.pointers.delete(ev.pointerId);
+  d.start.delete(ev.pointerId);
+  if (d.pointers.size > 0) {
+    // One finger lifted: carry on with the other from here.
+    d.base = poseTriple(pose);
+    for (const [id, q] of d.pointers) d.start.set(id, q.slice());
+    d.turning = false;
+    return;
+  }
+  S.drag = null;
+  S.dragPose = pose;
+  sendDrag(pose, true);
+  S.dirty = true;
+  showStatus();
+}
+
+// Sends the hand's newest pose: one request at a time, at most one every
+// DRAG_EVERY_MS; the release always goes out (after the one in flight).
+function sendDrag(pose, release) {
+  const want = S.dragWant;
+  S.dragWant = { pose, release: release || (!!want && want.release) };
+  pumpDrag();
+}
+
+async function pumpDrag() {
+  if (S.dragBusy || !S.dragWant) return;
+  const wait = S.dragLastMs + DRAG_EVERY_MS - performance.now();
+  if (wait > 0 && !S.dragWant.release) {
+    setTimeout(pumpDrag, wait);
+    return;
+  }
+  const { pose, release } = S.dragWant;
+  S.dragWant = null;
+  S.dragBusy = true;
+  S.dragLastMs = performance.now();
+  try {
+    const r = await api("/api/drag", JSON.stringify({ offset: pose.offset, turn: pose.turn, release }), true);
+    S.dragSent += 1;
+    // The server keeps it off the walls: show where it really goes.
+    if (!S.dragWant) S.dragPose = { offset: r.offset, turn: r.turn };
+  } catch (e) {
+    S.localError = e.message;
+    S.drag = null;
+    S.dragWant = null;
+  }
+  S.dragBusy = false;
+  S.dirty = true;
+  showStatus();
+  pumpDrag();
 }
 
 // ---------------------------------------------------------------- study
@@ -888,6 +1212,9 @@ async function main() {
   $("textbox").addEventListener("submit", writeText);
   $("addframe").addEventListener("click", addFrame);
   $("play").addEventListener("click", togglePlay);
+  $("drawpath").addEventListener("click", toggleDrawPath);
+  $("go").addEventListener("click", go);
+  $("move").addEventListener("click", toggleMove);
   window.addEventListener("resize", () => renderFilmstrip()); // it fits the arena too
   if (S.cfg.study) {
     buildSurvey();

@@ -71,6 +71,25 @@ const Arena = (() => {
     return (p) => [c * p[0] - s * p[1] + tx, s * p[0] + c * p[1] + ty];
   }
 
+  // The centroid of the placed shape (the point a moved shape turns about).
+  function centroid(points) {
+    let x = 0, y = 0;
+    for (const p of points) { x += p[0]; y += p[1]; }
+    const n = Math.max(1, points.length);
+    return [x / n, y / n];
+  }
+
+  // A pose of the shape [x, y, turn] (its offset and turn about the
+  // placed centroid `pivot`, as a frame's `reference`) as a function on
+  // arena points: p -> pivot + offset + R(turn) (p - pivot).
+  function poseMap(pivot, pose) {
+    const [ox, oy, a] = pose, c = Math.cos(a), s = Math.sin(a);
+    return (p) => {
+      const dx = p[0] - pivot[0], dy = p[1] - pivot[1];
+      return [pivot[0] + ox + c * dx - s * dy, pivot[1] + oy + s * dx + c * dy];
+    };
+  }
+
   // One stroke as a smooth path: quadratic curves through the midpoints of
   // its points; a joined stroke starts with a line from the previous end.
   function tracePath(ctx, stroke, prev, map) {
@@ -158,6 +177,14 @@ const Arena = (() => {
   //               swarm forms it (map: drawing metres -> arena metres)
   //   past        the shape in force steps back (a new drawing is made)
   //   stopped     robots whose agent is gone: black, with a white cross
+  //   moved       (p -> p) where the shape's reference has its places now
+  //               (after Go or a drag; the rings and the ink go with it)
+  //   path        {points, approach, sent}: a path for the shape to travel
+  //               (dashed while drawn, solid once sent; approach: the
+  //               straight way from the shape to its start, dotted)
+  //   ghost       [[x, y], ...] where a drag puts the shape's places
+  //   handle      {at, from}: the turn handle of Move (a disc at `at`
+  //               joined to the shape's centre `from`)
   function draw(ctx, v, scene) {
     const c = ctx.canvas;
     ctx.clearRect(0, 0, c.width, c.height);
@@ -183,8 +210,9 @@ const Arena = (() => {
     const f = scene.formation;
     const poses = scene.poses || [];
     const ink = scene.ink;
+    const moved = scene.moved || ((p) => p);
     if (ink) {
-      const map = (p) => toPx(v, ink.map(p));
+      const map = (p) => toPx(v, moved(ink.map(p)));
       if (ink.strokes) drawStrokes(ctx, ink.strokes, map, Math.max(2, INK_WIDTH_M * v.scale), FAINT_INK);
       if (ink.image) drawImageIn(ctx, ink.image.img, ink.image.rect, map, 0.2);
       if (ink.dots) drawDots(ctx, ink.dots, map, Math.max(1, INK_WIDTH_M * v.scale / 2), FAINT_INK);
@@ -192,7 +220,64 @@ const Arena = (() => {
     if (f) {
       // Where each robot of the shape is sent.
       ctx.lineWidth = 1.5;
-      f.placed.forEach((q, i) => disc(ctx, v, q, r, null, PALETTE[i % PALETTE.length] + "77"));
+      f.placed.forEach((q, i) => disc(ctx, v, moved(q), r, null, PALETTE[i % PALETTE.length] + "77"));
+    }
+    const path = scene.path;
+    if (path && path.points.length) {
+      ctx.save();
+      ctx.lineCap = "round";
+      ctx.lineJoin = "round";
+      ctx.strokeStyle = "rgba(31,111,209,0.85)";
+      if (path.approach) {
+        ctx.lineWidth = 2;
+        ctx.setLineDash([2, 6]);
+        line(ctx, v, path.approach[0], path.approach[1]);
+      }
+      ctx.lineWidth = Math.max(3, 0.02 * v.scale);
+      ctx.setLineDash(path.sent ? [] : [10, 7]);
+      ctx.beginPath();
+      path.points.forEach((p, n) => {
+        const [x, y] = toPx(v, p);
+        if (n === 0) ctx.moveTo(x, y); else ctx.lineTo(x, y);
+      });
+      if (path.points.length === 1) {
+        const [x, y] = toPx(v, path.points[0]);
+        ctx.lineTo(x + 0.01, y);
+      }
+      ctx.stroke();
+      // An arrowhead at its end: the way the shape goes.
+      const n = path.points.length;
+      if (n >= 2) {
+        const a = toPx(v, path.points[Math.max(0, n - 4)]), b = toPx(v, path.points[n - 1]);
+        const ang = Math.atan2(b[1] - a[1], b[0] - a[0]), e = 12;
+        ctx.setLineDash([]);
+        ctx.beginPath();
+        ctx.moveTo(b[0] - e * Math.cos(ang - 0.45), b[1] - e * Math.sin(ang - 0.45));
+        ctx.lineTo(b[0], b[1]);
+        ctx.lineTo(b[0] - e * Math.cos(ang + 0.45), b[1] - e * Math.sin(ang + 0.45));
+        ctx.stroke();
+      }
+      ctx.restore();
+    }
+    if (scene.ghost) {
+      ctx.save();
+      ctx.lineWidth = 1.5;
+      ctx.setLineDash([4, 3]);
+      for (const q of scene.ghost) disc(ctx, v, q, r, "rgba(31,111,209,0.12)", "rgba(31,111,209,0.8)");
+      ctx.restore();
+    }
+    if (scene.handle) {
+      ctx.save();
+      ctx.strokeStyle = "rgba(31,111,209,0.8)";
+      ctx.lineWidth = 2;
+      line(ctx, v, scene.handle.from, scene.handle.at);
+      disc(ctx, v, scene.handle.at, 0.05, "#1f6fd1", "white");
+      const [x, y] = toPx(v, scene.handle.at);
+      ctx.strokeStyle = "white";
+      ctx.beginPath();
+      ctx.arc(x, y, 0.025 * v.scale, -2.4, 1.2);
+      ctx.stroke();
+      ctx.restore();
     }
     // Paths.
     ctx.lineWidth = 2;
@@ -262,5 +347,5 @@ const Arena = (() => {
   }
 
   return { PALETTE, SPARE, STOPPED, INK_WIDTH_M, TOLERANCE_M, size, inner, toPx, toMetres, fit,
-    placementMap, drawStrokes, drawImageIn, draw };
+    placementMap, centroid, poseMap, drawStrokes, drawImageIn, draw };
 })();

@@ -17,19 +17,19 @@ use super::run::{Formed, RunConfig, RunOutcome, Watcher, start_recorded};
 use super::session::Session;
 use planner::targets::Extraction;
 use planner::travel_path::{Path, PathError};
-use planner::travel_plan::{TravelParams, WALL_CLEARANCE_M, plan_travel};
+use planner::travel_plan::{TravelParams, TravelPlan, WALL_CLEARANCE_M, plan_travel};
 use std::ops::ControlFlow;
 use std::time::Instant;
 use swarm_msgs::{Arena, Motion, Vec2};
 
 /// The shape has arrived when the reference has ended and its centroid is
 /// this close to the path's end, metres.
-const ARRIVED_M: f64 = 0.02;
+pub const ARRIVED_M: f64 = 0.02;
 
 /// In realtime the motion starts this long after it is sent, simulated
 /// seconds, so every agent holds it by then (in lockstep the sim is
 /// paused while they take it, and it starts at once).
-const REALTIME_LEAD_S: f64 = 0.5;
+pub const REALTIME_LEAD_S: f64 = 0.5;
 
 /// What to travel along and how.
 #[derive(Debug, Clone)]
@@ -61,14 +61,137 @@ pub fn check_fits(
     path.inside(arena, radius, WALL_CLEARANCE_M).map(|_| ())
 }
 
-/// What the measuring of one motion saw.
-#[derive(Debug, Default)]
-struct Measure {
+/// Measures one motion as a supervisor does, step by step (the run's
+/// `--path` and the sketch page's Go alike): the distance of the shape's
+/// centroid to the path once on it, how far it lags the reference, the
+/// worst edge error, contacts, and when it arrived at the path's end.
+#[derive(Debug, Clone)]
+pub struct TravelMeter {
+    /// The reference every agent follows.
+    reference: Motion,
+    /// The path the centroid should follow (the plan's, off the walls).
+    path: Path,
+    /// Simulated time the centroid leaves the path's start.
+    on_path_s: f64,
+    /// Where the reference ends (the shape's centroid there).
+    end: Vec2,
+    contacts_before: u64,
+    last_contacts: u64,
     centroid_max: f64,
     centroid_sum: f64,
     centroid_steps: u64,
     lag_max: f64,
     edge_max: f64,
+}
+
+impl TravelMeter {
+    /// Measures the motion `reference` of the plan `plan` (whose path and
+    /// times it follows), from a moment with `contacts` contacts so far.
+    pub fn new(plan: &TravelPlan, reference: Motion, contacts: u64) -> Self {
+        let pivot = Vec2::from(reference.pivot);
+        let end = pivot
+            + reference
+                .samples()
+                .last()
+                .map_or(Vec2::zeros(), |s| Vec2::from(s.offset));
+        Self {
+            on_path_s: reference.start_s + plan.on_path_s,
+            path: plan.path.clone(),
+            reference,
+            end,
+            contacts_before: contacts,
+            last_contacts: contacts,
+            centroid_max: 0.0,
+            centroid_sum: 0.0,
+            centroid_steps: 0,
+            lag_max: 0.0,
+            edge_max: 0.0,
+        }
+    }
+
+    /// One step at simulated time `t`: the formation robots' `positions`
+    /// (target order), the worst edge error `edge_err`, the sim's contact
+    /// count. True once the reference ended and the centroid is within
+    /// [`ARRIVED_M`] of the path's end (the shape arrived).
+    pub fn step(&mut self, t: f64, positions: &[Vec2], edge_err: f64, contacts: u64) -> bool {
+        self.last_contacts = contacts;
+        let c = positions.iter().sum::<Vec2>() / positions.len().max(1) as f64;
+        self.edge_max = self.edge_max.max(edge_err);
+        let want = Vec2::from(self.reference.pivot) + Vec2::from(self.reference.at(t).offset);
+        self.lag_max = self.lag_max.max((c - want).norm());
+        if t >= self.on_path_s {
+            let d = self.path.distance_to(c);
+            self.centroid_max = self.centroid_max.max(d);
+            self.centroid_sum += d;
+            self.centroid_steps += 1;
+        }
+        t >= self.reference.end_s() && (c - self.end).norm() <= ARRIVED_M
+    }
+
+    /// The path the centroid follows.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The reference measured against.
+    pub fn reference(&self) -> &Motion {
+        &self.reference
+    }
+
+    /// The largest distance of the centroid to the path so far, metres.
+    pub fn centroid_error_max(&self) -> f64 {
+        self.centroid_max
+    }
+
+    /// The worst edge error so far, metres.
+    pub fn edge_error_max(&self) -> f64 {
+        self.edge_max
+    }
+
+    /// Contacts since the motion began.
+    pub fn contacts(&self) -> u64 {
+        self.last_contacts.saturating_sub(self.contacts_before)
+    }
+
+    /// The report of the motion so far: `plan` planned it, `travel` asked
+    /// for it, under assignment epoch `epoch`; `arrived_s` when it arrived,
+    /// `outcome` how it ended.
+    pub fn report(
+        &self,
+        plan: &TravelPlan,
+        travel: &TravelRequest,
+        epoch: u64,
+        arrived_s: Option<f64>,
+        outcome: String,
+    ) -> TravelReport {
+        TravelReport {
+            path: travel.source.clone(),
+            speed_mps: travel.params.speed,
+            turn_with_path: travel.params.turn,
+            path_length_m: plan.path.length(),
+            wall_shift_m: plan.wall_shift_m,
+            approach_m: plan.approach_m,
+            turn_deg: plan.samples.last().map_or(0.0, |s| s.turn.to_degrees()),
+            epoch,
+            started_s: self.reference.start_s,
+            on_path_s: self.on_path_s,
+            reference_end_s: self.reference.end_s(),
+            arrived_s,
+            centroid_error_max_m: self.centroid_max,
+            centroid_error_mean_m: if self.centroid_steps > 0 {
+                self.centroid_sum / self.centroid_steps as f64
+            } else {
+                0.0
+            },
+            lag_max_m: self.lag_max,
+            edge_error_max_m: self.edge_max,
+            contacts: self.contacts(),
+            goals_met: arrived_s.is_some()
+                && self.centroid_max <= TRAVEL_GOAL_M
+                && self.edge_max <= TRAVEL_GOAL_M,
+            outcome,
+        }
+    }
 }
 
 /// How the motion ended.
@@ -162,28 +285,13 @@ pub fn travel_formed(
         return Ok(outcome);
     };
     watcher.begin(&session);
-    let end = plan.pivot + Vec2::from(plan.samples.last().expect("samples").offset);
-    let on_path_at = start_s + plan.on_path_s;
-    let end_s = reference.end_s();
-    let mut m = Measure::default();
-    let mut last_contacts = contacts_before;
+    let mut meter = TravelMeter::new(&plan, reference, contacts_before);
     let stop = watcher.follow(&mut session, |snap, f, positions, err| {
         if f.epoch != epoch {
             return ControlFlow::Break(Stop::Replanned);
         }
         let t = snap.status.time_s;
-        last_contacts = snap.status.contacts;
-        let c = positions.iter().sum::<Vec2>() / positions.len().max(1) as f64;
-        m.edge_max = m.edge_max.max(err);
-        let want = plan.pivot + Vec2::from(reference.at(t).offset);
-        m.lag_max = m.lag_max.max((c - want).norm());
-        if t >= on_path_at {
-            let d = plan.path.distance_to(c);
-            m.centroid_max = m.centroid_max.max(d);
-            m.centroid_sum += d;
-            m.centroid_steps += 1;
-        }
-        if t >= end_s && (c - end).norm() <= ARRIVED_M {
+        if meter.step(t, positions, err, snap.status.contacts) {
             return ControlFlow::Break(Stop::Arrived(t));
         }
         if t >= cfg.max_sim_time_s {
@@ -209,33 +317,7 @@ pub fn travel_formed(
         ),
         Err(_) => (None, "the run ended during the motion".to_string()),
     };
-    let report = TravelReport {
-        path: travel.source.clone(),
-        speed_mps: travel.params.speed,
-        turn_with_path: travel.params.turn,
-        path_length_m: plan.path.length(),
-        wall_shift_m: plan.wall_shift_m,
-        approach_m: plan.approach_m,
-        turn_deg: plan.samples.last().map_or(0.0, |s| s.turn.to_degrees()),
-        epoch,
-        started_s: start_s,
-        on_path_s: on_path_at,
-        reference_end_s: end_s,
-        arrived_s,
-        centroid_error_max_m: m.centroid_max,
-        centroid_error_mean_m: if m.centroid_steps > 0 {
-            m.centroid_sum / m.centroid_steps as f64
-        } else {
-            0.0
-        },
-        lag_max_m: m.lag_max,
-        edge_error_max_m: m.edge_max,
-        contacts: last_contacts.saturating_sub(contacts_before),
-        goals_met: arrived_s.is_some()
-            && m.centroid_max <= TRAVEL_GOAL_M
-            && m.edge_max <= TRAVEL_GOAL_M,
-        outcome: text,
-    };
+    let report = meter.report(&plan, travel, epoch, arrived_s, text);
     let ended = match stop {
         Ok(Stop::Arrived(_)) => watcher.until_formed(&mut session, true),
         Ok(_) => Ok(Formed {

@@ -16,8 +16,13 @@ pub enum LiveState {
     Moving,
     /// Every edge held within 0.025 m for the hold time.
     Formed,
-    /// Not formed within the time limit.
+    /// Not formed within the time limit (or, travelling, not at the
+    /// path's end in time).
     Stuck,
+    /// The formed shape travels along a path drawn on the page (Go).
+    Travelling,
+    /// It reached the path's end and holds the shape there.
+    Arrived,
     /// The swarm cannot go on (the sim stopped).
     Error,
 }
@@ -105,6 +110,12 @@ pub struct Frame {
     pub poses: Vec<[f64; 3]>,
     /// Worst edge error of the formation in force, metres.
     pub worst_edge_m: f64,
+    /// Where the shared reference has the shape, once it was moved (Go
+    /// or a drag): `[x, y, turn]`, its offset (metres) and turn (radians)
+    /// about the placed shape's centroid; absent while it stands where it
+    /// was placed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reference: Option<[f64; 3]>,
 }
 
 impl Frame {
@@ -127,7 +138,15 @@ impl Frame {
                 .map(|p| [r4(p.x), r4(p.y), r4(p.theta)])
                 .collect(),
             worst_edge_m: r4(worst_edge_m),
+            reference: None,
         }
+    }
+
+    /// The frame with the shape's reference `[x, y, turn]` (see
+    /// [`Frame::reference`]).
+    pub fn with_reference(mut self, reference: Option<[f64; 3]>) -> Self {
+        self.reference = reference.map(|r| r.map(r4));
+        self
     }
 
     /// Whether `other` shows the page the same thing: the same formation,
@@ -138,6 +157,7 @@ impl Frame {
             && self.text == other.text
             && self.poses == other.poses
             && self.worst_edge_m == other.worst_edge_m
+            && self.reference == other.reference
     }
 
     /// The frame as one line of JSON.

@@ -8,12 +8,15 @@
 //! - [`routes`], [`study_routes`], [`assets`]: the HTTP side (axum);
 //! - [`upload`]: drawing bytes to targets and graph, refusals in plain words;
 //! - [`tracker`], [`live`]: convergence, status line, per-formation report;
+//! - [`travel`], [`motion_routes`]: the formed shape moved from the page
+//!   (Go along a drawn path, drags), as the shared reference of `run --path`;
 //! - [`replay`], [`replay_view`]: the page in replay mode, for a recording;
 //! - [`study`], [`sus`], [`study_report`]: study mode and its analysis.
 
 pub mod api_error;
 pub mod assets;
 pub mod live;
+pub mod motion_routes;
 pub mod outline;
 pub mod recordings;
 pub mod replay;
@@ -26,6 +29,7 @@ pub mod swarm;
 mod test_pen;
 pub mod text_route;
 pub mod tracker;
+pub mod travel;
 pub mod upload;
 
 use crate::study::store::{Study, StudyError};

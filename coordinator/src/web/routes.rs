@@ -7,6 +7,7 @@
 //! | `POST /api/preview?targets=corners\|strokes` | drawing (PNG) -> targets and graph, nothing moves |
 //! | `POST /api/form?upright=true&targets=...` | drawing (PNG) -> the swarm re-forms from where it stands |
 //! | `POST /api/text` | `{"text": "GT"}` -> the text set as `plan --text` sets it, a PNG (see `text_route`) |
+//! | `POST /api/path`, `/api/drag` | the formed shape travels along a drawn path, or follows a drag (see `motion_routes`) |
 //! | `GET /api/formation` | the formation in force, the drawing's placement (rotation, translation) and outline |
 //! | `GET /api/report` | the report of the newest formation that formed or ended (rotation and translation of the realized shape) |
 //! | `GET /api/stream` | server-sent events: a `frame` per simulation step that changes what the page shows |
@@ -23,7 +24,9 @@ use super::recordings::Drawing;
 use super::state::AppState;
 use super::swarm::SwarmCommand;
 use super::upload::{DrawOptions, Plan, plan_upload};
-use super::{MAX_BODY_BYTES, MAX_CONCURRENT_PLANS, assets, study_routes, text_route};
+use super::{
+    MAX_BODY_BYTES, MAX_CONCURRENT_PLANS, assets, motion_routes, study_routes, text_route,
+};
 use axum::Router;
 use axum::body::Bytes;
 use axum::extract::rejection::{BytesRejection, QueryRejection};
@@ -78,6 +81,8 @@ pub fn router(app: AppState) -> Router {
         .route("/api/preview", post(preview))
         .route("/api/form", post(form))
         .route("/api/text", post(text_route::text))
+        .route("/api/path", post(motion_routes::path))
+        .route("/api/drag", post(motion_routes::drag))
         .route("/api/formation", get(formation))
         .route("/api/report", get(report))
         .route("/api/stream", get(stream))

@@ -11,6 +11,9 @@ use super::api_error::ApiError;
 use super::live::{Frame, LiveState, idle_text};
 use super::recordings::{Drawing, Recordings};
 use super::tracker::{FormationReport, Tracker};
+use super::travel::{
+    DragRequest, Moving, PathRequest, ShapePose, check_path, not_formed, still_travelling,
+};
 use crate::runtime::launch::LaunchConfig;
 use crate::runtime::report::write_atomically;
 use crate::runtime::session::{Ended, Session, SessionError};
@@ -65,6 +68,32 @@ pub enum SwarmCommand {
         report: Option<PathBuf>,
         reply: oneshot::Sender<Result<Formed, ApiError>>,
     },
+    /// Go: the formed shape travels along a path drawn on the page
+    /// (`web/travel.rs`); the answer is the path it will follow.
+    Travel {
+        request: PathRequest,
+        reply: oneshot::Sender<Result<serde_json::Value, ApiError>>,
+    },
+    /// A drag of the formed shape to a new pose (`web/travel.rs`); the
+    /// answer is the pose it goes to, kept off the walls.
+    Drag {
+        request: DragRequest,
+        reply: oneshot::Sender<Result<serde_json::Value, ApiError>>,
+    },
+}
+
+impl SwarmCommand {
+    /// Answers the command with `error` instead of carrying it out.
+    fn refuse(self, error: ApiError) {
+        match self {
+            Self::Form { reply, .. } => {
+                let _ = reply.send(Err(error));
+            }
+            Self::Travel { reply, .. } | Self::Drag { reply, .. } => {
+                let _ = reply.send(Err(error));
+            }
+        }
+    }
 }
 
 /// The newest state of the swarm, as the page gets it.
@@ -203,6 +232,7 @@ pub fn start(cfg: SwarmConfig, stop: Arc<AtomicBool>) -> Result<SwarmHandle, Ses
                 report_path: None,
                 drawn: Drawn::default(),
                 recordings,
+                moving: None,
             }
             .run();
         })
@@ -228,6 +258,8 @@ pub fn start(cfg: SwarmConfig, stop: Arc<AtomicBool>) -> Result<SwarmHandle, Ses
 
 enum Interrupt {
     Command(SwarmCommand),
+    /// A drag's newest pose may be sent now.
+    DragDue,
     Stop,
 }
 
@@ -241,6 +273,8 @@ struct SwarmLoop {
     report_path: Option<PathBuf>,
     drawn: Drawn,
     recordings: Option<Recordings>,
+    /// The formation in force moved by the page (Go, a drag).
+    moving: Option<Moving>,
 }
 
 impl SwarmLoop {
@@ -266,6 +300,7 @@ impl SwarmLoop {
             }
             match self.supervise() {
                 Ok(Interrupt::Command(c)) => pending = Some(c),
+                Ok(Interrupt::DragDue) => self.send_drag(),
                 Ok(Interrupt::Stop) | Err(Ended::Signal) => break None,
                 Err(Ended::SimExited(s)) => break Some(s),
                 Err(other) => {
@@ -317,6 +352,7 @@ impl SwarmLoop {
             cfg,
             drawn,
             recordings,
+            moving,
         } = self;
         let (hold_s, max_form_time_s) = (&cfg.hold_s, &cfg.max_form_time_s);
         session.supervise(|snap, formation| {
@@ -354,8 +390,13 @@ impl SwarmLoop {
             if let Some(rec) = recordings.as_ref() {
                 rec.step(&snap.poses);
             }
+            // A re-plan (a fault) ends the motion: the robots re-formed
+            // where they stood.
+            if moving.as_ref().is_some_and(|m| m.epoch != formation.epoch) {
+                *moving = None;
+            }
             if let Some(tr) = tracker.as_mut() {
-                let (verdict, report) = tr.step(snap);
+                let (mut verdict, report) = tr.step(snap);
                 if let Some(r) = report {
                     write_report(report_path.as_ref(), &r);
                     keep_report(live, &r);
@@ -363,28 +404,71 @@ impl SwarmLoop {
                         rec.report(snap.status.time_s, &r);
                     }
                 }
+                let mut reference = None;
+                if let Some(m) = moving.as_mut() {
+                    let t = snap.status.time_s;
+                    let out = m.step(
+                        t,
+                        tr.positions(),
+                        tr.worst_edge(),
+                        snap.status.contacts,
+                        &verdict,
+                    );
+                    if let Some(v) = out.verdict {
+                        verdict = v;
+                    }
+                    if let Some(travel) = out.travel_report {
+                        let mut r = tr.report_now("travelled along the path drawn on the page");
+                        r.travel = Some(travel);
+                        write_report(report_path.as_ref(), &r);
+                        keep_report(live, &r);
+                    }
+                    if out.settled {
+                        let r = tr.report_now("moved by hand and formed again where it was put");
+                        write_report(report_path.as_ref(), &r);
+                        keep_report(live, &r);
+                    }
+                    if out.follow_afresh {
+                        *tr = Tracker::new(tr.epoch, formation, snap, *hold_s, *max_form_time_s);
+                    }
+                    reference = Some(m.pose_at(t).triple());
+                }
                 let frame = Frame::new(
                     tr.epoch,
                     &snap.poses,
                     verdict.state,
                     verdict.text,
                     verdict.worst_edge_m,
-                );
+                )
+                .with_reference(reference);
                 send(live, frame);
+            }
+            if moving.as_ref().is_some_and(Moving::drag_due) {
+                return ControlFlow::Break(Interrupt::DragDue);
             }
             ControlFlow::Continue(())
         })
     }
 
     fn handle(&mut self, cmd: SwarmCommand) {
-        let SwarmCommand::Form {
-            targets,
-            outline,
-            upright,
-            drawing,
-            report,
-            reply,
-        } = cmd;
+        let (targets, outline, upright, drawing, report, reply) = match cmd {
+            SwarmCommand::Form {
+                targets,
+                outline,
+                upright,
+                drawing,
+                report,
+                reply,
+            } => (targets, outline, upright, drawing, report, reply),
+            SwarmCommand::Travel { request, reply } => {
+                let _ = reply.send(self.travel(&request));
+                return;
+            }
+            SwarmCommand::Drag { request, reply } => {
+                let _ = reply.send(self.drag(&request));
+                return;
+            }
+        };
         self.session.set_formation_params(FormationParams {
             upright,
             ..self.cfg.formation
@@ -393,6 +477,9 @@ impl SwarmLoop {
         let answer = match result {
             Ok(formation) => {
                 self.end_formation("superseded by a new drawing");
+                // The new shape is planned from where the robots stand; a
+                // motion of the old one ends with its epoch.
+                self.moving = None;
                 let epoch = self.session.epoch();
                 self.tracker = Some(Tracker::new(
                     epoch,
@@ -433,6 +520,114 @@ impl SwarmLoop {
         let _ = reply.send(answer);
     }
 
+    /// The formation in force and its tracker, if a shape was sent.
+    fn in_force(&self) -> Result<(Formation, &Tracker), ApiError> {
+        match (self.session.formation(), self.tracker.as_ref()) {
+            (Some(f), Some(tr)) if f.epoch == tr.epoch => Ok((f.clone(), tr)),
+            _ => Err(ApiError::new(
+                axum::http::StatusCode::CONFLICT,
+                "There is no shape to move yet: draw one, press Done, and wait until it has formed",
+            )),
+        }
+    }
+
+    /// The motion of the formation in force, if the page moved it.
+    fn moving_now(&self, epoch: u64) -> Option<&Moving> {
+        self.moving.as_ref().filter(|m| m.epoch == epoch)
+    }
+
+    /// Go: plans the travel along the drawn path from where the shape
+    /// stands and publishes its motion; the path it follows (kept off the
+    /// walls) as the answer.
+    fn travel(&mut self, request: &PathRequest) -> Result<serde_json::Value, ApiError> {
+        let (formation, tr) = self.in_force()?;
+        let t = self.session.last().status.time_s;
+        let formed = tr.formed();
+        let base = match self.moving_now(formation.epoch) {
+            Some(m) if m.travelling() => return Err(still_travelling()),
+            Some(m) if !m.at_rest(t) || !formed => return Err(not_formed()),
+            Some(m) => m.pose_at(t),
+            None if !formed => return Err(not_formed()),
+            None => ShapePose::default(),
+        };
+        if formation.edges.is_empty() {
+            return Err(ApiError::drawing(
+                "A single dot has no shape to carry along a path: draw a shape of two or more points",
+            ));
+        }
+        let arena = self.cfg.formation.arena;
+        let (path, speed) = check_path(request, &arena)?;
+        let contacts = self.session.last().status.contacts;
+        let (m, answer) = Moving::travel(
+            &formation,
+            base,
+            &path,
+            speed,
+            &arena,
+            t,
+            contacts,
+        )?;
+        self.session
+            .publish_motion(*m.motion())
+            .map_err(|e| session_error(&e))?;
+        self.moving = Some(m);
+        Ok(answer)
+    }
+
+    /// A drag: the shape goes to the hand's pose (kept off the walls), at
+    /// most one motion every [`super::travel::DRAG_INTERVAL`].
+    fn drag(&mut self, request: &DragRequest) -> Result<serde_json::Value, ApiError> {
+        let (formation, tr) = self.in_force()?;
+        let t = self.session.last().status.time_s;
+        let formed = tr.formed();
+        let epoch = formation.epoch;
+        let start = match self.moving_now(epoch) {
+            Some(m) if m.travelling() => return Err(still_travelling()),
+            Some(m) if m.drag_target().is_some() => None,
+            Some(m) if formed => Some(m.pose_at(t)),
+            None if formed => Some(ShapePose::default()),
+            _ => {
+                return Err(ApiError::new(
+                    axum::http::StatusCode::CONFLICT,
+                    "The shape has not formed yet: wait until the status says Formed, then drag it",
+                ));
+            }
+        };
+        if let Some(base) = start {
+            self.moving = Some(Moving::drag(&formation, base, t));
+        }
+        let arena = self.cfg.formation.arena;
+        let m = self.moving.as_mut().expect("a drag in force");
+        let pose = m.clamp(
+            ShapePose {
+                offset: request.offset,
+                turn: request.turn,
+            },
+            &arena,
+            t,
+        );
+        if m.drag_to(pose, request.release, t) {
+            let motion = *m.motion();
+            self.session
+                .publish_motion(motion)
+                .map_err(|e| session_error(&e))?;
+        }
+        Ok(serde_json::json!({ "epoch": epoch, "offset": pose.offset, "turn": pose.turn }))
+    }
+
+    /// Sends the drag's pose that waited for its turn.
+    fn send_drag(&mut self) {
+        let t = self.session.last().status.time_s;
+        let Some(m) = self.moving.as_mut() else {
+            return;
+        };
+        m.send_pending(t);
+        let motion = *m.motion();
+        if let Err(e) = self.session.publish_motion(motion) {
+            tracing::warn!("the drag's motion was not sent: {e}");
+        }
+    }
+
     /// Ends the formation in force (if any) for `outcome`.
     fn end_formation(&mut self, outcome: &str) {
         if let Some(mut tr) = self.tracker.take()
@@ -464,11 +659,9 @@ impl SwarmLoop {
     fn refuse_until_stopped(&mut self) {
         while !self.stop.load(Ordering::Relaxed) {
             match self.commands.recv_timeout(Duration::from_millis(200)) {
-                Ok(SwarmCommand::Form { reply, .. }) => {
-                    let _ = reply.send(Err(ApiError::unavailable(
-                        "The simulator stopped: restart `coordinator serve`",
-                    )));
-                }
+                Ok(cmd) => cmd.refuse(ApiError::unavailable(
+                    "The simulator stopped: restart `coordinator serve`",
+                )),
                 Err(mpsc::RecvTimeoutError::Timeout) => {}
                 Err(mpsc::RecvTimeoutError::Disconnected) => break,
             }

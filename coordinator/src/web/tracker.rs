@@ -48,6 +48,11 @@ pub struct FormationReport {
     /// Positions of the assigned robots, in target order, at the end.
     pub final_positions: Vec<Vec2>,
     pub edges: Vec<Edge>,
+    /// The travel along a path drawn on the page (Go), once it ended: a
+    /// [`crate::runtime::report::TravelReport`] (docs/path.md), absent
+    /// otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub travel: Option<serde_json::Value>,
 }
 
 /// The live verdict on the formation at one step.
@@ -205,6 +210,37 @@ impl Tracker {
         f.robot_for_target == self.formation.robot_for_target && f.placed == self.formation.placed
     }
 
+    /// Whether the formation has formed (met the criterion for the hold).
+    pub fn formed(&self) -> bool {
+        self.formed.is_some()
+    }
+
+    /// The positions of the formation's robots at the newest step, in
+    /// target order.
+    pub fn positions(&self) -> &[Vec2] {
+        &self.last_positions
+    }
+
+    /// The worst edge error at the newest step, metres.
+    pub fn worst_edge(&self) -> f64 {
+        self.last_err
+    }
+
+    /// The formation in force.
+    pub fn formation(&self) -> &Formation {
+        &self.formation
+    }
+
+    /// A report of the formation as it stands now (after a travel, say),
+    /// whether or not one was given before; `formed` as the formation's
+    /// own report says.
+    pub fn report_now(&mut self, outcome: &str) -> FormationReport {
+        let reported = self.reported;
+        let r = self.report(outcome.to_string());
+        self.reported = reported;
+        r
+    }
+
     /// The report when the formation ends for `outcome` (a new drawing,
     /// the server stopping), unless one was already given.
     pub fn finish(&mut self, outcome: &str) -> Option<FormationReport> {
@@ -236,6 +272,7 @@ impl Tracker {
             target_positions: self.formation.targets.clone(),
             final_positions: self.last_positions.clone(),
             edges: self.formation.edges.clone(),
+            travel: None,
         }
     }
 }

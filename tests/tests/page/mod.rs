@@ -582,13 +582,18 @@ pub fn screenshot(tab: &Tab, path: &std::path::Path) {
     std::fs::write(path, &shot).expect("the screenshot is written");
 }
 
-/// Makes the page count its requests to paths starting with `prefix` and
-/// keep the last body sent there (`window.__sent`: {count, body}).
-pub fn watch_requests(tab: &Tab, prefix: &str) {
+/// Makes the page count its requests to `path` (the query string aside)
+/// and keep the last body sent there (`window.__sent`: {count, body,
+/// stacks: when and from where each was sent}). Only that path: the
+/// counter once took `/api/form` as a prefix and also counted the page's
+/// `GET /api/formation`, which it sends when a frame of the new formation
+/// arrives before the answer to Done does (more often under load): the
+/// "double send" it reported was that.
+pub fn watch_requests(tab: &Tab, path: &str) {
     eval(
         tab,
         &format!(
-            "(() => {{ window.__sent = {{count: 0, body: null}}; const real = window.fetch; window.fetch = (path, init) => {{ if (String(path).startsWith('{prefix}')) {{ window.__sent.count += 1; window.__sent.body = init && init.body; }} return real(path, init); }}; return true; }})()"
+            "(() => {{ window.__sent = {{count: 0, body: null, stacks: []}}; const real = window.fetch; window.fetch = (path, init) => {{ if (String(path).split('?')[0] === '{path}') {{ window.__sent.count += 1; window.__sent.body = init && init.body; window.__sent.stacks.push(performance.now().toFixed(0) + ' ' + new Error().stack); }} return real(path, init); }}; return true; }})()"
         ),
     );
 }
@@ -662,4 +667,90 @@ pub fn wait_formed(url: &str, epoch: u64, limit: Duration) -> Value {
     });
     assert!(formed, "formation {epoch} never formed: {last:?}");
     last.unwrap()
+}
+
+/// Where the arena point `p` (metres) is on the page, in page pixels
+/// (through the page's own view: turned on a phone held upright).
+pub fn arena_px(tab: &Tab, p: [f64; 2]) -> (f64, f64) {
+    let (left, top, _, _) = ink_box(tab);
+    let v = eval(
+        tab,
+        &format!("Arena.toPx(window.__sketch, [{}, {}])", p[0], p[1]),
+    );
+    (
+        left + v[0].as_f64().expect("x"),
+        top + v[1].as_f64().expect("y"),
+    )
+}
+
+/// A mouse drag through `points` (page pixels, pressed at the first,
+/// released at the last), with Shift held when `shift`; `pause` between
+/// moves, so the page sees a hand's pace.
+pub fn mouse_drag(tab: &Tab, points: &[(f64, f64)], shift: bool, pause: Duration) {
+    use Input::DispatchMouseEventTypeOption as M;
+    let send = |kind: M, (x, y): (f64, f64)| {
+        let pressed = !matches!(kind, M::MouseReleased);
+        tab.call_method(Input::DispatchMouseEvent {
+            Type: kind,
+            x,
+            y,
+            modifiers: shift.then_some(8),
+            timestamp: None,
+            button: Some(Input::MouseButton::Left),
+            buttons: Some(u32::from(pressed)),
+            click_count: Some(1),
+            force: None,
+            tangential_pressure: None,
+            tilt_x: None,
+            tilt_y: None,
+            twist: None,
+            delta_x: None,
+            delta_y: None,
+            pointer_Type: Some(Input::DispatchMouseEventPointer_TypeOption::Mouse),
+        })
+        .expect("the browser takes the mouse event");
+    };
+    let (first, last) = (points[0], *points.last().expect("points"));
+    send(M::MouseMoved, first);
+    send(M::MousePressed, first);
+    for p in &points[1..] {
+        std::thread::sleep(pause);
+        send(M::MouseMoved, *p);
+    }
+    send(M::MouseReleased, last);
+}
+
+/// A gesture of two fingers: `a[k]` and `b[k]` are where each finger is
+/// at move k (page pixels); down at the first, up after the last, `pause`
+/// between moves.
+pub fn two_fingers(tab: &Tab, a: &[(f64, f64)], b: &[(f64, f64)], pause: Duration) {
+    use Input::DispatchTouchEventTypeOption as T;
+    let point = |(x, y): (f64, f64), id: f64| Input::TouchPoint {
+        x,
+        y,
+        radius_x: Some(4.0),
+        radius_y: Some(4.0),
+        rotation_angle: None,
+        force: Some(0.5),
+        tangential_pressure: None,
+        tilt_x: None,
+        tilt_y: None,
+        twist: None,
+        id: Some(id),
+    };
+    let send = |kind: T, points: Vec<Input::TouchPoint>| {
+        tab.call_method(Input::DispatchTouchEvent {
+            Type: kind,
+            touch_points: points,
+            modifiers: None,
+            timestamp: None,
+        })
+        .expect("the browser takes the touch event");
+    };
+    send(T::TouchStart, vec![point(a[0], 1.0), point(b[0], 2.0)]);
+    for (pa, pb) in a.iter().zip(b).skip(1) {
+        std::thread::sleep(pause);
+        send(T::TouchMove, vec![point(*pa, 1.0), point(*pb, 2.0)]);
+    }
+    send(T::TouchEnd, Vec::new());
 }

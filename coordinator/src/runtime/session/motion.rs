@@ -1,6 +1,9 @@
 //! The session's side of a travelling shape (docs/path.md): one
 //! [`Motion`] on the swarm-wide `motion` service, once per motion, for the
-//! formation in force under a new assignment epoch.
+//! formation in force under a new assignment epoch ([`Session::send_motion`],
+//! `run --path` in lockstep), or a new motion of the epoch in force
+//! ([`Session::publish_motion`], the sketch page's Go and drag: each
+//! replaces the one the agents hold).
 
 use super::{Session, SessionError};
 use swarm_msgs::ipc::port_error;
@@ -23,19 +26,7 @@ impl Session {
                 planner::formation::FormationError::NoTargets,
             ));
         };
-        if self.motion.is_none() {
-            let names = self.ports.names.clone();
-            let publisher = swarm_msgs::ipc::motion(&self.ports.node, &names)
-                .map_err(swarm_msgs::ipc::PortsError::from)?
-                .publisher_builder()
-                .create()
-                .map_err(port_error(
-                    "publisher",
-                    names.motion(),
-                    "Only one coordinator may drive a swarm: is another `coordinator run` using this --swarm name?",
-                ))?;
-            self.motion = Some(publisher);
-        }
+        self.open_motion()?;
         self.epoch += 1;
         let epoch = self.epoch;
         if let Some(publisher) = &self.motion
@@ -60,5 +51,40 @@ impl Session {
             self.ports.control(SimCommand::Run);
         }
         Ok(Some(epoch))
+    }
+
+    /// Publishes `motion` for the formation in force, which must be of its
+    /// epoch: every agent replaces the motion it holds with it (the
+    /// service keeps only the newest, for an agent that starts later). No
+    /// new epoch, no wait: the motion's samples up to the moment it is
+    /// sent must agree with the one it replaces (the page's drags and Go
+    /// start from where the reference stands), so an agent that takes it
+    /// a step late sees no jump.
+    pub fn publish_motion(&mut self, motion: Motion) -> Result<(), SessionError> {
+        self.open_motion()?;
+        if let Some(publisher) = &self.motion
+            && let Err(e) = publisher.send_copy(motion)
+        {
+            tracing::warn!("motion of epoch {} not sent: {e:?}", motion.epoch);
+        }
+        Ok(())
+    }
+
+    /// Opens the `motion` publisher, once.
+    fn open_motion(&mut self) -> Result<(), SessionError> {
+        if self.motion.is_none() {
+            let names = self.ports.names.clone();
+            let publisher = swarm_msgs::ipc::motion(&self.ports.node, &names)
+                .map_err(swarm_msgs::ipc::PortsError::from)?
+                .publisher_builder()
+                .create()
+                .map_err(port_error(
+                    "publisher",
+                    names.motion(),
+                    "Only one coordinator may drive a swarm: is another `coordinator run` using this --swarm name?",
+                ))?;
+            self.motion = Some(publisher);
+        }
+        Ok(())
     }
 }
