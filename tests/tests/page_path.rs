@@ -350,7 +350,9 @@ fn a_dragged_shape_follows_the_mouse_and_two_fingers_and_forms_again() {
     );
     wait_for_text(&tab, "Moved, and formed again", 60);
     let (c3, r3) = shape_now(&tab);
-    assert!(r3[2].abs() < 0.03, "not turned back: {r3:?}");
+    // The fingers land on whole pixels (about 0.7 cm on the phone), so the
+    // turn they give is a degree or two from the one asked for.
+    assert!(r3[2].abs() < 0.05, "not turned back: {r3:?}");
     assert!(
         (r3[0] - r2[0] + 0.3).abs() < 0.03 && (r3[1] - r2[1]).abs() < 0.03,
         "two fingers moved the shape from {r2:?} to {r3:?}"
