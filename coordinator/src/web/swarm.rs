@@ -558,15 +558,7 @@ impl SwarmLoop {
         let arena = self.cfg.formation.arena;
         let (path, speed) = check_path(request, &arena)?;
         let contacts = self.session.last().status.contacts;
-        let (m, answer) = Moving::travel(
-            &formation,
-            base,
-            &path,
-            speed,
-            &arena,
-            t,
-            contacts,
-        )?;
+        let (m, answer) = Moving::travel(&formation, base, &path, speed, &arena, t, contacts)?;
         self.session
             .publish_motion(*m.motion())
             .map_err(|e| session_error(&e))?;
