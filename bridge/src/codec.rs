@@ -8,16 +8,18 @@
 
 use crate::keyspace::Kind;
 use crate::shared::Shared;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicU64, Ordering};
-use swarm_msgs::limits::MAX_PROXIMITY;
-use swarm_msgs::{Assignment, Command, Pose, Proximity, wire};
+use swarm_msgs::limits::{MAX_MOTION_SAMPLES, MAX_PROXIMITY};
+use swarm_msgs::{Assignment, Command, Motion, MotionSample, Pose, Proximity, wire};
 
-/// Largest payload accepted from the link, bytes (an encoded assignment,
-/// the largest message, is well under 1 KiB).
+/// Largest payload accepted from the link, bytes (an encoded assignment
+/// is well under 1 KiB, a motion of 64 samples about 2 KiB).
 pub const MAX_PAYLOAD: usize = 4096;
 
-/// One decoded, checked message.
+/// One decoded, checked message. (A motion makes it 2 KiB; one message
+/// is decoded at a time, on the stack, so it is not boxed.)
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Message {
     Pose(Pose),
@@ -27,6 +29,53 @@ pub enum Message {
     Command(Command),
     Assignment(Assignment),
     Held(Assignment),
+    Motion(Motion),
+}
+
+/// A [`Motion`] as it crosses the link: its valid samples only (serde
+/// has no array of 64), each `(t, offset, turn)`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WireMotion {
+    pub epoch: u64,
+    pub start_s: f64,
+    pub pivot: [f64; 2],
+    pub flags: u32,
+    pub samples: Vec<(f64, [f64; 2], f64)>,
+}
+
+impl From<&Motion> for WireMotion {
+    fn from(m: &Motion) -> Self {
+        Self {
+            epoch: m.epoch,
+            start_s: m.start_s,
+            pivot: m.pivot,
+            flags: m.flags,
+            samples: m
+                .samples()
+                .iter()
+                .map(|s| (s.t, s.offset, s.turn))
+                .collect(),
+        }
+    }
+}
+
+impl WireMotion {
+    /// The motion again; None with more samples than a motion carries.
+    pub fn motion(&self) -> Option<Motion> {
+        if self.samples.len() > MAX_MOTION_SAMPLES {
+            return None;
+        }
+        let samples: Vec<MotionSample> = (self.samples.iter())
+            .map(|&(t, offset, turn)| MotionSample { t, offset, turn })
+            .collect();
+        Some(Motion::new(
+            self.epoch,
+            self.start_s,
+            self.pivot,
+            self.flags,
+            &samples,
+        ))
+    }
 }
 
 /// Encodes a message for the link. The shared types always encode.
@@ -79,6 +128,10 @@ pub fn decode(kind: Kind, robot: u32, bytes: &[u8]) -> Result<Message, String> {
         Kind::Command => Message::Command(wire::decode(bytes).map_err(bad)?),
         Kind::Assignment => Message::Assignment(wire::decode(bytes).map_err(bad)?),
         Kind::Held => Message::Held(wire::decode(bytes).map_err(bad)?),
+        Kind::Motion => {
+            let w: WireMotion = wire::decode(bytes).map_err(bad)?;
+            Message::Motion(w.motion().ok_or("a motion of more than 64 samples")?)
+        }
     };
     check(&msg, robot)?;
     Ok(msg)
@@ -123,6 +176,7 @@ fn check(msg: &Message, robot: u32) -> Result<(), String> {
             claims(a.robot)?;
             a.validate()?;
         }
+        Message::Motion(m) => m.validate()?,
     }
     Ok(())
 }
@@ -201,6 +255,23 @@ mod tests {
             decode(Kind::Tick, 5, &encode(&42u64)).unwrap(),
             Message::Tick(42)
         );
+    }
+
+    #[test]
+    fn a_motion_crosses_whole_and_is_checked() {
+        let s = |t, x| MotionSample {
+            t,
+            offset: [x, 0.0],
+            turn: 0.1 * t,
+        };
+        let m = Motion::new(4, 2.0, [0.1, -0.2], 0, &[s(0.0, 0.0), s(2.0, 0.3)]);
+        let bytes = encode(&WireMotion::from(&m));
+        assert_eq!(decode(Kind::Motion, 3, &bytes).unwrap(), Message::Motion(m));
+        let mut bad = WireMotion::from(&m);
+        bad.samples[1].0 = -1.0;
+        assert!(decode(Kind::Motion, 3, &encode(&bad)).is_err());
+        bad.samples = vec![(0.0, [0.0; 2], 0.0); MAX_MOTION_SAMPLES + 1];
+        assert!(decode(Kind::Motion, 3, &encode(&bad)).is_err());
     }
 
     #[test]

@@ -19,6 +19,9 @@ pub enum Kind {
     Command,
     Assignment,
     Held,
+    /// The swarm-wide motion of a travelling shape (docs/path.md), sent
+    /// under each remote robot's key so that it crosses like the rest.
+    Motion,
 }
 
 impl Kind {
@@ -30,6 +33,7 @@ impl Kind {
             "cmd" => Self::Command,
             "assignment" => Self::Assignment,
             "held" => Self::Held,
+            "motion" => Self::Motion,
             _ => return None,
         })
     }
@@ -43,6 +47,7 @@ impl Kind {
             Self::Command => "cmd",
             Self::Assignment => "assignment",
             Self::Held => "held",
+            Self::Motion => "motion",
         }
     }
 
@@ -51,7 +56,9 @@ impl Kind {
     pub fn destination(self) -> crate::Side {
         match self {
             Self::Command | Self::Held => crate::Side::A,
-            Self::Pose | Self::Proximity | Self::Tick | Self::Assignment => crate::Side::B,
+            Self::Pose | Self::Proximity | Self::Tick | Self::Assignment | Self::Motion => {
+                crate::Side::B
+            }
         }
     }
 }

@@ -1,7 +1,8 @@
 //! Side B (`--side b`): the remote host, where some robots' agents run in
 //! their own iceoryx2 domain. Towards those agents it stands in for the sim
 //! and the coordinator: it publishes the poses, proximity readings, ticks
-//! and assignments that come over Zenoh, and it forwards each agent's
+//! and assignments that come over Zenoh (and the motion of a travelling
+//! shape, docs/path.md), and it forwards each agent's
 //! commands (woken by `sim/cmd_ready`, as the sim is) and `held` echoes to
 //! Zenoh.
 //!
@@ -23,7 +24,7 @@ use iceoryx2::prelude::*;
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
 use swarm_msgs::ipc::{self, Svc};
-use swarm_msgs::{Assignment, Command, Pose, Proximity};
+use swarm_msgs::{Assignment, Command, Motion, Pose, Proximity};
 
 /// How often the held echoes are forwarded and the domain is looked after.
 const HOUSEKEEPING: Duration = Duration::from_millis(200);
@@ -105,6 +106,9 @@ struct Local {
     assignments: HashMap<u32, Publisher<Svc, Assignment, ()>>,
     /// The newest assignment of each robot, re-sent every [`RESEND`].
     held: HashMap<u32, Assignment>,
+    /// The swarm-wide motion, and the newest one (re-sent with them).
+    motion: Publisher<Svc, Motion, ()>,
+    held_motion: Option<Motion>,
 }
 
 impl Local {
@@ -126,8 +130,11 @@ impl Local {
                 domain::publisher(&ipc::assignment(&node, names, k)?, names.assignment(k))?,
             );
         }
+        let motion = domain::publisher(&ipc::motion(&node, names)?, names.motion())?;
         Ok(Self {
             node,
+            motion,
+            held_motion: None,
             poses: HashMap::new(),
             proximity,
             ticks,
@@ -168,6 +175,14 @@ impl Local {
                 }
                 self.held.insert(k, a);
             }
+            // One motion arrives under every remote robot's key: it is
+            // published once.
+            Message::Motion(m) => {
+                if self.held_motion != Some(m) {
+                    let _ = self.motion.send_copy(m);
+                    self.held_motion = Some(m);
+                }
+            }
             // Side A's traffic: `codec::accept` keeps it from this side.
             Message::Command(_) | Message::Held(_) => {}
         }
@@ -175,6 +190,11 @@ impl Local {
     }
 
     fn resend_assignments(&self) {
+        // The motion first, as the coordinator sends it (a restarted
+        // agent gets both).
+        if let Some(m) = &self.held_motion {
+            let _ = self.motion.send_copy(*m);
+        }
         for (k, a) in &self.held {
             if let Some(p) = self.assignments.get(k) {
                 let _ = p.send_copy(*a);

@@ -2,7 +2,9 @@
 //! the remote robots' services to Zenoh: for every remote robot K it
 //! forwards what K's agent needs and nothing more: K's pose, proximity
 //! reading and tick, K's assignment, and the poses of K's graph neighbours
-//! (learnt from that assignment). From Zenoh it takes K's commands
+//! (learnt from that assignment), and the swarm-wide motion of a
+//! travelling shape (docs/path.md) under each remote robot's key. From
+//! Zenoh it takes K's commands
 //! (published on `robot/K/cmd`, then `sim/cmd_ready` notified with id K, as
 //! a local agent does) and K's `held` echoes.
 //!
@@ -11,7 +13,7 @@
 //! iceoryx2) sleeps on the Zenoh subscriber.
 
 use crate::BridgeError;
-use crate::codec::{self, Message};
+use crate::codec::{self, Message, WireMotion};
 use crate::domain::{self, any_alive, newest, reclaim_dead};
 use crate::keyspace::Kind;
 use crate::link::{self, Outbox};
@@ -23,7 +25,7 @@ use iceoryx2::prelude::*;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::time::{Duration, Instant};
 use swarm_msgs::ipc::{self, Svc};
-use swarm_msgs::{Assignment, Command, Pose, Proximity};
+use swarm_msgs::{Assignment, Command, Motion, Pose, Proximity};
 
 /// How often the out thread re-sends the assignments (for a restarted
 /// side B) and looks at who is alive.
@@ -48,6 +50,9 @@ struct Out<'a> {
     remotes: Vec<Remote>,
     /// Pose subscriptions: every remote robot and its neighbours.
     poses: BTreeMap<u32, Subscriber<Svc, Pose, ()>>,
+    /// The swarm-wide motion, and the newest one the coordinator sent.
+    motion: Subscriber<Svc, Motion, ()>,
+    held_motion: Option<WireMotion>,
     outbox: Outbox<'a>,
     orphan_looks: u32,
     looked: Instant,
@@ -79,11 +84,14 @@ fn outbound(shared: &Shared, node: Node<Svc>) -> Result<(), BridgeError> {
             held: None,
         });
     }
+    let motion = domain::subscriber(&ipc::motion(&node, names)?, names.motion())?;
     let mut out = Out {
         shared,
         node,
         remotes,
         poses: BTreeMap::new(),
+        motion,
+        held_motion: None,
         outbox: Outbox::new(&shared.session, &shared.keys),
         orphan_looks: 0,
         looked: Instant::now(),
@@ -151,6 +159,15 @@ impl Out<'_> {
     /// pose, its neighbours' poses, its proximity reading, then the tick
     /// (in that order, so the tick arrives after the data it announces).
     fn on_tick(&mut self, i: usize) -> Result<(), BridgeError> {
+        // A new motion goes to every remote robot before the assignment
+        // of its epoch (the coordinator sends them in that order).
+        if let Some(m) = newest(&self.motion) {
+            let m = WireMotion::from(&m);
+            for r in &self.remotes {
+                self.outbox.send(Kind::Motion, r.robot, &m);
+            }
+            self.held_motion = Some(m);
+        }
         let k = self.remotes[i].robot;
         let assignment = newest(&self.remotes[i].assignment);
         // A restarted side A hears no assignment until the next re-plan:
@@ -196,10 +213,14 @@ impl Out<'_> {
         Ok(())
     }
 
-    /// Re-sends the assignments (a restarted side B gets them), and decides
-    /// whether to go on: false once nobody is left to serve.
+    /// Re-sends the assignments and the motion (a restarted side B gets
+    /// them), and decides whether to go on: false once nobody is left to
+    /// serve.
     fn housekeeping(&mut self) -> bool {
         for r in &self.remotes {
+            if let Some(m) = &self.held_motion {
+                self.outbox.send(Kind::Motion, r.robot, m);
+            }
             if let Some(a) = &r.held {
                 self.outbox.send(Kind::Assignment, r.robot, a);
             }

@@ -4,8 +4,9 @@
 //! centroid within 0.05 m of the path and every edge within 0.05 m of its
 //! length at every step of the motion), with no contact and not mirrored,
 //! and ends at the path's end; a storyboard plays its three frames and
-//! then its last frame travels the same way; a path that cannot be
-//! followed is refused before anything starts.
+//! then its last frame travels the same way; robots whose agents run
+//! beyond a bridge (`--remote`) get the motion and travel with the rest;
+//! a path that cannot be followed is refused before anything starts.
 
 use e2e::{coordinator, repo_root, run_report, scratch, serial, sketch};
 use serde_json::Value;
@@ -101,8 +102,16 @@ fn a_path_that_cannot_be_followed_is_refused_before_anything_starts() {
         (&["--path", bad.to_str().unwrap()], "line 2 of the path CSV"),
         (&["--path", &wave, "--speed", "0.5"], "--speed 0.5"),
         (
-            &["--path", &wave, "--remote", "1"],
-            "--path works on one host only",
+            &[
+                "--path",
+                &wave,
+                "--listen",
+                "tcp/127.0.0.1:0",
+                "--hosts",
+                "1",
+                "--insecure",
+            ],
+            "--path does not travel with --listen hosts yet",
         ),
         (
             &["--sketch", &triangle, "--loop", "--path", &wave],
@@ -178,4 +187,47 @@ fn a_storyboard_plays_its_frames_and_then_the_last_travels_along_the_wave() {
         (cx - 0.8).abs() < 0.03 && cy.abs() < 0.03,
         "the shape ended at ({cx}, {cy})"
     );
+}
+
+#[test]
+fn remote_robots_get_the_motion_over_the_bridge_and_travel_with_the_rest() {
+    let _serial = serial();
+    let path = wave();
+    let (r, out) = run_report(
+        "path-remote",
+        &[
+            "--sketch",
+            &sketch("star.png"),
+            "--robots",
+            "8",
+            "--path",
+            &path,
+            "--remote",
+            "1,4,6",
+            "--hold",
+            "0.5",
+            "--mode",
+            "lockstep",
+        ],
+        LIMIT,
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert_eq!(r["converged"], true, "{r:#}");
+    assert!(r["faults"].as_array().unwrap().is_empty(), "{r:#}");
+    let t = &r["travel"];
+    assert_eq!(t["goals_met"], true, "{t:#}");
+    assert_eq!(t["contacts"], 0, "{t:#}");
+    // Every robot, the three beyond the bridge too, ended at the path's
+    // end: a remote one that missed the motion would have stayed behind.
+    let finals = r["final_positions"].as_array().unwrap();
+    let n = finals.len() as f64;
+    let (cx, cy) = finals.iter().fold((0.0, 0.0), |(x, y), p| {
+        (x + f64_of(&p[0]) / n, y + f64_of(&p[1]) / n)
+    });
+    assert!(
+        (cx - 0.8).abs() < 0.03 && cy.abs() < 0.03,
+        "the shape ended at ({cx}, {cy})"
+    );
+    assert!(f64_of(&r["max_edge_error_m"]) <= 0.025, "{r:#}");
 }

@@ -365,8 +365,8 @@ fn run_planned(
 
 /// Refuses a `--path` run that cannot work, before anything starts: a
 /// storyboard that ends (its last frame travels; `--loop` has no last
-/// frame), agents on this host only (an agent beyond a bridge does not
-/// get the motion), and a path the shape of `extraction` (the last
+/// frame), no `--listen` hosts (`--remote` robots get the motion over
+/// their bridge), and a path the shape of `extraction` (the last
 /// frame's) fits along inside the walls. Rust agents and the Python
 /// package (python/sketchswarm/reference.py) both follow the motion.
 fn check_travel(
@@ -382,9 +382,9 @@ fn check_travel(
         opts.travel.named()
     );
     anyhow::ensure!(
-        opts.remote.is_empty() && opts.hosts.listen.is_none(),
-        "--path works on one host only: the bridge to --remote robots and --listen hosts does \
-         not carry the motion reference yet (docs/path.md)"
+        opts.hosts.listen.is_none(),
+        "--path does not travel with --listen hosts yet: their bridges are not checked to carry \
+         the motion reference (docs/path.md); run the robots here or as --remote ones"
     );
     check_fits(
         &travel.path,
