@@ -282,7 +282,7 @@ fn main() -> anyhow::Result<()> {
     };
     let huge = TargetParams {
         arena: swarm_msgs::Arena::centered(16.0, 10.0)?,
-        ..big.clone()
+        ..big
     };
     println!(
         "| sketch | targets (default: 3.2 x 2.0 m, d_min 0.35, N 20) | targets (N unlimited) | targets (12 x 8 m, d_min 0.3, N 2000) | targets (16 x 10 m, d_min 0.3, N 2000) |"

@@ -462,9 +462,7 @@ fn bad_paths_and_go_before_formed_are_refused_and_drawing_mid_travel_reforms_whe
     wait_state(&tab, "travelling", 1, 10);
     wait_for(
         &tab,
-        &format!(
-            "(() => {{ const r = window.__sketch.frame.reference; return r && Math.hypot(r[0], r[1]) > 0.35; }})()"
-        ),
+        "(() => { const r = window.__sketch.frame.reference; return r && Math.hypot(r[0], r[1]) > 0.35; })()",
         60,
     );
     draw(&tab, Pointer::Mouse, &small(STAR, 0.5));

@@ -165,7 +165,7 @@ pub fn check_path(req: &PathRequest, arena: &Arena) -> Result<(Path, f64), ApiEr
         .points
         .iter()
         .enumerate()
-        .find(|(_, p)| !(p[0].is_finite() && p[1].is_finite()) || !arena.contains(p[0], p[1]))
+        .find(|(_, p)| !(p[0].is_finite() && p[1].is_finite() && arena.contains(p[0], p[1])))
     {
         return Err(ApiError::drawing(format!(
             "Your path leaves the arena (point {} at x {:.2} m, y {:.2} m): draw it inside the arena",
