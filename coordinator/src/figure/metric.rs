@@ -64,6 +64,35 @@ where
         .map_err(draw_err)
 }
 
+/// One labelled line through `points` in `colour`, with a dot at each
+/// point (the stress and realtime figures' series).
+pub(crate) fn draw_dotted_line<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    points: &[(f64, f64)],
+    label: &str,
+    colour: RGBColor,
+) -> Result<(), String>
+where
+    DB: DrawingBackend + 'a,
+    CT: plotters::coord::CoordTranslate<From = (f64, f64)>,
+{
+    chart
+        .draw_series(LineSeries::new(points.to_vec(), colour.stroke_width(2)))
+        .map_err(draw_err)?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2)));
+    chart
+        .draw_series(points.iter().map(|&p| Circle::new(p, 5, colour.filled())))
+        .map_err(draw_err)?;
+    Ok(())
+}
+
+/// Whether every value is a finite number above zero (a row a log-scale
+/// figure can draw).
+pub(crate) fn all_positive(values: &[f64]) -> bool {
+    values.iter().all(|v| v.is_finite() && *v > 0.0)
+}
+
 /// The smallest box (min, max corners) holding the arena and every point
 /// of `points`, grown by the padding.
 pub(super) fn bounds(arena: &Arena, points: impl IntoIterator<Item = [f64; 2]>) -> [[f64; 2]; 2] {

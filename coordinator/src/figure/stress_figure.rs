@@ -7,7 +7,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
-use super::metric::{centred_text, draw_key, text};
+use super::metric::{all_positive, centred_text, draw_dotted_line, draw_key, text};
 use super::{Figure, FigureError, RasterMode, draw_err, render};
 
 const SIZE: (u32, u32) = (1000, 640);
@@ -48,10 +48,7 @@ pub fn draw_stress_figure(fig: &StressFigure, path: &Path) -> Result<(), FigureE
         return Err(invalid("there are no stress rows to draw".into()));
     }
     for p in fig.points {
-        if ![p.n, p.wall_ms, p.cpu_ms, p.bound_ms]
-            .iter()
-            .all(|v| v.is_finite() && *v > 0.0)
-        {
+        if !all_positive(&[p.n, p.wall_ms, p.cpu_ms, p.bound_ms]) {
             return Err(invalid(format!(
                 "the row for N = {} has a value that is not a positive number",
                 p.n
@@ -106,16 +103,7 @@ impl Figure for StressFigure<'_> {
         ];
         for (label, colour, value) in series {
             let line: Vec<(f64, f64)> = pts.iter().map(|p| (p.n, value(p))).collect();
-            chart
-                .draw_series(LineSeries::new(line.clone(), colour.stroke_width(2)))
-                .map_err(draw_err)?
-                .label(label)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2))
-                });
-            chart
-                .draw_series(line.iter().map(|&p| Circle::new(p, 5, colour.filled())))
-                .map_err(draw_err)?;
+            draw_dotted_line(&mut chart, &line, label, colour)?;
         }
         draw_key(&mut chart)
     }
