@@ -297,12 +297,15 @@ fn a_dragged_shape_follows_the_mouse_and_two_fingers_and_forms_again() {
     );
     let rot0 = moved_report["rotation_deg"].as_f64().unwrap();
 
-    // Shift-drag turns it about its centre: a quarter circle's third.
+    // Shift-drag turns it about its centre: a quarter circle's third. The
+    // page turns about the placed shape's centre as moved (not the robots'
+    // centre, up to 3 cm away, which would change the angle swept).
     let r = 0.35;
+    let centre = [pivot[0] + r1[0], pivot[1] + r1[1]];
     let arc: Vec<(f64, f64)> = (0..=15)
         .map(|k| {
             let a = (30.0 * f64::from(k) / 15.0_f64).to_radians();
-            arena_px(&tab, [c1[0] + r * a.cos(), c1[1] + r * a.sin()])
+            arena_px(&tab, [centre[0] + r * a.cos(), centre[1] + r * a.sin()])
         })
         .collect();
     mouse_drag(&tab, &arc, true, Duration::from_millis(60));
