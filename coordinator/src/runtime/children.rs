@@ -64,6 +64,45 @@ pub struct ChildProcess {
     reaped: Option<ExitTime>,
 }
 
+/// Marks every descriptor of this process from 3 up close-on-exec, so that
+/// a child started next inherits none of them. iceoryx2 opens its files
+/// (port tags, node monitors, service records, shared memory) without
+/// close-on-exec: without this every agent held the coordinator's, about
+/// two per robot of the swarm (N = 100: 200 of an agent's 255; N = 1,000
+/// would have been 2,000 per agent, two million in all), and a port tag or
+/// node monitor held open by a child keeps its lock, so the coordinator's
+/// ports would look alive after it died. Done in the parent, so that
+/// `Command::spawn` keeps its posix_spawn fast path (a `pre_exec` closing
+/// them in the child forces fork and exec); the flag changes nothing for
+/// this process itself.
+fn close_on_exec_all() {
+    // close_range(2) with CLOSE_RANGE_CLOEXEC (Linux 5.11): one call.
+    const CLOSE_RANGE_CLOEXEC: libc::c_uint = 1 << 2;
+    // SAFETY: close_range only sets a flag on descriptors of this process.
+    if unsafe { libc::close_range(3, libc::c_uint::MAX, CLOSE_RANGE_CLOEXEC as libc::c_int) } == 0 {
+        return;
+    }
+    // An older kernel: one fcntl per open descriptor.
+    let Ok(dir) = std::fs::read_dir("/proc/self/fd") else {
+        return;
+    };
+    let fds: Vec<i32> = dir
+        .flatten()
+        .filter_map(|e| e.file_name().to_str()?.parse().ok())
+        .filter(|&fd| fd >= 3)
+        .collect();
+    for fd in fds {
+        // SAFETY: F_GETFD/F_SETFD only read and set the descriptor's flags;
+        // a descriptor closed meanwhile makes them fail harmlessly.
+        unsafe {
+            let flags = libc::fcntl(fd, libc::F_GETFD);
+            if flags >= 0 {
+                libc::fcntl(fd, libc::F_SETFD, flags | libc::FD_CLOEXEC);
+            }
+        }
+    }
+}
+
 impl ChildProcess {
     /// Starts `program` with `args`; its stderr goes to ours (so its error
     /// messages reach the user), stdout is discarded.
@@ -133,6 +172,7 @@ impl ChildProcess {
     }
 
     fn start(label: String, program: &Path, mut cmd: Command) -> Result<Self, SpawnError> {
+        close_on_exec_all();
         let child = cmd.spawn().map_err(|source| SpawnError::Spawn {
             program: program.display().to_string(),
             source,
