@@ -52,15 +52,16 @@ setup_for() {
 }
 for n in ${sizes//,/ } ${realtime_n//,/ }; do setup_for "$n" >/dev/null; done
 
-# The sim holds about 28 descriptors per robot (iceoryx2 segments and event
-# sockets; BENCHMARKS "Open files per process"), and the coordinator refuses
-# a swarm whose need (runtime/fd_limit.rs) is over the hard limit: raise the
-# soft limit to the hard one, and name the sizes that cannot run here.
+# The sim holds about 12 descriptors per robot (iceoryx2 segments and event
+# sockets; docs/scale.md section 6), and the coordinator refuses a swarm
+# whose need (16 per robot plus 256: coordinator/src/runtime/fd_limit.rs,
+# keep the two in step) is over the hard limit: raise the soft limit to the
+# hard one, and name the sizes that cannot run here.
 hard=$(ulimit -Hn)
 ulimit -n "$hard"
 # Whether N robots fit under the hard limit; if not, prints why on stdout.
 fits() {
-  local n=$1 need=$(( $1 * 32 + 256 ))
+  local n=$1 need=$(( $1 * 16 + 256 ))
   if [ "$hard" != unlimited ] && [ "$hard" -lt "$need" ]; then
     echo "needs about $need open files but the hard limit is $hard (raise it, e.g. 'ulimit -Hn $need' as root or LimitNOFILE in systemd)"
     return 1

@@ -213,7 +213,8 @@ impl Controller {
     /// The agent's answer to one tick, as the `agent` process sends it and
     /// `coordinator trials` feeds it to the physics: [`Controller::command`]
     /// for the step of `own`, stamped with that step and the assignment's
-    /// epoch (which the sim reports back to the coordinator).
+    /// epoch (which the sim reports back to the coordinator), asking for
+    /// the assignment's neighbours' poses in the next sensor samples.
     pub fn answer(
         &mut self,
         assignment: &Assignment,
@@ -228,8 +229,9 @@ impl Controller {
             v,
             w,
             robot: assignment.robot,
-            _reserved: 0,
+            ..Command::default()
         }
+        .with_neighbours(assignment.neighbours().iter().map(|n| n.robot))
     }
 
     /// [`Controller::command`] without the counters, with the reason for a

@@ -1,6 +1,8 @@
-//! The agent's loop: sleep on a WaitSet until the sim's tick, read the own
-//! pose, the neighbours' poses and the proximity reading, answer with a
-//! command. No busy polling: between ticks the process sleeps in the kernel.
+//! The agent's loop: sleep on a WaitSet until the sim's tick, read the
+//! robot's sensor sample (own pose, proximity reading, the neighbours'
+//! poses it asked for), answer with a command that asks for its graph
+//! neighbours' poses again. No busy polling: between ticks the process
+//! sleeps in the kernel.
 
 use crate::controller::Controller;
 use crate::ports::Ports;
@@ -10,7 +12,7 @@ use iceoryx2::waitset::WaitSetRunResult;
 use std::time::{Duration, Instant};
 use swarm_msgs::ipc::PortsError;
 use swarm_msgs::ipc::Svc;
-use swarm_msgs::{Assignment, Pose, Proximity};
+use swarm_msgs::{Assignment, Pose, Proximity, Sensor};
 
 /// Why the agent stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -73,6 +75,8 @@ pub struct Agent {
     assignment: Assignment,
     own: Option<Pose>,
     proximity: Proximity,
+    /// The newest sensor sample (its neighbour poses).
+    sensor: Sensor,
     neighbour_poses: Vec<Option<Pose>>,
     last_tick: Instant,
     /// Whether a tick came yet.
@@ -97,6 +101,7 @@ impl Agent {
             assignment: Assignment::idle(robot),
             own: None,
             proximity: Proximity::default(),
+            sensor: Sensor::default(),
             neighbour_poses: Vec::new(),
             last_tick: Instant::now(),
             ticked: false,
@@ -193,15 +198,14 @@ impl Agent {
     fn on_tick(&mut self) -> Result<(), RunError> {
         self.read_assignment()?;
         let robot = self.ports.robot;
-        while let Ok(Some(p)) = self.ports.own_pose.receive() {
-            if p.robot == robot && p.is_finite() {
-                self.own = Some(*p);
+        while let Ok(Some(s)) = self.ports.sensor.receive() {
+            if s.robot == robot && s.own.robot == robot && s.own.is_finite() {
+                self.sensor = *s;
+                self.own = Some(s.own);
+                self.proximity = s.proximity;
             } else {
                 self.rejected_poses += 1;
             }
-        }
-        while let Ok(Some(p)) = self.ports.proximity.receive() {
-            self.proximity = *p;
         }
         // A motion of the formed shape (sent once per motion).
         while let Ok(Some(m)) = self.ports.motion.receive() {
@@ -209,17 +213,18 @@ impl Agent {
                 tracing::warn!("robot {robot}: motion of epoch {} refused: {why}", m.epoch);
             }
         }
+        // A neighbour the sample does not carry (asked for only in the last
+        // command, after a new assignment) is skipped for this step.
         for (slot, n) in self
             .neighbour_poses
             .iter_mut()
-            .zip(self.ports.neighbours.iter_mut())
+            .zip(self.assignment.neighbours())
         {
-            while let Ok(Some(p)) = n.subscriber.receive() {
-                if p.robot == n.robot && p.is_finite() {
-                    n.latest = Some(*p);
-                }
-            }
-            *slot = n.latest;
+            *slot = self
+                .sensor
+                .neighbour(n.robot)
+                .filter(|p| p.is_finite())
+                .copied();
         }
         let Some(own) = self.own else {
             return Ok(());
@@ -264,16 +269,15 @@ impl Agent {
             );
             return Ok(());
         }
-        let robots: Vec<u32> = a.neighbours().iter().map(|n| n.robot).collect();
-        self.ports.set_neighbours(&robots)?;
-        self.neighbour_poses = vec![None; robots.len()];
+        let robots = a.neighbours().len();
+        self.neighbour_poses = vec![None; robots];
         self.assignment = a;
         let _ = self.ports.held.send_copy(a);
         tracing::info!(
             "robot {}: assignment epoch {} ({} neighbours)",
             self.ports.robot,
             a.epoch,
-            robots.len()
+            robots
         );
         Ok(())
     }

@@ -346,6 +346,33 @@ fn a_step_allocates_nothing() {
     assert_eq!(step.barrier, Some(agent::barrier::Status::Modified));
 }
 
+/// The answer the agent sends asks for its assignment's neighbours' poses,
+/// in the assignment's order, and no others (the sim serves whatever a
+/// command names: this is what keeps an agent to its neighbours); an idle
+/// robot asks for none. Answering allocates nothing either.
+#[test]
+fn an_answer_asks_for_exactly_the_assignments_neighbours() {
+    let (a, own, nb, prox) = busy_step();
+    let mut c = Controller::new(ControllerParams::default());
+    let before = ALLOCATIONS.with(|n| n.get());
+    let cmd = c.answer(&a, &own, &nb, &prox);
+    assert_eq!(
+        ALLOCATIONS.with(|n| n.get()) - before,
+        0,
+        "answering allocated"
+    );
+    let want: Vec<u32> = a.neighbours().iter().map(|n| n.robot).collect();
+    assert_eq!(want, (1..=8).collect::<Vec<u32>>());
+    assert_eq!(cmd.neighbours(), want.as_slice());
+    assert_eq!(cmd.neighbour_count, 8);
+    assert!(cmd.neighbours[8..].iter().all(|&r| r == 0));
+    assert_eq!((cmd.robot, cmd.step, cmd.epoch), (0, own.step, a.epoch));
+    let idle = Assignment::idle(0);
+    let cmd = c.answer(&idle, &own, &[], &prox);
+    assert!(cmd.neighbours().is_empty(), "{cmd:?}");
+    assert_eq!((cmd.v, cmd.w), (0.0, 0.0));
+}
+
 /// Not a test: prints the cost of the busiest step. Run with
 /// `cargo test -p agent --test controller -- --ignored --nocapture step_cost`.
 #[test]

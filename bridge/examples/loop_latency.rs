@@ -1,6 +1,7 @@
-//! The pose-to-command loop of one agent on this host and one behind the
+//! The sensor-to-command loop of one agent on this host and one behind the
 //! bridge, measured the way the lockstep sim sees it: publish the robot's
-//! pose and tick, wait for its command for that step, repeat.
+//! sensor sample and the swarm's tick, wait for its command for that step,
+//! repeat.
 //!
 //! ```sh
 //! cargo build --release --workspace --bins --examples
@@ -33,14 +34,12 @@ use std::path::PathBuf;
 use std::process::{Child, Command as Process, Stdio};
 use std::time::{Duration, Instant};
 use swarm_msgs::ipc::{self, Svc};
-use swarm_msgs::{Command, Names, Pose, Proximity};
+use swarm_msgs::{Command, Names, Pose, Proximity, Sensor};
 
 /// The sim's ports for one robot.
 struct Robot {
     id: u32,
-    pose: Publisher<Svc, Pose, ()>,
-    proximity: Publisher<Svc, Proximity, ()>,
-    tick: Notifier<Svc>,
+    sensor: Publisher<Svc, Sensor, ()>,
     command: Subscriber<Svc, Command, ()>,
 }
 
@@ -88,19 +87,9 @@ fn spawn_in(netns: Option<&str>, name: &str, args: &[String]) -> Child {
 fn open(node: &Node<Svc>, names: &Names, id: u32) -> Robot {
     Robot {
         id,
-        pose: ipc::pose(node, names, id)
+        sensor: ipc::sensor(node, names, id)
             .unwrap()
             .publisher_builder()
-            .create()
-            .unwrap(),
-        proximity: ipc::proximity(node, names, id)
-            .unwrap()
-            .publisher_builder()
-            .create()
-            .unwrap(),
-        tick: ipc::tick(node, names, id)
-            .unwrap()
-            .notifier_builder()
             .create()
             .unwrap(),
         command: ipc::command(node, names, id)
@@ -111,9 +100,11 @@ fn open(node: &Node<Svc>, names: &Names, id: u32) -> Robot {
     }
 }
 
-/// One step for one robot: pose and tick out, then wait for the command
-/// answering this step. Returns the loop time, None on a 1 s time-out.
-fn step(robot: &Robot, ready: &Listener<Svc>, step: u64) -> Option<Duration> {
+/// One step for one robot: its sensor sample and the swarm's tick out (the
+/// tick wakes both agents; the one measured is the one whose sample is
+/// new), then wait for the command answering this step. Returns the loop
+/// time, None on a 1 s time-out.
+fn step(robot: &Robot, tick: &Notifier<Svc>, ready: &Listener<Svc>, step: u64) -> Option<Duration> {
     let pose = Pose {
         step,
         time_s: step as f64 * 0.033,
@@ -125,10 +116,10 @@ fn step(robot: &Robot, ready: &Listener<Svc>, step: u64) -> Option<Duration> {
         robot: robot.id,
         ..Proximity::default()
     };
+    let sample = Sensor::compose(&pose, &reading, &[], &[]);
     let start = Instant::now();
-    robot.proximity.send_copy(reading).ok()?;
-    robot.pose.send_copy(pose).ok()?;
-    robot.tick.notify().ok()?;
+    robot.sensor.send_copy(sample).ok()?;
+    tick.notify().ok()?;
     while start.elapsed() < Duration::from_secs(1) {
         let _ = ready.timed_wait(|_| {}, Duration::from_millis(20));
         while let Ok(Some(c)) = robot.command.receive() {
@@ -140,11 +131,11 @@ fn step(robot: &Robot, ready: &Listener<Svc>, step: u64) -> Option<Duration> {
     None
 }
 
-fn measure(robot: &Robot, ready: &Listener<Svc>, steps: u64) -> Vec<f64> {
+fn measure(robot: &Robot, tick: &Notifier<Svc>, ready: &Listener<Svc>, steps: u64) -> Vec<f64> {
     // Until the agent answers at all (the bridge connects, the agent starts).
     let mut s = 0;
     let deadline = Instant::now() + Duration::from_secs(30);
-    while step(robot, ready, s).is_none() {
+    while step(robot, tick, ready, s).is_none() {
         s += 1;
         assert!(
             Instant::now() < deadline,
@@ -154,12 +145,12 @@ fn measure(robot: &Robot, ready: &Listener<Svc>, steps: u64) -> Vec<f64> {
     }
     for _ in 0..200 {
         s += 1;
-        step(robot, ready, s);
+        step(robot, tick, ready, s);
     }
     let mut out = Vec::new();
     for _ in 0..steps {
         s += 1;
-        if let Some(d) = step(robot, ready, s) {
+        if let Some(d) = step(robot, tick, ready, s) {
             out.push(d.as_secs_f64() * 1e6);
         }
     }
@@ -182,6 +173,11 @@ fn main() {
     let ready = ipc::command_ready(&node, &names)
         .unwrap()
         .listener_builder()
+        .create()
+        .unwrap();
+    let tick = ipc::tick(&node, &names)
+        .unwrap()
+        .notifier_builder()
         .create()
         .unwrap();
     let local = open(&node, &names, 0);
@@ -252,7 +248,7 @@ fn main() {
         ),
     ];
     for (label, robot) in [("local agent", &local), ("remote agent", &remote)] {
-        let us = measure(robot, &ready, steps);
+        let us = measure(robot, &tick, &ready, steps);
         println!(
             "{label} (robot {}): {} loops, p50 {:.0} us, p99 {:.0} us, max {:.0} us",
             robot.id,

@@ -1,11 +1,11 @@
 //! Where a bridge's traffic lives on Zenoh: its key expressions. A key is
 //! the name of the iceoryx2 service it carries
-//! (`sketchswarm/<swarm>/robot/3/pose`), so one name means the same
-//! traffic on both transports; a bridge pair of one host among several
-//! (`--host NAME`, started by `coordinator run --listen`) puts its keys
-//! under `sketchswarm/<swarm>/host/NAME/`, so that each host is sent only
-//! what its own robots need, and the router that joins them all keeps one
-//! host's traffic from another's subscriptions.
+//! (`sketchswarm/<swarm>/robot/3/sensor`, `sketchswarm/<swarm>/sim/tick`),
+//! so one name means the same traffic on both transports; a bridge pair of
+//! one host among several (`--host NAME`, started by `coordinator run
+//! --listen`) puts its keys under `sketchswarm/<swarm>/host/NAME/`, so that
+//! each host is sent only what its own robots need, and the router that
+//! joins them all keeps one host's traffic from another's subscriptions.
 
 use swarm_msgs::Names;
 use swarm_msgs::limits::MAX_ROBOTS;
@@ -13,8 +13,11 @@ use swarm_msgs::limits::MAX_ROBOTS;
 /// What a key expression carries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {
-    Pose,
-    Proximity,
+    /// A remote robot's sensor sample (own pose, proximity reading, the
+    /// poses of the neighbours its commands ask for).
+    Sensor,
+    /// The sim's tick (the step number): one for the swarm, under
+    /// `sim/tick`, sent once per step after the step's sensor samples.
     Tick,
     Command,
     Assignment,
@@ -27,8 +30,7 @@ pub enum Kind {
 impl Kind {
     fn from_suffix(s: &str) -> Option<Self> {
         Some(match s {
-            "pose" => Self::Pose,
-            "proximity" => Self::Proximity,
+            "sensor" => Self::Sensor,
             "tick" => Self::Tick,
             "cmd" => Self::Command,
             "assignment" => Self::Assignment,
@@ -41,8 +43,7 @@ impl Kind {
     /// The last segment of the service name.
     pub fn suffix(self) -> &'static str {
         match self {
-            Self::Pose => "pose",
-            Self::Proximity => "proximity",
+            Self::Sensor => "sensor",
             Self::Tick => "tick",
             Self::Command => "cmd",
             Self::Assignment => "assignment",
@@ -51,14 +52,18 @@ impl Kind {
         }
     }
 
+    /// Whether the kind has one key for the swarm (`<root>/sim/<kind>`)
+    /// rather than one per robot (`<root>/robot/K/<kind>`).
+    pub fn swarm_wide(self) -> bool {
+        self == Self::Tick
+    }
+
     /// The side this kind travels to: a remote agent's commands and echoes
     /// to side A, what the agent needs to side B.
     pub fn destination(self) -> crate::Side {
         match self {
             Self::Command | Self::Held => crate::Side::A,
-            Self::Pose | Self::Proximity | Self::Tick | Self::Assignment | Self::Motion => {
-                crate::Side::B
-            }
+            Self::Sensor | Self::Tick | Self::Assignment | Self::Motion => crate::Side::B,
         }
     }
 }
@@ -101,9 +106,14 @@ impl Keyspace {
         Self { root }
     }
 
-    /// Robot `k`'s key of `kind`.
+    /// Robot `k`'s key of `kind` (a per-robot kind).
     pub fn key(&self, kind: Kind, k: u32) -> String {
         format!("{}/robot/{k}/{}", self.root, kind.suffix())
+    }
+
+    /// The swarm's key of `kind` (a swarm-wide kind): `<root>/sim/<kind>`.
+    pub fn swarm_key(&self, kind: Kind) -> String {
+        format!("{}/sim/{}", self.root, kind.suffix())
     }
 
     /// Every robot's key of one kind: `<root>/robot/*/<kind>`.
@@ -111,21 +121,29 @@ impl Keyspace {
         format!("{}/robot/*/{}", self.root, kind.suffix())
     }
 
-    /// Every robot key: `<root>/robot/**`.
-    pub fn every_robot(&self) -> String {
-        format!("{}/robot/**", self.root)
+    /// Every key of this bridge pair, the robots' and the swarm's:
+    /// `<root>/**`.
+    pub fn everything(&self) -> String {
+        format!("{}/**", self.root)
     }
 
-    /// Splits `<root>/robot/K/<kind>` into (K, kind); None for anything
-    /// else (another swarm or host, a robot id out of range).
-    pub fn parse(&self, key: &str) -> Option<(u32, Kind)> {
-        let rest = key.strip_prefix(&self.root)?.strip_prefix("/robot/")?;
-        let (robot, kind) = rest.split_once('/')?;
+    /// Splits `<root>/robot/K/<kind>` into (Some(K), kind) and
+    /// `<root>/sim/<kind>` into (None, kind); None for anything else
+    /// (another swarm or host, a robot id out of range, a per-robot kind
+    /// under `sim/` or a swarm-wide one under a robot).
+    pub fn parse(&self, key: &str) -> Option<(Option<u32>, Kind)> {
+        let rest = key.strip_prefix(&self.root)?.strip_prefix('/')?;
+        if let Some(kind) = rest.strip_prefix("sim/") {
+            let kind = Kind::from_suffix(kind)?;
+            return kind.swarm_wide().then_some((None, kind));
+        }
+        let (robot, kind) = rest.strip_prefix("robot/")?.split_once('/')?;
         let robot: u32 = robot.parse().ok()?;
         if robot as usize >= MAX_ROBOTS {
             return None;
         }
-        Some((robot, Kind::from_suffix(kind)?))
+        let kind = Kind::from_suffix(kind)?;
+        (!kind.swarm_wide()).then_some((Some(robot), kind))
     }
 }
 
@@ -137,29 +155,44 @@ mod tests {
     fn keys_are_the_service_names() {
         let n = Names::new("s1").unwrap();
         let keys = Keyspace::new(&n, None);
-        assert_eq!(keys.key(Kind::Pose, 3), n.pose(3));
+        assert_eq!(keys.key(Kind::Sensor, 3), n.sensor(3));
         assert_eq!(keys.key(Kind::Command, 3), n.command(3));
+        assert_eq!(keys.swarm_key(Kind::Tick), n.tick());
         assert_eq!(
             keys.parse("sketchswarm/s1/robot/3/cmd"),
-            Some((3, Kind::Command))
+            Some((Some(3), Kind::Command))
         );
+        assert_eq!(keys.parse(&n.tick()), Some((None, Kind::Tick)));
         assert_eq!(keys.parse("sketchswarm/s2/robot/3/cmd"), None);
         assert_eq!(keys.parse("sketchswarm/s1/robot/99999/cmd"), None);
         assert_eq!(keys.parse("sketchswarm/s1/robot/3/other"), None);
+        // A kind only under its own kind of key.
+        assert_eq!(keys.parse("sketchswarm/s1/robot/3/tick"), None);
+        assert_eq!(keys.parse("sketchswarm/s1/sim/cmd"), None);
+        assert_eq!(keys.parse("sketchswarm/s1sim/tick"), None);
     }
 
     #[test]
     fn a_hosts_keys_are_its_own() {
         let n = Names::new("s1").unwrap();
         let b = Keyspace::new(&n, Some("b"));
-        assert_eq!(b.key(Kind::Pose, 3), "sketchswarm/s1/host/b/robot/3/pose");
         assert_eq!(
-            b.parse("sketchswarm/s1/host/b/robot/3/pose"),
-            Some((3, Kind::Pose))
+            b.key(Kind::Sensor, 3),
+            "sketchswarm/s1/host/b/robot/3/sensor"
         );
-        assert_eq!(b.parse("sketchswarm/s1/host/c/robot/3/pose"), None);
-        assert_eq!(b.parse("sketchswarm/s1/robot/3/pose"), None);
-        assert_eq!(Keyspace::new(&n, None).parse(&b.key(Kind::Pose, 3)), None);
+        assert_eq!(b.swarm_key(Kind::Tick), "sketchswarm/s1/host/b/sim/tick");
+        assert_eq!(b.everything(), "sketchswarm/s1/host/b/**");
+        assert_eq!(
+            b.parse("sketchswarm/s1/host/b/robot/3/sensor"),
+            Some((Some(3), Kind::Sensor))
+        );
+        assert_eq!(b.parse("sketchswarm/s1/host/c/robot/3/sensor"), None);
+        assert_eq!(b.parse("sketchswarm/s1/host/c/sim/tick"), None);
+        assert_eq!(b.parse("sketchswarm/s1/robot/3/sensor"), None);
+        assert_eq!(b.parse("sketchswarm/s1/sim/tick"), None);
+        let plain = Keyspace::new(&n, None);
+        assert_eq!(plain.parse(&b.key(Kind::Sensor, 3)), None);
+        assert_eq!(plain.parse(&b.swarm_key(Kind::Tick)), None);
     }
 
     #[test]

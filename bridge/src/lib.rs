@@ -8,10 +8,13 @@
 //!   remote agents (`--remote`): it stands in for the sim and the
 //!   coordinator towards them.
 //!
-//! Only what a remote agent needs crosses: its own pose, proximity reading,
-//! tick and assignment, its graph neighbours' poses, and back its commands
-//! and `held` echoes. Key expressions are the service names
-//! (`sketchswarm/<swarm>/robot/K/pose`). `coordinator run --remote K1,K2`
+//! Only what a remote agent needs crosses: its sensor samples (its own
+//! pose, proximity reading and the poses of the graph neighbours its
+//! commands ask for, which the sim puts in: no other pose crosses), the
+//! swarm's tick once per step, its assignment, and back its commands (with
+//! their neighbour lists) and `held` echoes. Key expressions are the
+//! service names (`sketchswarm/<swarm>/robot/K/sensor`,
+//! `sketchswarm/<swarm>/sim/tick`). `coordinator run --remote K1,K2`
 //! starts both sides on one machine, with side B in a second domain.
 //!
 //! Each side runs two threads sharing one `Shared` (`shared.rs`): one carries

@@ -250,6 +250,12 @@ impl<'a> Outbox<'a> {
         self.put(self.keys.key(kind, robot), codec::encode(value));
     }
 
+    /// Sends the swarm's `value` of `kind` (a swarm-wide kind) to the
+    /// other side.
+    pub fn send_swarm<T: Serialize>(&mut self, kind: Kind, value: &T) {
+        self.put(self.keys.swarm_key(kind), codec::encode(value));
+    }
+
     /// Puts `bytes` on `key`. A failed put is logged, not fatal: the next
     /// step sends again.
     fn put(&mut self, key: String, bytes: Vec<u8>) {

@@ -1,10 +1,11 @@
 //! Side B (`--side b`): the remote host, where some robots' agents run in
 //! their own iceoryx2 domain. Towards those agents it stands in for the sim
-//! and the coordinator: it publishes the poses, proximity readings, ticks
+//! and the coordinator: it publishes the sensor samples (`robot/K/sensor`)
 //! and assignments that come over Zenoh (and the motion of a travelling
-//! shape, docs/path.md), and it forwards each agent's
-//! commands (woken by `sim/cmd_ready`, as the sim is) and `held` echoes to
-//! Zenoh.
+//! shape, docs/path.md), notifies the swarm's `sim/tick` once per step, as
+//! the sim does, and it forwards each agent's commands (woken by
+//! `sim/cmd_ready`, as the sim is; their neighbour lists cross with them)
+//! and `held` echoes to Zenoh.
 //!
 //! Its iceoryx2 nodes keep the agents from exiting as orphaned (they count
 //! a live `<swarm>-tool-bridge` node as company). It reclaims dead nodes
@@ -24,7 +25,7 @@ use iceoryx2::prelude::*;
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
 use swarm_msgs::ipc::{self, Svc};
-use swarm_msgs::{Assignment, Command, Motion, Pose, Proximity};
+use swarm_msgs::{Assignment, Command, Motion, Sensor};
 
 /// How often the held echoes are forwarded and the domain is looked after.
 const HOUSEKEEPING: Duration = Duration::from_millis(200);
@@ -99,81 +100,65 @@ fn outbound(shared: &Shared, node: Node<Svc>) -> Result<(), BridgeError> {
 
 /// The ports side B publishes on, for the local agents.
 struct Local {
-    node: Node<Svc>,
-    poses: HashMap<u32, Publisher<Svc, Pose, ()>>,
-    proximity: HashMap<u32, Publisher<Svc, Proximity, ()>>,
-    ticks: HashMap<u32, Notifier<Svc>>,
+    sensors: HashMap<u32, Publisher<Svc, Sensor, ()>>,
+    /// The swarm's tick, notified once per step side A forwards.
+    tick: Notifier<Svc>,
     assignments: HashMap<u32, Publisher<Svc, Assignment, ()>>,
     /// The newest assignment of each robot, re-sent every [`RESEND`].
     held: HashMap<u32, Assignment>,
     /// The swarm-wide motion, and the newest one (re-sent with them).
     motion: Publisher<Svc, Motion, ()>,
     held_motion: Option<Motion>,
+    /// Keeps the ports' node alive.
+    _node: Node<Svc>,
 }
 
 impl Local {
     fn open(shared: &Shared, node: Node<Svc>) -> Result<Self, BridgeError> {
         let names = &shared.names;
-        let (mut proximity, mut ticks, mut assignments) =
-            (HashMap::new(), HashMap::new(), HashMap::new());
+        let (mut sensors, mut assignments) = (HashMap::new(), HashMap::new());
         for &k in &shared.remote {
-            proximity.insert(
+            sensors.insert(
                 k,
-                domain::publisher(&ipc::proximity(&node, names, k)?, names.proximity(k))?,
-            );
-            ticks.insert(
-                k,
-                domain::notifier(&ipc::tick(&node, names, k)?, names.tick(k))?,
+                domain::publisher(&ipc::sensor(&node, names, k)?, names.sensor(k))?,
             );
             assignments.insert(
                 k,
                 domain::publisher(&ipc::assignment(&node, names, k)?, names.assignment(k))?,
             );
         }
+        let tick = domain::notifier(&ipc::tick(&node, names)?, names.tick())?;
         let motion = domain::publisher(&ipc::motion(&node, names)?, names.motion())?;
         Ok(Self {
-            node,
-            motion,
-            held_motion: None,
-            poses: HashMap::new(),
-            proximity,
-            ticks,
+            sensors,
+            tick,
             assignments,
             held: HashMap::new(),
+            motion,
+            held_motion: None,
+            _node: node,
         })
     }
 
-    /// Robot `j`'s pose publisher, opened on first use (a neighbour's pose
-    /// crosses only once a remote robot needs it).
-    fn pose(&mut self, shared: &Shared, j: u32) -> Result<&Publisher<Svc, Pose, ()>, BridgeError> {
-        if !self.poses.contains_key(&j) {
-            let names = &shared.names;
-            let p = domain::publisher(&ipc::pose(&self.node, names, j)?, names.pose(j))?;
-            self.poses.insert(j, p);
-        }
-        Ok(&self.poses[&j])
-    }
-
-    fn publish(&mut self, shared: &Shared, k: u32, msg: Message) -> Result<(), BridgeError> {
+    /// Publishes one message from side A. `codec::accept` checked that a
+    /// robot's message names the remote robot of its key.
+    fn publish(&mut self, msg: Message) {
         match msg {
-            Message::Pose(p) => {
-                let _ = self.pose(shared, k)?.send_copy(p);
-            }
-            Message::Proximity(p) => {
-                if let Some(pub_) = self.proximity.get(&k) {
-                    let _ = pub_.send_copy(p);
+            Message::Sensor(s) => {
+                if let Some(p) = self.sensors.get(&s.robot) {
+                    let _ = p.send_copy(s);
                 }
             }
+            // One tick per step for every agent here, after the step's
+            // samples (side A sends them first, on one subscriber here).
             Message::Tick(_) => {
-                if let Some(n) = self.ticks.get(&k) {
-                    let _ = n.notify();
-                }
+                let _ = self.tick.notify();
             }
             Message::Assignment(a) => {
-                if let Some(pub_) = self.assignments.get(&k) {
-                    let _ = pub_.send_copy(a);
+                if let Some(p) = self.assignments.get(&a.robot) {
+                    let _ = p.send_copy(a);
                 }
-                self.held.insert(k, a);
+                self.held.insert(a.robot, a);
             }
             // One motion arrives under every remote robot's key: it is
             // published once.
@@ -186,7 +171,6 @@ impl Local {
             // Side A's traffic: `codec::accept` keeps it from this side.
             Message::Command(_) | Message::Held(_) => {}
         }
-        Ok(())
     }
 
     fn resend_assignments(&self) {
@@ -206,14 +190,17 @@ impl Local {
 /// Zenoh -> iceoryx2: what the local agents need.
 fn inbound(shared: &Shared, node: Node<Svc>) -> Result<(), BridgeError> {
     let mut local = Local::open(shared, node)?;
-    // One subscriber for everything, so the arrival order (data, then the
-    // tick announcing it) is kept.
-    let inbox = link::subscribe(&shared.session, shared.keys.every_robot())?;
+    // One subscriber for everything, the robots' keys and the swarm's, so
+    // the arrival order (the samples, then the tick announcing them) is
+    // kept.
+    let inbox = link::subscribe(&shared.session, shared.keys.everything())?;
     let mut resent = Instant::now();
     while !shared.stopping() {
-        link::receive(&inbox, |sample| match codec::accept(shared, &sample) {
-            Some((k, msg)) => local.publish(shared, k, msg),
-            None => Ok(()),
+        link::receive(&inbox, |sample| {
+            if let Some(msg) = codec::accept(shared, &sample) {
+                local.publish(msg);
+            }
+            Ok::<(), BridgeError>(())
         })?;
         if resent.elapsed() >= RESEND {
             resent = Instant::now();

@@ -11,8 +11,9 @@ use std::collections::HashMap;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
+use swarm_msgs::Names;
 use swarm_msgs::ipc::{self, Svc};
-use swarm_msgs::{Assignment, Names};
+use swarm_msgs::{Assignment, Command};
 
 /// Shared by the two threads of a side.
 pub struct Shared {
@@ -32,9 +33,10 @@ pub struct Shared {
     started: Instant,
     /// Silence from the other side after which a side gives up.
     pub peer_timeout: Duration,
-    /// Side A: the assignment each remote agent echoes (`held`), so that a
-    /// restarted side A learns the neighbours without a new assignment.
-    pub echoes: Mutex<HashMap<u32, Assignment>>,
+    /// Side A: each remote robot's graph neighbours, from the newest valid
+    /// assignment the coordinator published for it (see
+    /// [`Shared::only_neighbours`]).
+    neighbours: Mutex<HashMap<u32, Vec<u32>>>,
 }
 
 impl Shared {
@@ -59,7 +61,28 @@ impl Shared {
             heard_ms: AtomicU64::new(0),
             started: Instant::now(),
             peer_timeout,
-            echoes: Mutex::new(HashMap::new()),
+            neighbours: Mutex::new(HashMap::new()),
+        }
+    }
+
+    /// Side A: notes the neighbours of `assignment`'s robot.
+    pub fn assigned(&self, assignment: &Assignment) {
+        let robots = assignment.neighbours().iter().map(|n| n.robot).collect();
+        if let Ok(mut map) = self.neighbours.lock() {
+            map.insert(assignment.robot, robots);
+        }
+    }
+
+    /// Side A: `command` asking only for the poses of its robot's graph
+    /// neighbours (in the order asked). A host's agent could otherwise ask
+    /// the sim for any robot's pose, and its sensor samples would carry
+    /// them across the link; the local sim serves what it is asked, as it
+    /// does for local agents, which can open any service anyway. Returns
+    /// how many robots were dropped from the list.
+    pub fn only_neighbours(&self, command: &mut Command) -> usize {
+        match self.neighbours.lock() {
+            Ok(map) => keep_only(command, map.get(&command.robot).map_or(&[], Vec::as_slice)),
+            Err(_) => keep_only(command, &[]),
         }
     }
 
@@ -134,5 +157,41 @@ impl Shared {
                 .unwrap_or_else(|_| Err(BridgeError::WaitSet("the in thread panicked".into())));
             out.and(inbound)
         })
+    }
+}
+
+/// Leaves in `command`'s neighbour list only the robots of `allowed`, in
+/// the order asked; how many were dropped.
+fn keep_only(command: &mut Command, allowed: &[u32]) -> usize {
+    let asked = command.neighbours().to_vec();
+    let kept: Vec<u32> = asked
+        .iter()
+        .copied()
+        .filter(|r| allowed.contains(r))
+        .collect();
+    let dropped = asked.len() - kept.len();
+    *command = command.with_neighbours(kept);
+    dropped
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_remote_command_keeps_only_its_graph_neighbours() {
+        let asked = Command {
+            robot: 3,
+            ..Command::default()
+        }
+        .with_neighbours([1, 7, 2]);
+        // No assignment known yet: nothing asked is kept.
+        let mut c = asked;
+        assert_eq!(keep_only(&mut c, &[]), 3);
+        assert!(c.neighbours().is_empty());
+        let mut c = asked;
+        assert_eq!(keep_only(&mut c, &[2, 1, 5]), 1);
+        assert_eq!(c.neighbours(), &[1, 2]);
+        assert_eq!((c.robot, c.v, c.w), (asked.robot, asked.v, asked.w));
     }
 }

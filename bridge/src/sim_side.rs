@@ -1,31 +1,32 @@
 //! Side A (`--side a`): the host of the sim and the coordinator. It serves
 //! the remote robots' services to Zenoh: for every remote robot K it
-//! forwards what K's agent needs and nothing more: K's pose, proximity
-//! reading and tick, K's assignment, and the poses of K's graph neighbours
-//! (learnt from that assignment), and the swarm-wide motion of a
-//! travelling shape (docs/path.md) under each remote robot's key. From
-//! Zenoh it takes K's commands
-//! (published on `robot/K/cmd`, then `sim/cmd_ready` notified with id K, as
-//! a local agent does) and K's `held` echoes.
+//! forwards what K's agent needs and nothing more: K's sensor samples
+//! (K's pose, proximity reading and the poses of the neighbours K's
+//! commands ask for: the sim puts them in, so no other pose crosses), K's
+//! assignment, and the swarm-wide motion of a travelling shape
+//! (docs/path.md) under each remote robot's key; then, once per step, the
+//! swarm's tick. From Zenoh it takes K's commands (published on
+//! `robot/K/cmd`, then `sim/cmd_ready` notified with id K, as a local
+//! agent does; their neighbour lists reach the sim with them) and K's
+//! `held` echoes.
 //!
 //! Two threads, each with its own iceoryx2 node: `out` (iceoryx2 ->
-//! Zenoh) sleeps on a WaitSet woken by the sim's ticks; `in` (Zenoh ->
+//! Zenoh) sleeps on a WaitSet woken by the sim's tick; `in` (Zenoh ->
 //! iceoryx2) sleeps on the Zenoh subscriber.
 
 use crate::BridgeError;
-use crate::codec::{self, Message, WireMotion};
+use crate::codec::{self, Message, WireMotion, WireSensor};
 use crate::domain::{self, any_alive, newest, reclaim_dead};
 use crate::keyspace::Kind;
 use crate::link::{self, Outbox};
 use crate::shared::Shared;
-use iceoryx2::port::listener::Listener;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::collections::HashMap;
 use std::time::{Duration, Instant};
 use swarm_msgs::ipc::{self, Svc};
-use swarm_msgs::{Assignment, Command, Motion, Pose, Proximity};
+use swarm_msgs::{Assignment, Command, Motion, Sensor};
 
 /// How often the out thread re-sends the assignments (for a restarted
 /// side B) and looks at who is alive.
@@ -37,7 +38,7 @@ const ORPHAN_LOOKS: u32 = 3;
 /// One remote robot as side A serves it.
 struct Remote {
     robot: u32,
-    proximity: Subscriber<Svc, Proximity, ()>,
+    sensor: Subscriber<Svc, Sensor, ()>,
     assignment: Subscriber<Svc, Assignment, ()>,
     /// The newest valid assignment the coordinator published for it.
     held: Option<Assignment>,
@@ -48,8 +49,6 @@ struct Out<'a> {
     shared: &'a Shared,
     node: Node<Svc>,
     remotes: Vec<Remote>,
-    /// Pose subscriptions: every remote robot and its neighbours.
-    poses: BTreeMap<u32, Subscriber<Svc, Pose, ()>>,
     /// The swarm-wide motion, and the newest one the coordinator sent.
     motion: Subscriber<Svc, Motion, ()>,
     held_motion: Option<WireMotion>,
@@ -64,19 +63,16 @@ pub fn run(shared: &Shared, node: Node<Svc>) -> Result<(), BridgeError> {
     shared.run_both(node, inbound, outbound)
 }
 
-/// iceoryx2 -> Zenoh: what the remote agents need, on each of their ticks.
+/// iceoryx2 -> Zenoh: what the remote agents need, on each of the sim's
+/// ticks.
 fn outbound(shared: &Shared, node: Node<Svc>) -> Result<(), BridgeError> {
     let names = &shared.names;
-    let mut ticks: Vec<Listener<Svc>> = Vec::new();
+    let tick = domain::listener(&ipc::tick(&node, names)?, names.tick())?;
     let mut remotes = Vec::new();
     for &k in &shared.remote {
-        ticks.push(domain::listener(
-            &ipc::tick(&node, names, k)?,
-            names.tick(k),
-        )?);
         remotes.push(Remote {
             robot: k,
-            proximity: domain::subscriber(&ipc::proximity(&node, names, k)?, names.proximity(k))?,
+            sensor: domain::subscriber(&ipc::sensor(&node, names, k)?, names.sensor(k))?,
             assignment: domain::subscriber(
                 &ipc::assignment(&node, names, k)?,
                 names.assignment(k),
@@ -89,30 +85,24 @@ fn outbound(shared: &Shared, node: Node<Svc>) -> Result<(), BridgeError> {
         shared,
         node,
         remotes,
-        poses: BTreeMap::new(),
         motion,
         held_motion: None,
         outbox: Outbox::new(&shared.session, &shared.keys),
         orphan_looks: 0,
         looked: Instant::now(),
     };
-    out.subscribe_poses()?;
     let waitset = domain::waitset()?;
-    let guards = ticks
-        .iter()
-        .map(|l| waitset.attach_notification(l))
-        .collect::<Result<Vec<_>, _>>()
+    let tick_guard = waitset
+        .attach_notification(&tick)
         .map_err(domain::waitset_error)?;
     let interval = waitset
         .attach_interval(HOUSEKEEPING)
         .map_err(domain::waitset_error)?;
     domain::wait_loop(shared, &waitset, |id| {
-        for (i, guard) in guards.iter().enumerate() {
-            if id.has_event_from(guard) {
-                // Drain the listener, or the WaitSet wakes again at once.
-                let _ = ticks[i].try_wait(|_| {});
-                out.on_tick(i)?;
-            }
+        if id.has_event_from(&tick_guard) {
+            // Drain the listener, or the WaitSet wakes again at once.
+            let _ = tick.try_wait(|_| {});
+            out.on_tick();
         }
         if id.has_event_from(&interval) && !out.housekeeping() {
             return Ok(CallbackProgression::Stop);
@@ -122,43 +112,11 @@ fn outbound(shared: &Shared, node: Node<Svc>) -> Result<(), BridgeError> {
 }
 
 impl Out<'_> {
-    /// The robots whose poses cross: the remote robots and their neighbours.
-    fn needed(&self) -> BTreeSet<u32> {
-        let mut set: BTreeSet<u32> = self.remotes.iter().map(|r| r.robot).collect();
-        for r in &self.remotes {
-            if let Some(a) = &r.held {
-                set.extend(a.neighbours().iter().map(|n| n.robot));
-            }
-        }
-        set
-    }
-
-    /// Subscribes to exactly the needed poses.
-    fn subscribe_poses(&mut self) -> Result<(), BridgeError> {
-        let needed = self.needed();
-        self.poses.retain(|k, _| needed.contains(k));
-        for j in needed {
-            if self.poses.contains_key(&j) {
-                continue;
-            }
-            let names = &self.shared.names;
-            let sub = domain::subscriber(&ipc::pose(&self.node, names, j)?, names.pose(j))?;
-            self.poses.insert(j, sub);
-        }
-        Ok(())
-    }
-
-    /// Forwards one pose subscription's new samples; returns the newest step.
-    fn forward_pose(&mut self, j: u32) -> Option<u64> {
-        let p = newest(self.poses.get(&j)?)?;
-        self.outbox.send(Kind::Pose, j, &p);
-        Some(p.step)
-    }
-
-    /// The sim ticked remote robot `i`: forward its assignment if new, its
-    /// pose, its neighbours' poses, its proximity reading, then the tick
-    /// (in that order, so the tick arrives after the data it announces).
-    fn on_tick(&mut self, i: usize) -> Result<(), BridgeError> {
+    /// The sim ticked: forward the motion if new, then for each remote
+    /// robot its assignment if new and its sensor sample, then one tick
+    /// for them all (in that order, so the tick arrives after the data it
+    /// announces). The tick carries the newest step forwarded.
+    fn on_tick(&mut self) {
         // A new motion goes to every remote robot before the assignment
         // of its epoch (the coordinator sends them in that order).
         if let Some(m) = newest(&self.motion) {
@@ -168,49 +126,23 @@ impl Out<'_> {
             }
             self.held_motion = Some(m);
         }
-        let k = self.remotes[i].robot;
-        let assignment = newest(&self.remotes[i].assignment);
-        // A restarted side A hears no assignment until the next re-plan:
-        // it takes the neighbours from what the agent echoes it holds.
-        let echo = self
-            .shared
-            .echoes
-            .lock()
-            .ok()
-            .and_then(|e| e.get(&k).copied());
-        if assignment.is_none()
-            && let Some(e) = echo
-            && self.remotes[i].held.is_none_or(|h| h.epoch < e.epoch)
-            && e.validate().is_ok()
-        {
-            self.remotes[i].held = Some(e);
-            self.subscribe_poses()?;
-        }
-        if let Some(a) = assignment
-            && a.robot == k
-            && a.validate().is_ok()
-        {
-            let changed = self.remotes[i].held.map(|h| h.neighbours().to_vec())
-                != Some(a.neighbours().to_vec());
-            self.remotes[i].held = Some(a);
-            if changed {
-                self.subscribe_poses()?;
+        let mut step = None;
+        for r in &mut self.remotes {
+            if let Some(a) = newest(&r.assignment)
+                && a.robot == r.robot
+                && a.validate().is_ok()
+            {
+                r.held = Some(a);
+                self.shared.assigned(&a);
+                self.outbox.send(Kind::Assignment, r.robot, &a);
             }
-            self.outbox.send(Kind::Assignment, k, &a);
+            if let Some(s) = newest(&r.sensor) {
+                step = step.max(Some(s.step));
+                self.outbox
+                    .send(Kind::Sensor, r.robot, &WireSensor::from(&s));
+            }
         }
-        let step = self.forward_pose(k);
-        let neighbours: Vec<u32> = self.remotes[i]
-            .held
-            .map(|a| a.neighbours().iter().map(|n| n.robot).collect())
-            .unwrap_or_default();
-        for j in neighbours {
-            self.forward_pose(j);
-        }
-        if let Some(p) = newest(&self.remotes[i].proximity) {
-            self.outbox.send(Kind::Proximity, k, &p);
-        }
-        self.outbox.send(Kind::Tick, k, &step.unwrap_or(0));
-        Ok(())
+        self.outbox.send_swarm(Kind::Tick, &step.unwrap_or(0));
     }
 
     /// Re-sends the assignments and the motion (a restarted side B gets
@@ -251,7 +183,8 @@ impl Out<'_> {
     }
 }
 
-/// Zenoh -> iceoryx2: the remote agents' commands and echoes.
+/// Zenoh -> iceoryx2: the remote agents' commands (with the neighbours
+/// whose poses their sensor samples should carry) and echoes.
 fn inbound(shared: &Shared, node: Node<Svc>) -> Result<(), BridgeError> {
     let names = &shared.names;
     let ready = domain::notifier(&ipc::command_ready(&node, names)?, names.command_ready())?;
@@ -269,20 +202,28 @@ fn inbound(shared: &Shared, node: Node<Svc>) -> Result<(), BridgeError> {
     }
     let cmd_inbox = link::subscribe(&shared.session, shared.keys.all_robots(Kind::Command))?;
     let held_inbox = link::subscribe(&shared.session, shared.keys.all_robots(Kind::Held))?;
+    // `codec::accept` checked that the message names the remote robot of
+    // its key.
     let mut handle = |sample: zenoh::sample::Sample| -> Result<(), BridgeError> {
         match codec::accept(shared, &sample) {
-            Some((k, Message::Command(c))) => {
-                if let Some(p) = commands.get(&k) {
+            Some(Message::Command(mut c)) => {
+                let dropped = shared.only_neighbours(&mut c);
+                if dropped > 0 {
+                    shared.refusals.refuse(
+                        &shared.names.command(c.robot),
+                        &format!(
+                            "asked for {dropped} robots that are not its graph neighbours; left out"
+                        ),
+                    );
+                }
+                if let Some(p) = commands.get(&c.robot) {
                     let _ = p.send_copy(c);
-                    let _ = ready.notify_with_custom_event_id(EventId::new(k as usize));
+                    let _ = ready.notify_with_custom_event_id(EventId::new(c.robot as usize));
                 }
             }
-            Some((k, Message::Held(a))) => {
-                if let Some(p) = held.get(&k) {
+            Some(Message::Held(a)) => {
+                if let Some(p) = held.get(&a.robot) {
                     let _ = p.send_copy(a);
-                }
-                if let Ok(mut echoes) = shared.echoes.lock() {
-                    echoes.insert(k, a);
                 }
             }
             Some(_) | None => {}

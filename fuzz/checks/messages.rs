@@ -3,7 +3,8 @@
 //! is an integer or a float, so any bytes are a value), and the postcard
 //! record the bridge decodes from the other host (`swarm_msgs::wire`).
 //! Every check (`Assignment::validate`, `Pose::is_finite`, the count-bounded
-//! accessors) must answer without a panic, and what `validate` accepts must
+//! accessors of `Sensor`, `Command`, `Proximity` and `Assignment`, and
+//! `Sensor::neighbour`) must answer without a panic, and what `validate` accepts must
 //! hold what it promises.
 //!
 //! RUSTC_BOOTSTRAP=1 cargo fuzz run messages -- -max_total_time=60
@@ -14,7 +15,7 @@
 //! checks true on the stable toolchain.
 
 use swarm_msgs::limits::{MAX_NEIGHBOURS, MAX_PROXIMITY, MAX_ROUTE};
-use swarm_msgs::{Assignment, Command, Pose, Proximity, SimControl, SimStatus, wire};
+use swarm_msgs::{Assignment, Command, Pose, Proximity, Sensor, SimControl, SimStatus, wire};
 
 /// Types for which every bit pattern is a value.
 ///
@@ -24,11 +25,13 @@ use swarm_msgs::{Assignment, Command, Pose, Proximity, SimControl, SimStatus, wi
 /// pointer or `char`).
 unsafe trait Pod: Copy {}
 // SAFETY: each is #[repr(C)] with only u32/u64/f64 fields (arrays of them,
-// and Neighbour / ProximityReading, themselves only u32/f64 fields).
+// and Neighbour / ProximityReading / Pose / Proximity, themselves only
+// u32/u64/f64 fields).
 unsafe impl Pod for Assignment {}
 unsafe impl Pod for Command {}
 unsafe impl Pod for Pose {}
 unsafe impl Pod for Proximity {}
+unsafe impl Pod for Sensor {}
 unsafe impl Pod for SimControl {}
 unsafe impl Pod for SimStatus {}
 
@@ -75,14 +78,47 @@ fn check_proximity(p: &Proximity) {
     assert!(p.readings().len() <= MAX_PROXIMITY);
 }
 
+fn check_sensor(s: &Sensor) {
+    check_pose(&s.own);
+    check_proximity(&s.proximity);
+    let carried = s.neighbours();
+    assert!(carried.len() <= MAX_NEIGHBOURS);
+    assert_eq!(
+        carried.len(),
+        (s.neighbour_count as usize).min(MAX_NEIGHBOURS)
+    );
+    for p in carried {
+        check_pose(p);
+        // The lookup an agent makes finds a pose of the robot asked for.
+        assert_eq!(s.neighbour(p.robot).map(|q| q.robot), Some(p.robot));
+    }
+}
+
+fn check_command(c: &Command) {
+    let asked = c.neighbours();
+    assert!(asked.len() <= MAX_NEIGHBOURS);
+    assert_eq!(
+        asked.len(),
+        (c.neighbour_count as usize).min(MAX_NEIGHBOURS)
+    );
+    // Asking again for what was asked keeps the list.
+    assert_eq!(
+        Command::default()
+            .with_neighbours(asked.iter().copied())
+            .neighbours(),
+        asked
+    );
+}
+
 /// The check every input must pass: a value or an error, never a panic.
 pub fn check(data: &[u8]) {
     // Shared memory: the raw layout.
     check_assignment(&view::<Assignment>(data));
     check_pose(&view::<Pose>(data));
     check_proximity(&view::<Proximity>(data));
+    check_sensor(&view::<Sensor>(data));
+    check_command(&view::<Command>(data));
     let _ = view::<SimControl>(data).command();
-    let _ = view::<Command>(data);
     let _ = view::<SimStatus>(data);
     // The bridge: postcard records from the other host.
     if let Ok(a) = wire::decode::<Assignment>(data) {
@@ -94,6 +130,11 @@ pub fn check(data: &[u8]) {
     if let Ok(p) = wire::decode::<Proximity>(data) {
         check_proximity(&p);
     }
-    let _ = wire::decode::<Command>(data);
+    if let Ok(s) = wire::decode::<Sensor>(data) {
+        check_sensor(&s);
+    }
+    if let Ok(c) = wire::decode::<Command>(data) {
+        check_command(&c);
+    }
     let _ = wire::decode::<u64>(data);
 }

@@ -1,5 +1,7 @@
-//! Agent -> sim traffic: one robot's wheel command.
+//! Agent -> sim traffic: one robot's wheel command, and which robots' poses
+//! its next sensor samples should carry.
 
+use crate::limits::MAX_NEIGHBOURS;
 #[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;
 use serde::{Deserialize, Serialize};
@@ -23,5 +25,27 @@ pub struct Command {
     /// Angular speed, rad/s.
     pub w: f64,
     pub robot: u32,
-    pub _reserved: u32,
+    /// How many entries of `neighbours` are valid.
+    pub neighbour_count: u32,
+    /// The robots whose poses this robot's next sensor samples should
+    /// carry (`Sensor::neighbours`): its graph neighbours, in its
+    /// assignment's order. The sim keeps the newest list it received.
+    pub neighbours: [u32; MAX_NEIGHBOURS],
+}
+
+impl Command {
+    /// Asks for the poses of `robots` (at most [`MAX_NEIGHBOURS`]).
+    pub fn with_neighbours(mut self, robots: impl IntoIterator<Item = u32>) -> Self {
+        self.neighbour_count = 0;
+        for r in robots.into_iter().take(MAX_NEIGHBOURS) {
+            self.neighbours[self.neighbour_count as usize] = r;
+            self.neighbour_count += 1;
+        }
+        self
+    }
+
+    /// The robots asked for.
+    pub fn neighbours(&self) -> &[u32] {
+        &self.neighbours[..(self.neighbour_count as usize).min(MAX_NEIGHBOURS)]
+    }
 }

@@ -6,9 +6,11 @@
 //! `config/iceoryx2.toml`: a process started from any working directory gets
 //! the same limits, and iceoryx2 prints no "no config file" warning.
 
-use crate::limits::{MAX_ROBOTS, POSE_MAX_SUBSCRIBERS, ROBOT_SERVICE_MAX_NODES};
+use crate::limits::{
+    MAX_ROBOTS, ROBOT_SERVICE_MAX_NODES, SENSOR_MAX_SUBSCRIBERS, TICK_MAX_LISTENERS,
+};
 use crate::names::Names;
-use crate::{Assignment, Command, Pose, Proximity, SimControl, SimStatus};
+use crate::{Assignment, Command, Pose, Sensor, SimControl, SimStatus};
 use iceoryx2::config::Config;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
@@ -105,7 +107,7 @@ pub fn config(domain: Option<&str>) -> Config {
     event.max_nodes = MAX_ROBOTS + 32;
     event.event_id_max_value = MAX_ROBOTS + 16;
     let ps = &mut cfg.defaults.publish_subscribe;
-    ps.max_subscribers = POSE_MAX_SUBSCRIBERS;
+    ps.max_subscribers = SENSOR_MAX_SUBSCRIBERS;
     ps.max_nodes = ROBOT_SERVICE_MAX_NODES;
     ps.subscriber_expired_connection_buffer = EXPIRED_CONNECTIONS;
     if let Some(domain) = domain
@@ -322,29 +324,21 @@ fn pubsub<T: core::fmt::Debug + ZeroCopySend + 'static>(
         .map_err(|e| service_error(name)(format!("{e:?}")))
 }
 
-/// One robot's pose (sim -> the robot, its neighbours). History 1 so a
-/// late or restarted agent sees the last pose at once.
-pub fn pose(node: &Node<Svc>, names: &Names, robot: u32) -> Result<PubSub<Pose>, IpcError> {
-    pubsub::<Pose>(
+/// One robot's sensor sample (sim -> the robot's agent only): its own
+/// pose, proximity reading and the neighbour poses it asked for. History 1
+/// so a late or restarted agent sees the last sample at once.
+pub fn sensor(node: &Node<Svc>, names: &Names, robot: u32) -> Result<PubSub<Sensor>, IpcError> {
+    pubsub::<Sensor>(
         node,
-        &names.pose(robot),
+        &names.sensor(robot),
         Qos {
             publishers: 1,
-            subscribers: POSE_MAX_SUBSCRIBERS,
+            subscribers: SENSOR_MAX_SUBSCRIBERS,
             nodes: ROBOT_SERVICE_MAX_NODES,
             history: 1,
             buffer: 2,
         },
     )
-}
-
-/// One robot's proximity reading (sim -> the robot only).
-pub fn proximity(
-    node: &Node<Svc>,
-    names: &Names,
-    robot: u32,
-) -> Result<PubSub<Proximity>, IpcError> {
-    pubsub::<Proximity>(node, &names.proximity(robot), NEWEST_FOR_ONE)
 }
 
 /// One robot's command (the robot's agent -> sim). One publisher: a second
@@ -465,28 +459,35 @@ pub fn motion(node: &Node<Svc>, names: &Names) -> Result<PubSub<crate::Motion>, 
     )
 }
 
-fn event_service(node: &Node<Svc>, name: &str, notifiers: usize) -> Result<Event, IpcError> {
+fn event_service(
+    node: &Node<Svc>,
+    name: &str,
+    notifiers: usize,
+    listeners: usize,
+) -> Result<Event, IpcError> {
     node.service_builder(&service_name(name)?)
         .event()
         .max_notifiers(notifiers)
-        .max_listeners(8)
-        .max_nodes(notifiers + 16)
+        .max_listeners(listeners)
+        .max_nodes(notifiers + listeners + 8)
         .event_id_max_value(MAX_ROBOTS + 16)
         .open_or_create()
         .map_err(|e| service_error(name)(format!("{e:?}")))
 }
 
-/// Sim -> one agent: "a new step's poses are out".
-pub fn tick(node: &Node<Svc>, names: &Names, robot: u32) -> Result<Event, IpcError> {
-    event_service(node, &names.tick(robot), 4)
+/// Sim -> every agent: "a new step's sensor samples are out". One event
+/// for the swarm: the sim notifies once per step (iceoryx2 wakes each
+/// listener), and holds no service per robot for it.
+pub fn tick(node: &Node<Svc>, names: &Names) -> Result<Event, IpcError> {
+    event_service(node, &names.tick(), 4, TICK_MAX_LISTENERS)
 }
 
 /// Agents -> sim: "my command is out" (event id = robot id).
 pub fn command_ready(node: &Node<Svc>, names: &Names) -> Result<Event, IpcError> {
-    event_service(node, &names.command_ready(), MAX_ROBOTS + 16)
+    event_service(node, &names.command_ready(), MAX_ROBOTS + 16, 8)
 }
 
 /// Sim -> coordinator: "a snapshot is out".
 pub fn stepped(node: &Node<Svc>, names: &Names) -> Result<Event, IpcError> {
-    event_service(node, &names.stepped(), 4)
+    event_service(node, &names.stepped(), 4, 8)
 }

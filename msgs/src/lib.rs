@@ -7,7 +7,7 @@
 //!
 //! | file | from -> to | services |
 //! |---|---|---|
-//! | [`sim_to_agent`] | sim -> one agent | `robot/K/pose`, `robot/K/proximity`, `robot/K/tick` |
+//! | [`sim_to_agent`] | sim -> one agent, every agent | `robot/K/sensor`, `sim/tick` |
 //! | [`agent_to_sim`] | one agent -> sim | `robot/K/cmd`, `sim/cmd_ready` |
 //! | [`coordinator_to_agent`] | coordinator -> one agent | `robot/K/assignment` |
 //! | [`sim_to_coordinator`] | sim -> coordinator | `sim/snapshot`, `sim/stepped` |
@@ -46,5 +46,5 @@ pub use motion::{Motion, MotionSample, MotionState};
 pub use names::Names;
 pub use robot_spec::{RobotSpec, RobotSpecError};
 pub use shape::{Edge, Vec2};
-pub use sim_to_agent::{Pose, Proximity, ProximityReading};
+pub use sim_to_agent::{Pose, Proximity, ProximityReading, Sensor};
 pub use sim_to_coordinator::SimStatus;

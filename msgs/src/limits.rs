@@ -25,9 +25,14 @@ pub const MOTION_MAX_SUBSCRIBERS: usize = MAX_ROBOTS + 8;
 /// Most robots a proximity reading reports (the nearest first).
 pub const MAX_PROXIMITY: usize = 8;
 
-/// Subscribers a robot's pose service admits: the robot itself, its graph
-/// neighbours, and a few observers (tests, a restarted agent's new port).
-pub const POSE_MAX_SUBSCRIBERS: usize = MAX_NEIGHBOURS + 8;
+/// Subscribers a robot's sensor service admits: the robot's agent, a
+/// restarted agent's new port, a bridge, and a few observers (`coordinator
+/// watch`, tests).
+pub const SENSOR_MAX_SUBSCRIBERS: usize = 8;
 
 /// Nodes that may attach to one per-robot service.
-pub const ROBOT_SERVICE_MAX_NODES: usize = MAX_NEIGHBOURS + 12;
+pub const ROBOT_SERVICE_MAX_NODES: usize = 12;
+
+/// Listeners the swarm-wide `sim/tick` event admits: every agent and a few
+/// observers.
+pub const TICK_MAX_LISTENERS: usize = MAX_ROBOTS + 16;

@@ -49,17 +49,10 @@ impl Names {
         format!("{PREFIX}/{}/robot/{robot}/{what}", self.swarm)
     }
 
-    /// Sim -> agent K and K's neighbours: K's pose, once per step.
-    pub fn pose(&self, robot: u32) -> String {
-        self.robot(robot, "pose")
-    }
-    /// Sim -> agent K: the robots K's range sensor sees.
-    pub fn proximity(&self, robot: u32) -> String {
-        self.robot(robot, "proximity")
-    }
-    /// Sim -> agent K (event): a new step's poses are published.
-    pub fn tick(&self, robot: u32) -> String {
-        self.robot(robot, "tick")
+    /// Sim -> agent K: K's sensor sample (own pose, proximity reading,
+    /// the poses of the neighbours K asked for), once per step.
+    pub fn sensor(&self, robot: u32) -> String {
+        self.robot(robot, "sensor")
     }
     /// Agent K -> sim: K's wheel command for a step.
     pub fn command(&self, robot: u32) -> String {
@@ -72,6 +65,10 @@ impl Names {
     /// Agent K -> a later coordinator (`attach`): the assignment K holds.
     pub fn held(&self, robot: u32) -> String {
         self.robot(robot, "held")
+    }
+    /// Sim -> every agent (event): a new step's sensor samples are out.
+    pub fn tick(&self) -> String {
+        format!("{PREFIX}/{}/sim/tick", self.swarm)
     }
     /// Agents -> sim (event, id = robot): "my command for this step is out".
     pub fn command_ready(&self) -> String {
@@ -134,8 +131,9 @@ mod tests {
     fn names_are_scoped_by_swarm() {
         let a = Names::new("a").unwrap();
         let b = Names::new("b").unwrap();
-        assert_ne!(a.pose(3), b.pose(3));
-        assert_eq!(a.pose(3), "sketchswarm/a/robot/3/pose");
+        assert_ne!(a.sensor(3), b.sensor(3));
+        assert_eq!(a.sensor(3), "sketchswarm/a/robot/3/sensor");
+        assert_eq!(a.tick(), "sketchswarm/a/sim/tick");
     }
 
     #[test]

@@ -10,7 +10,7 @@ use iceoryx2::prelude::ZeroCopySend;
 use std::mem::{align_of, offset_of, size_of};
 use swarm_msgs::{
     Assignment, Command, Motion, MotionSample, Neighbour, Pose, Proximity, ProximityReading,
-    SimControl, SimStatus,
+    Sensor, SimControl, SimStatus,
 };
 
 #[derive(Debug, PartialEq)]
@@ -75,13 +75,22 @@ fn rust_layouts() -> Vec<Layout> {
             count: u32,
             readings: [ProximityReading; 8],
         }),
+        layout!(Sensor {
+            step: u64,
+            robot: u32,
+            neighbour_count: u32,
+            own: Pose,
+            proximity: Proximity,
+            neighbours: [Pose; 16],
+        }),
         layout!(Command {
             step: u64,
             epoch: u64,
             v: f64,
             w: f64,
             robot: u32,
-            _reserved: u32,
+            neighbour_count: u32,
+            neighbours: [u32; 16],
         }),
         layout!(Neighbour {
             robot: u32,

@@ -14,6 +14,12 @@ robot's (0, 0), a parked robot's drive to its spot, a route round
 stopped robots, the 1 s heartbeat, SIGTERM and SIGINT (``ticks()`` ends),
 and a swarm that is gone (``ticks()`` ends). Your loop body runs only for
 a robot in the formation, once a step.
+
+As the Rust agent (agent/src/ports.rs), it attaches only to its own
+robot's services (``robot/K/sensor``, ``cmd``, ``assignment``, ``held``)
+and the swarm-wide ``sim/tick``, ``sim/cmd_ready`` and ``motion``: its
+graph neighbours' poses reach it inside its own sensor samples, because
+every command it sends asks for them.
 """
 
 import math
@@ -30,18 +36,24 @@ from .payloads import (
     Assignment,
     Command,
     Motion,
-    Pose,
     Proximity,
+    Sensor,
 )
 from .reference import Reference, turn_in_place
 
+# As msgs/src/limits.rs.
 MAX_ROBOTS = 1024
 MAX_NEIGHBOURS = 16
-POSE_MAX_SUBSCRIBERS = MAX_NEIGHBOURS + 8
+# A robot's sensor service: its agent, a restarted agent's new port, a
+# bridge and a few observers.
+SENSOR_MAX_SUBSCRIBERS = 8
+# Nodes that may attach to one per-robot service.
+ROBOT_SERVICE_MAX_NODES = 12
+# The swarm-wide sim/tick event: every agent and a few observers.
+TICK_MAX_LISTENERS = MAX_ROBOTS + 16
 # iceoryx2's root directory for the swarm's records and event sockets, in
 # memory rather than iceoryx2's default on the disk (msgs/src/ipc.rs ROOT).
 IOX_ROOT = "/dev/shm/sketchswarm/iox2/"
-ROBOT_SERVICE_MAX_NODES = MAX_NEIGHBOURS + 12
 # msgs/src/limits.rs MOTION_MAX_SUBSCRIBERS: every agent and a few observers.
 MOTION_MAX_SUBSCRIBERS = MAX_ROBOTS + 8
 
@@ -59,7 +71,9 @@ class Tick:
     - ``robot``: K; ``step``, ``time_s``: the step and its simulated time;
     - ``me``: own pose ``(x, y, theta)``;
     - ``neighbours``: ``{J: (x, y, theta)}`` for each graph neighbour J
-      whose pose arrived;
+      whose pose the step's sensor sample carried (a neighbour of a new
+      assignment is first asked for in this step's command, so it is
+      absent until the next sample);
     - ``desired``: ``{J: d_ij}``, the desired distance to every listed
       neighbour (metres); ``offsets``: ``{J: (dx, dy)}``, q_i - q_j of the
       placed shape;
@@ -100,7 +114,7 @@ def _config():
     ev.max_nodes = MAX_ROBOTS + 32
     ev.event_id_max_value = MAX_ROBOTS + 16
     ps = cfg.defaults.publish_subscribe
-    ps.max_subscribers = POSE_MAX_SUBSCRIBERS
+    ps.max_subscribers = SENSOR_MAX_SUBSCRIBERS
     ps.max_nodes = ROBOT_SERVICE_MAX_NODES
     # Room for 4 gone publishers per subscriber, not 128: 460 KiB of heap
     # per subscriber otherwise (msgs/src/ipc.rs EXPIRED_CONNECTIONS).
@@ -123,6 +137,21 @@ class Names:
 
     def robot(self, k, what):
         return f"{self.root}/robot/{k}/{what}"
+
+    def sensor(self, k):
+        return self.robot(k, "sensor")
+
+    def command(self, k):
+        return self.robot(k, "cmd")
+
+    def assignment(self, k):
+        return self.robot(k, "assignment")
+
+    def held(self, k):
+        return self.robot(k, "held")
+
+    def tick(self):
+        return f"{self.root}/sim/tick"
 
     def cmd_ready(self):
         return f"{self.root}/sim/cmd_ready"
@@ -162,17 +191,16 @@ class Agent:
                      .signal_handling_mode(iox.SignalHandlingMode.Disabled)
                      .create(_SERVICE))
         n = self.names
-        self._own_pose = self._pose_service(robot).subscriber_builder().create()
-        self._proximity = self._pubsub(n.robot(robot, "proximity"), Proximity, 1, 4, 8, 1, 2) \
-            .subscriber_builder().create()
-        self._tick = self._event(n.robot(robot, "tick"), 4).listener_builder().create()
-        self._command = self._pubsub(n.robot(robot, "cmd"), Command, 1, 4, 8, 0, 4) \
+        self._sensor = self._pubsub(n.sensor(robot), Sensor, 1, SENSOR_MAX_SUBSCRIBERS,
+                                    ROBOT_SERVICE_MAX_NODES, 1, 2).subscriber_builder().create()
+        self._tick = self._event(n.tick(), 4, TICK_MAX_LISTENERS).listener_builder().create()
+        self._command = self._pubsub(n.command(robot), Command, 1, 4, 8, 0, 4) \
             .publisher_builder().create()
-        self._ready = self._event(n.cmd_ready(), MAX_ROBOTS + 16).notifier_builder() \
+        self._ready = self._event(n.cmd_ready(), MAX_ROBOTS + 16, 8).notifier_builder() \
             .default_event_id(iox.EventId.new(robot)).create()
-        self._assignment_sub = self._pubsub(n.robot(robot, "assignment"), Assignment, 1, 4, 8, 1, 2) \
+        self._assignment_sub = self._pubsub(n.assignment(robot), Assignment, 1, 4, 8, 1, 2) \
             .subscriber_builder().create()
-        self._held = self._pubsub(n.robot(robot, "held"), Assignment, 1, 4, 8, 1, 2) \
+        self._held = self._pubsub(n.held(robot), Assignment, 1, 4, 8, 1, 2) \
             .publisher_builder().create()
         self._motion = self._pubsub(n.motion(), Motion, 1, MOTION_MAX_SUBSCRIBERS,
                                     MOTION_MAX_SUBSCRIBERS + 8, 1, 1).subscriber_builder().create()
@@ -180,9 +208,10 @@ class Agent:
         self._moved = None
         self.rejected_motions = 0
         self.assignment = Assignment.idle(robot)
-        self._neighbours = {}  # J -> [subscriber, newest Pose or None]
         self._own = None
         self._prox = Proximity()
+        # The newest valid sensor sample (its neighbour poses).
+        self._sample = Sensor()
         self._route = control.RouteProgress()
         self._wanted = None
         now = time.monotonic()
@@ -223,16 +252,12 @@ class Agent:
                 .enable_safe_overflow(True)
                 .open_or_create())
 
-    def _pose_service(self, k):
-        return self._pubsub(self.names.robot(k, "pose"), Pose, 1, POSE_MAX_SUBSCRIBERS,
-                            ROBOT_SERVICE_MAX_NODES, 1, 2)
-
-    def _event(self, name, notifiers):
+    def _event(self, name, notifiers, listeners):
         return (self.node.service_builder(iox.ServiceName.new(name))
                 .event()
                 .max_notifiers(notifiers)
-                .max_listeners(8)
-                .max_nodes(notifiers + 16)
+                .max_listeners(listeners)
+                .max_nodes(notifiers + listeners + 8)
                 .event_id_max_value(MAX_ROBOTS + 16)
                 .open_or_create())
 
@@ -295,9 +320,7 @@ class Agent:
 
     def close(self):
         """Drops every port and the node (also done at exit)."""
-        for name in ("_neighbours",):
-            getattr(self, name).clear()
-        for name in ("_own_pose", "_proximity", "_tick", "_command", "_ready",
+        for name in ("_sensor", "_tick", "_command", "_ready",
                      "_assignment_sub", "_held", "_motion"):
             port = getattr(self, name, None)
             if port is not None:
@@ -312,27 +335,17 @@ class Agent:
         self._read_assignment()
         k = self.robot
         while True:
-            s = self._own_pose.receive()
+            s = self._sensor.receive()
             if s is None:
                 break
-            p = s.payload().contents
-            if p.robot == k and _finite_pose(p):
-                self._own = _copy(p, Pose)
+            sample = s.payload().contents
+            if sample.robot == k and sample.own.robot == k and _finite_pose(sample.own):
+                self._sample = _copy(sample, Sensor)
+                self._own = self._sample.own
+                self._prox = self._sample.proximity
             else:
+                # A sample for another robot, or a non-finite own pose.
                 self.rejected_poses += 1
-        while True:
-            s = self._proximity.receive()
-            if s is None:
-                break
-            self._prox = _copy(s.payload().contents, Proximity)
-        for j, slot in self._neighbours.items():
-            while True:
-                s = slot[0].receive()
-                if s is None:
-                    break
-                p = s.payload().contents
-                if p.robot == j and _finite_pose(p):
-                    slot[1] = _copy(p, Pose)
         own = self._own
         if own is None:
             return None
@@ -365,12 +378,16 @@ class Agent:
         t.neighbours = {}
         t.desired = {}
         t.offsets = {}
+        carried = {}  # robot -> its first pose in the sample (Sensor::neighbour)
+        for q in self._sample.neighbour_list():
+            carried.setdefault(q.robot, q)
         for n in a.neighbour_list():
             t.desired[n.robot] = n.desired_distance
             t.offsets[n.robot] = (n.offset[0], n.offset[1])
-            slot = self._neighbours.get(n.robot)
-            if slot is not None and slot[1] is not None:
-                q = slot[1]
+            # A neighbour the sample does not carry (asked for only in the
+            # last command, after a new assignment) is left out this step.
+            q = carried.get(n.robot)
+            if q is not None and _finite_pose(q):
                 t.neighbours[n.robot] = (q.x, q.y, q.theta)
         t.target = (a.target[0], a.target[1])
         t.proximity = readings
@@ -433,6 +450,9 @@ class Agent:
         c.v = v
         c.w = w
         c.robot = self.robot
+        # Asks for the poses of the assignment's neighbours, in order, in
+        # the next sensor samples (as the Rust Controller::answer).
+        c.set_neighbours(n.robot for n in self.assignment.neighbour_list())
         self._command.send_copy(c)
         self._ready.notify()
         self.steps += 1
@@ -453,16 +473,6 @@ class Agent:
         if why is not None:
             self.rejected_assignments += 1
             return
-        wanted = [n.robot for n in newest.neighbour_list()]
-        kept = {}
-        for j in wanted:
-            if j in self._neighbours:
-                kept[j] = self._neighbours.pop(j)
-            else:
-                kept[j] = [self._pose_service(j).subscriber_builder().create(), None]
-        for slot in self._neighbours.values():
-            slot[0].delete()
-        self._neighbours = kept
         self.assignment = newest
         self._held.send_copy(newest)
 

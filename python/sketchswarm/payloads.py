@@ -28,7 +28,8 @@ TARGET_NONE = 0xFFFF_FFFF
 
 
 class Pose(ctypes.Structure):
-    """One robot's pose at one step (sim -> agents): 64 bytes."""
+    """One robot's pose at one step (in a ``Sensor`` sample, and in the
+    coordinator's snapshot): 64 bytes."""
 
     _fields_ = [
         ("step", ctypes.c_uint64),
@@ -58,7 +59,8 @@ class ProximityReading(ctypes.Structure):
 
 
 class Proximity(ctypes.Structure):
-    """The robots within 0.5 m, nearest first (sim -> agent K): 144 bytes."""
+    """The robots within 0.5 m, nearest first (in robot K's ``Sensor``
+    samples): 144 bytes."""
 
     _fields_ = [
         ("step", ctypes.c_uint64),
@@ -72,8 +74,42 @@ class Proximity(ctypes.Structure):
         return "sketchswarm::Proximity"
 
 
+class Sensor(ctypes.Structure):
+    """What robot K's agent receives each step on ``robot/K/sensor`` (sim
+    -> agent K only): its own pose, its proximity reading and the poses of
+    the robots its last command asked for (its graph neighbours), all of
+    one step: 1248 bytes."""
+
+    _fields_ = [
+        ("step", ctypes.c_uint64),
+        ("robot", ctypes.c_uint32),
+        ("neighbour_count", ctypes.c_uint32),
+        ("own", Pose),
+        ("proximity", Proximity),
+        ("neighbours", Pose * MAX_NEIGHBOURS),
+    ]
+
+    @staticmethod
+    def type_name():
+        return "sketchswarm::Sensor"
+
+    def neighbour_list(self):
+        """The valid neighbour poses, in the order asked."""
+        return [self.neighbours[i] for i in range(min(self.neighbour_count, MAX_NEIGHBOURS))]
+
+    def neighbour(self, robot):
+        """The pose of robot ``robot`` if this sample carries it, else
+        ``None`` (as ``Sensor::neighbour``)."""
+        for p in self.neighbour_list():
+            if p.robot == robot:
+                return p
+        return None
+
+
 class Command(ctypes.Structure):
-    """A unicycle command for one step (agent K -> sim): 40 bytes."""
+    """A unicycle command for one step (agent K -> sim), and the robots
+    whose poses K's next sensor samples should carry (its assignment's
+    neighbours, in order): 104 bytes."""
 
     _fields_ = [
         ("step", ctypes.c_uint64),
@@ -81,12 +117,26 @@ class Command(ctypes.Structure):
         ("v", ctypes.c_double),
         ("w", ctypes.c_double),
         ("robot", ctypes.c_uint32),
-        ("_reserved", ctypes.c_uint32),
+        ("neighbour_count", ctypes.c_uint32),
+        ("neighbours", ctypes.c_uint32 * MAX_NEIGHBOURS),
     ]
 
     @staticmethod
     def type_name():
         return "sketchswarm::Command"
+
+    def set_neighbours(self, robots):
+        """Asks for the poses of ``robots`` (at most ``MAX_NEIGHBOURS``; as
+        ``Command::with_neighbours``)."""
+        self.neighbour_count = 0
+        for r in list(robots)[:MAX_NEIGHBOURS]:
+            self.neighbours[self.neighbour_count] = r
+            self.neighbour_count += 1
+        return self
+
+    def neighbour_list(self):
+        """The robots asked for."""
+        return [self.neighbours[i] for i in range(min(self.neighbour_count, MAX_NEIGHBOURS))]
 
 
 class Neighbour(ctypes.Structure):
@@ -244,7 +294,7 @@ class Motion(ctypes.Structure):
         return "sketchswarm::Motion"
 
 
-ALL = [Pose, ProximityReading, Proximity, Command, Neighbour, Assignment, SimControl, SimStatus,
+ALL = [Pose, ProximityReading, Proximity, Sensor, Command, Neighbour, Assignment, SimControl, SimStatus,
        MotionSample, Motion]
 
 

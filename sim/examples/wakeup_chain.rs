@@ -284,12 +284,28 @@ fn robot_service<S: Service, T: Debug + ZeroCopySend + 'static>(
         .open_or_create()?)
 }
 
+/// The chain's own services, named beside the product's: `sensor` and
+/// the swarm-wide `tick` as the product has them (with the chain's own
+/// payloads), `pose`, `proximity` and a per-robot `tick` as the product
+/// had them before (docs/scale.md section 6).
 fn sensor_name(names: &Names, robot: u32) -> String {
-    names.pose(robot).replace("/pose", "/sensor")
+    format!("{}-chain", names.sensor(robot))
 }
 
 fn swarm_tick_name(names: &Names) -> String {
-    names.command_ready().replace("cmd_ready", "tick")
+    format!("{}-chain", names.tick())
+}
+
+fn pose_name(names: &Names, robot: u32) -> String {
+    names.sensor(robot).replace("/sensor", "/pose")
+}
+
+fn proximity_name(names: &Names, robot: u32) -> String {
+    names.sensor(robot).replace("/sensor", "/proximity")
+}
+
+fn robot_tick_name(names: &Names, robot: u32) -> String {
+    names.sensor(robot).replace("/sensor", "/tick")
 }
 
 fn event_service<S: Service>(
@@ -331,14 +347,14 @@ fn sim_side<S: Service>(rounds: usize, o: Options) -> anyhow::Result<(Vec<u64>, 
             pose: match sensor {
                 true => None,
                 false => Some(
-                    robot_service::<S, Pose>(&node, &names.pose(k), 1)?
+                    robot_service::<S, Pose>(&node, &pose_name(&names, k), 1)?
                         .publisher_builder()
                         .create()?,
                 ),
             },
             proximity: match o.payload {
                 Payload::Separate => Some(
-                    robot_service::<S, Proximity>(&node, &names.proximity(k), 1)?
+                    robot_service::<S, Proximity>(&node, &proximity_name(&names, k), 1)?
                         .publisher_builder()
                         .create()?,
                 ),
@@ -355,7 +371,7 @@ fn sim_side<S: Service>(rounds: usize, o: Options) -> anyhow::Result<(Vec<u64>, 
             tick: match o.swarm_tick {
                 true => None,
                 false => Some(
-                    event_service(&node, &names.tick(k), 4, 4)?
+                    event_service(&node, &robot_tick_name(&names, k), 4, 4)?
                         .notifier_builder()
                         .create()?,
                 ),
@@ -513,7 +529,7 @@ fn agent<S: Service>(swarm: &str, robot: u32, o: Options, wait: WaitLoop<S>) -> 
             );
         } else {
             poses.push(
-                robot_service::<S, Pose>(&node, &names.pose(r), 1)?
+                robot_service::<S, Pose>(&node, &pose_name(&names, r), 1)?
                     .subscriber_builder()
                     .create()?,
             );
@@ -521,7 +537,7 @@ fn agent<S: Service>(swarm: &str, robot: u32, o: Options, wait: WaitLoop<S>) -> 
     }
     let proximity = match o.payload {
         Payload::Separate => Some(
-            robot_service::<S, Proximity>(&node, &names.proximity(robot), 1)?
+            robot_service::<S, Proximity>(&node, &proximity_name(&names, robot), 1)?
                 .subscriber_builder()
                 .create()?,
         ),
@@ -529,7 +545,7 @@ fn agent<S: Service>(swarm: &str, robot: u32, o: Options, wait: WaitLoop<S>) -> 
     };
     let tick = match o.swarm_tick {
         true => event_service(&node, &swarm_tick_name(&names), 4, o.agents as usize + 4)?,
-        false => event_service(&node, &names.tick(robot), 4, 4)?,
+        false => event_service(&node, &robot_tick_name(&names, robot), 4, 4)?,
     }
     .listener_builder()
     .create()?;

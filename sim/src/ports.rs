@@ -1,7 +1,7 @@
-//! The simulator's iceoryx2 ports: per robot a pose and a proximity
-//! publisher, a tick notifier and a command subscriber; for the swarm the
-//! command-ready listener, the snapshot publisher, the stepped notifier and
-//! the control and taken-step subscribers.
+//! The simulator's iceoryx2 ports: per robot a sensor publisher and a
+//! command subscriber; for the swarm the tick notifier, the command-ready
+//! listener, the snapshot publisher, the stepped notifier and the control
+//! and taken-step subscribers.
 
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -9,7 +9,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use swarm_msgs::ipc::{self, PortsError, Svc, port_error};
-use swarm_msgs::{Command, Names, Pose, Proximity, SimControl, SimStatus};
+use swarm_msgs::{Command, Names, Pose, Sensor, SimControl, SimStatus};
 
 /// What to do when a port cannot be created.
 const HINT: &str =
@@ -18,9 +18,9 @@ const HINT: &str =
 /// Every port the simulator owns.
 pub struct Ports {
     pub node: Node<Svc>,
-    pub poses: Vec<Publisher<Svc, Pose, ()>>,
-    pub proximity: Vec<Publisher<Svc, Proximity, ()>>,
-    pub ticks: Vec<Notifier<Svc>>,
+    pub sensors: Vec<Publisher<Svc, Sensor, ()>>,
+    /// The swarm's one tick: notified once per step.
+    pub tick: Notifier<Svc>,
     pub commands: Vec<Subscriber<Svc, Command, ()>>,
     pub command_ready: Listener<Svc>,
     pub snapshot: Publisher<Svc, [Pose], SimStatus>,
@@ -34,27 +34,13 @@ impl Ports {
     /// Opens (or creates) every service of `robots` robots under `names`.
     pub fn open(names: &Names, robots: usize, domain: Option<&str>) -> Result<Self, PortsError> {
         let node = ipc::create_sim_node(&names.sim_node(), domain)?;
-        let mut poses = Vec::with_capacity(robots);
-        let mut proximity = Vec::with_capacity(robots);
-        let mut ticks = Vec::with_capacity(robots);
+        let mut sensors = Vec::with_capacity(robots);
         let mut commands = Vec::with_capacity(robots);
         for k in 0..robots as u32 {
-            let s = ipc::pose(&node, names, k)?;
-            poses.push(s.publisher_builder().create().map_err(port_error(
+            let s = ipc::sensor(&node, names, k)?;
+            sensors.push(s.publisher_builder().create().map_err(port_error(
                 "publisher",
-                names.pose(k),
-                HINT,
-            ))?);
-            let s = ipc::proximity(&node, names, k)?;
-            proximity.push(s.publisher_builder().create().map_err(port_error(
-                "publisher",
-                names.proximity(k),
-                HINT,
-            ))?);
-            let s = ipc::tick(&node, names, k)?;
-            ticks.push(s.notifier_builder().create().map_err(port_error(
-                "notifier",
-                names.tick(k),
+                names.sensor(k),
                 HINT,
             ))?);
             let s = ipc::command(&node, names, k)?;
@@ -64,6 +50,10 @@ impl Ports {
                 HINT,
             ))?);
         }
+        let tick = ipc::tick(&node, names)?
+            .notifier_builder()
+            .create()
+            .map_err(port_error("notifier", names.tick(), HINT))?;
         let command_ready = ipc::command_ready(&node, names)?
             .listener_builder()
             .create()
@@ -87,9 +77,8 @@ impl Ports {
             .map_err(port_error("subscriber", names.taken(), HINT))?;
         Ok(Self {
             node,
-            poses,
-            proximity,
-            ticks,
+            sensors,
+            tick,
             commands,
             command_ready,
             snapshot,

@@ -1,5 +1,6 @@
-//! The simulator's main loop: publish the step's poses, wait for the
-//! agents' commands (lockstep) or for the next period (realtime), integrate.
+//! The simulator's main loop: publish the step's sensor samples, wait for
+//! the agents' commands (lockstep) or for the next period (realtime),
+//! integrate.
 
 use crate::liveness::Liveness;
 use crate::physics::World;
@@ -9,7 +10,8 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 use swarm_msgs::ipc::SUPERVISOR_LAG;
-use swarm_msgs::{Pose, Proximity, SimCommand, SimControl, SimStatus};
+use swarm_msgs::limits::MAX_NEIGHBOURS;
+use swarm_msgs::{Pose, Proximity, Sensor, SimCommand, SimControl, SimStatus};
 
 /// How simulated time advances.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -87,6 +89,16 @@ struct AgentState {
     /// Out of the swarm (the coordinator says its agent died): never
     /// waited for, its commands refused, held still.
     retired: bool,
+    /// The robots whose poses the agent's last command asked for (its
+    /// graph neighbours): what its sensor samples carry.
+    asked: [u32; MAX_NEIGHBOURS],
+    asked_count: usize,
+}
+
+impl AgentState {
+    fn asked(&self) -> &[u32] {
+        &self.asked[..self.asked_count.min(MAX_NEIGHBOURS)]
+    }
 }
 
 /// Why the loop ended.
@@ -432,8 +444,9 @@ impl Runner {
         }
     }
 
-    /// Publishes every robot's pose and proximity reading, the snapshot,
-    /// then wakes every agent and the coordinator.
+    /// Publishes every robot's sensor sample (its pose, its proximity
+    /// reading and the poses its agent asked for), the snapshot, then
+    /// wakes every agent (one tick for the swarm) and the coordinator.
     fn publish(&mut self) {
         let step = self.world.step_count();
         let time_s = self.world.time_s();
@@ -446,18 +459,21 @@ impl Runner {
             tracing::warn!("proximity not computed: {e}");
         }
         for k in 0..self.poses.len() {
+            let sensor = Sensor::compose(
+                &self.poses[k],
+                &self.proximity[k],
+                self.agents[k].asked(),
+                &self.poses,
+            );
             // A send fails only if the shared memory is gone; the next step
             // retries, so a failure is logged and not fatal.
-            if let Err(e) = self.ports.poses[k].send_copy(self.poses[k]) {
-                tracing::warn!("robot {k}: pose not sent: {e:?}");
+            if let Err(e) = self.ports.sensors[k].send_copy(sensor) {
+                tracing::warn!("robot {k}: sensor sample not sent: {e:?}");
             }
-            let _ = self.ports.proximity[k].send_copy(self.proximity[k]);
         }
         self.send_snapshot(step, time_s);
-        for (k, tick) in self.ports.ticks.iter().enumerate() {
-            if let Err(e) = tick.notify() {
-                tracing::debug!("robot {k}: tick not delivered: {e:?}");
-            }
+        if let Err(e) = self.ports.tick.notify() {
+            tracing::debug!("tick not delivered: {e:?}");
         }
         let _ = self.ports.stepped.notify();
     }
@@ -615,6 +631,8 @@ impl Runner {
             a.answered = Some(Instant::now());
             a.last_step = Some(cmd.step);
             a.epoch = cmd.epoch;
+            a.asked = cmd.neighbours;
+            a.asked_count = cmd.neighbours().len();
             let current = cmd.step == step;
             if current || self.cfg.mode == Mode::Realtime {
                 a.pending = Some((cmd.v, cmd.w));

@@ -292,3 +292,92 @@ fn remote_agent_killed_the_survivors_reform() {
     assert_success(&out);
     assert_reformed_without(&r, 4);
 }
+
+/// What crosses for a remote robot is its sensor sample, and that carries
+/// exactly the poses its agent asks for: in the second domain, each
+/// remote robot's samples hold the poses of its assignment's neighbours
+/// (no other), which the sim put in because the agent's commands, which
+/// crossed the other way with their neighbour lists intact, asked for them.
+#[test]
+fn a_remote_robots_commands_ask_across_the_link_for_the_poses_its_samples_carry() {
+    let _g = serial();
+    let run = start("bridgenb", "realtime", "2", &["--max-sim-time", "60"]);
+    wait_moving(&run);
+    let swarm = run.swarm().to_string();
+    let names = swarm_msgs::Names::new(&swarm).unwrap();
+    let domain_b = format!("{swarm}-b");
+    let node_a = ipc::create_node(&format!("{swarm}-tool-e2e"), None).unwrap();
+    let node_b = ipc::create_node(&format!("{swarm}-tool-e2e"), Some(&domain_b)).unwrap();
+    struct Watch {
+        held: iceoryx2::port::subscriber::Subscriber<Svc, swarm_msgs::Assignment, ()>,
+        cmd: iceoryx2::port::subscriber::Subscriber<Svc, swarm_msgs::Command, ()>,
+        sensor: iceoryx2::port::subscriber::Subscriber<Svc, swarm_msgs::Sensor, ()>,
+        assignment: Option<swarm_msgs::Assignment>,
+        /// The neighbours asked for by a command of the assignment's epoch.
+        asked: Option<Vec<u32>>,
+        /// The neighbours carried by the newest sample of the second domain.
+        carried: Option<Vec<u32>>,
+    }
+    let mut watches: Vec<Watch> = REMOTE
+        .iter()
+        .map(|&k| {
+            let k = k as u32;
+            Watch {
+                held: (ipc::held(&node_a, &names, k).unwrap().subscriber_builder())
+                    .create()
+                    .unwrap(),
+                cmd: (ipc::command(&node_a, &names, k)
+                    .unwrap()
+                    .subscriber_builder())
+                .create()
+                .unwrap(),
+                sensor: (ipc::sensor(&node_b, &names, k)
+                    .unwrap()
+                    .subscriber_builder())
+                .create()
+                .unwrap(),
+                assignment: None,
+                asked: None,
+                carried: None,
+            }
+        })
+        .collect();
+    let wanted = |w: &Watch| -> Option<Vec<u32>> {
+        Some(w.assignment?.neighbours().iter().map(|n| n.robot).collect())
+    };
+    let agreed = wait_until(Duration::from_secs(20), || {
+        for w in &mut watches {
+            while let Ok(Some(a)) = w.held.receive() {
+                if w.assignment.is_none_or(|h| h.epoch != a.epoch) {
+                    (w.asked, w.carried) = (None, None);
+                }
+                w.assignment = Some(*a);
+            }
+            while let Ok(Some(c)) = w.cmd.receive() {
+                if w.assignment.is_some_and(|a| a.epoch == c.epoch) {
+                    w.asked = Some(c.neighbours().to_vec());
+                }
+            }
+            while let Ok(Some(s)) = w.sensor.receive() {
+                w.carried = Some(s.neighbours().iter().map(|p| p.robot).collect());
+            }
+        }
+        watches.iter().all(|w| {
+            let want = wanted(w);
+            want.as_ref().is_some_and(|n| !n.is_empty()) && w.asked == want && w.carried == want
+        })
+    });
+    let seen: Vec<_> = watches
+        .iter()
+        .map(|w| (wanted(w), w.asked.clone(), w.carried.clone()))
+        .collect();
+    drop(watches);
+    drop((node_a, node_b));
+    assert!(
+        agreed,
+        "(neighbours, asked across, carried across) per remote robot: {seen:?}"
+    );
+    let (r, out) = run.finish(RUN_LIMIT);
+    assert_success(&out);
+    assert_formed(&r);
+}

@@ -80,8 +80,9 @@ fn listed(swarm: &str) -> Option<Value> {
     all.as_array()?.iter().find(|s| s["name"] == swarm).cloned()
 }
 
-/// `echo` prints a robot's poses as JSON lines, `hz` times the sim's steps,
-/// and both refuse, with exit status 2, what the swarm does not have.
+/// `echo` prints a robot's poses and sensor samples as JSON lines, `hz`
+/// times the sim's steps and ticks, and both refuse, with exit status 2,
+/// what the swarm does not have.
 fn echo_and_hz_read_the_running_swarm(swarm: &str) {
     // Until the plan is sent, the sim repeats step 0: read until it steps.
     let echo_steps = || {
@@ -124,6 +125,31 @@ fn echo_and_hz_read_the_running_swarm(swarm: &str) {
             .all(|w| w[1] > w[0])),
         "echo never showed robot 2's poses step after step"
     );
+    // The sample the pose comes from: robot 2's own pose, its proximity
+    // readings and its neighbours' poses (those of its newest command).
+    let out = coordinator(
+        &[
+            "echo",
+            "--swarm",
+            swarm,
+            "robot/2/sensor",
+            "--json",
+            "--count",
+            "1",
+        ],
+        Duration::from_secs(20),
+    );
+    assert_eq!(out.status.code(), Some(0));
+    let sample: Value = serde_json::from_slice(&out.stdout).expect("echo --json prints JSON");
+    assert_eq!(sample["robot"], 2, "{sample}");
+    assert_eq!(sample["own"]["robot"], 2, "{sample}");
+    assert!(sample["own"]["x"].is_f64(), "{sample}");
+    assert!(sample["proximity"].is_array(), "{sample}");
+    let carried = sample["neighbours"].as_array().expect("neighbours");
+    assert!(
+        carried.len() <= 16 && carried.iter().all(|p| p["robot"] != 2 && p["x"].is_f64()),
+        "{sample}"
+    );
 
     let out = coordinator(
         &[
@@ -142,6 +168,15 @@ fn echo_and_hz_read_the_running_swarm(swarm: &str) {
     // Realtime is 30 steps a second; a loaded machine may lag, never race.
     let hz = rate["hz"].as_f64().unwrap();
     assert!(hz > 3.0 && hz < 45.0, "sim/stepped at {hz} Hz: {rate}");
+    // The swarm's one tick, once a step.
+    let out = coordinator(
+        &["hz", "--swarm", swarm, "sim/tick", "--json", "--count", "1"],
+        Duration::from_secs(20),
+    );
+    assert_eq!(out.status.code(), Some(0));
+    let rate: Value = serde_json::from_slice(&out.stdout).expect("hz --json is JSON");
+    let hz = rate["hz"].as_f64().unwrap();
+    assert!(hz > 3.0 && hz < 45.0, "sim/tick at {hz} Hz: {rate}");
 
     // Nothing on a topic for longer than --timeout: exit 1.
     let out = coordinator(
@@ -158,9 +193,15 @@ fn echo_and_hz_read_the_running_swarm(swarm: &str) {
         Duration::from_secs(20),
     );
     assert_eq!(out.status.code(), Some(1));
+    // The per-robot proximity and tick services are gone (the sensor
+    // samples carry the reading; one tick wakes the swarm): the error
+    // names what there is.
     for (topic, says) in [
         ("robot/2/speed", "unknown topic"),
+        ("robot/2/proximity", "robot/K/sensor"),
+        ("robot/2/tick", "sim/tick"),
         ("robot/99/pose", "coordinator inspect"),
+        ("robot/99/sensor", "coordinator inspect"),
     ] {
         let out = coordinator(&["echo", "--swarm", swarm, topic], Duration::from_secs(20));
         let err = String::from_utf8_lossy(&out.stderr);

@@ -1,6 +1,7 @@
 //! Python agents (python/sketchswarm over iceoryx2's own Python bindings,
 //! started by `coordinator run --agent-cmd`) in real swarms: the payload
-//! mirrors match the Rust types byte for byte; three of seven robots form
+//! mirrors match the Rust types byte for byte (a command asking for
+//! neighbours, a sensor sample carrying them); three of seven robots form
 //! the letter "a" with the real sim and coordinator along the very
 //! trajectories the Rust agents drive (the package's barrier, unicycle map
 //! and wheel limits are a port of the Rust ones), and all seven take the
@@ -29,7 +30,7 @@ use std::process::Command;
 use std::time::Duration;
 use swarm_msgs::{
     Assignment, Command as Cmd, Motion, MotionSample, Neighbour, Pose, Proximity, ProximityReading,
-    SimControl, SimStatus,
+    Sensor, SimControl, SimStatus,
 };
 
 const RUN_LIMIT: Duration = Duration::from_secs(240);
@@ -69,7 +70,8 @@ fn rust_layouts() -> Vec<RustLayout> {
         rust_layout!(Pose as "Pose" { step, time_s, x, y, theta, v, w, robot, flags }),
         rust_layout!(ProximityReading as "ProximityReading" { dx, dy }),
         rust_layout!(Proximity as "Proximity" { step, robot, count, readings }),
-        rust_layout!(Cmd as "Command" { step, epoch, v, w, robot, _reserved }),
+        rust_layout!(Sensor as "Sensor" { step, robot, neighbour_count, own, proximity, neighbours }),
+        rust_layout!(Cmd as "Command" { step, epoch, v, w, robot, neighbour_count, neighbours }),
         rust_layout!(Neighbour as "Neighbour" { robot, _reserved, desired_distance, offset }),
         rust_layout!(Assignment as "Assignment" {
             epoch, robot, role, law, neighbour_count, gain, displacement_gain, max_speed,
@@ -111,6 +113,93 @@ fn the_python_payloads_are_the_rust_ones_byte_for_byte() {
             assert_eq!(pf[&field][1], size, "{name}.{field}: size");
         }
     }
+}
+
+/// The bytes of a payload without padding (`Command`, `Sensor`).
+fn bytes_of<T: Copy>(v: &T) -> Vec<u8> {
+    // SAFETY: T is a #[repr(C)] payload without padding (the layout test
+    // above checks every field's offset), so every byte is initialised.
+    unsafe { std::slice::from_raw_parts((v as *const T).cast::<u8>(), size_of::<T>()) }.to_vec()
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Runs `code` in the Python with the package on its path; its standard
+/// output, trimmed.
+fn python_says(code: &str) -> String {
+    let out = Command::new(python())
+        .env("PYTHONPATH", e2e::repo_root().join("python"))
+        .args(["-c", code])
+        .output()
+        .expect("the Python starts");
+    assert_success(&out);
+    String::from_utf8(out.stdout).unwrap().trim().to_string()
+}
+
+/// A command the Python package builds asks for its neighbours in the very
+/// bytes `Command::with_neighbours` writes, and the package reads a sensor
+/// sample `Sensor::compose` made as `Sensor::neighbour` does.
+#[test]
+fn the_python_command_and_sensor_sample_carry_neighbours_as_the_rust_ones() {
+    assert_eq!(
+        size_of::<Cmd>(),
+        104,
+        "Command: docs/python.md and payloads.py say 104 bytes"
+    );
+    let cmd = Cmd {
+        step: 41,
+        epoch: 3,
+        v: 0.125,
+        w: -0.5,
+        robot: 2,
+        ..Cmd::default()
+    }
+    .with_neighbours([4, 0, 9]);
+    let py = python_says(
+        "import sketchswarm.payloads as p, ctypes\n\
+         c = p.Command(step=41, epoch=3, v=0.125, w=-0.5, robot=2)\n\
+         c.set_neighbours(iter([4, 0, 9]))\n\
+         print(bytes(c).hex(), c.neighbour_list())",
+    );
+    assert_eq!(py, format!("{} [4, 0, 9]", hex(&bytes_of(&cmd))));
+    // At most MAX_NEIGHBOURS are asked for, as in Rust.
+    let many = Cmd::default().with_neighbours(0..40);
+    let py = python_says(
+        "import sketchswarm.payloads as p\n\
+         print(bytes(p.Command().set_neighbours(range(40))).hex())",
+    );
+    assert_eq!(py, hex(&bytes_of(&many)));
+
+    let poses: Vec<Pose> = (0..6)
+        .map(|k| Pose {
+            step: 9,
+            robot: k,
+            x: f64::from(k) + 0.5,
+            y: -f64::from(k),
+            ..Pose::default()
+        })
+        .collect();
+    let proximity = Proximity {
+        step: 9,
+        robot: 2,
+        count: 1,
+        readings: [ProximityReading {
+            dx: 0.25,
+            dy: -0.125,
+        }; 8],
+    };
+    let s = Sensor::compose(&poses[2], &proximity, &[5, 2, 7, 0], &poses);
+    let code = format!(
+        "import sketchswarm.payloads as p\n\
+         s = p.Sensor.from_buffer_copy(bytes.fromhex('{}'))\n\
+         print(s.step, s.robot, s.own.robot, s.own.x, s.proximity.count, \
+         s.proximity.readings[0].dx, [q.robot for q in s.neighbour_list()], \
+         s.neighbour(5).x, s.neighbour(1))",
+        hex(&bytes_of(&s))
+    );
+    assert_eq!(python_says(&code), "9 2 2 2.5 1 0.25 [5, 0] 5.5 None");
 }
 
 /// Every robot's `(x, y, theta)` by step of a `--record` CSV.

@@ -414,8 +414,8 @@ fn five_hundred_agent_processes_start_and_stop_within_the_bound() {
         l.rlim_max
     };
     assert!(
-        hard >= 17_000,
-        "500 robots need about 17,000 open files (the sim holds about 28 per robot) but the hard limit is {hard}: raise it (ulimit -Hn 65536 as root) and run again"
+        hard >= 8_256,
+        "500 robots need about 8,256 open files (the sim holds about 12 per robot) but the hard limit is {hard}: raise it (ulimit -Hn 65536 as root) and run again"
     );
     let swarm = format!("n500x{}", std::process::id());
     let extra = ["--max-sim-time", "1", "--hold", "0.5", "--swarm", &swarm];

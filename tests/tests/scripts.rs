@@ -87,7 +87,7 @@ fn a_stress_pass_measures_lockstep_realtime_and_draws_its_figure() {
     let _g = serial();
     let dir = scratch("stress-script");
     let out = script_in(
-        Command::new("prlimit").args(["--nofile=2048:2048", "bash"]),
+        Command::new("prlimit").args(["--nofile=1536:1536", "bash"]),
         "stress.sh",
         &[
             "--robots",
@@ -126,9 +126,9 @@ fn a_stress_pass_measures_lockstep_realtime_and_draws_its_figure() {
     let refused = stdout
         .lines()
         .find(|l| l.starts_with("stress: N=100 not run: "))
-        .unwrap_or_else(|| panic!("N = 100 does not fit in 2,048 files, yet:\n{stdout}"));
+        .unwrap_or_else(|| panic!("N = 100 does not fit in 1,536 files, yet:\n{stdout}"));
     assert!(
-        refused.contains("3456") && refused.contains("2048"),
+        refused.contains("1856") && refused.contains("1536"),
         "{refused}"
     );
     let table = std::fs::read_to_string(dir.join("table.md")).expect("table.md");

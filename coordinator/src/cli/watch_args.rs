@@ -14,8 +14,10 @@ pub struct WatchArgs {
     /// exactly one swarm runs on this machine.
     #[arg(long)]
     pub swarm: Option<String>,
-    /// What to read: robot/K/pose, robot/K/cmd, robot/K/assignment,
-    /// robot/K/held, robot/K/proximity, robot/K/tick or sim/stepped.
+    /// What to read: robot/K/sensor (robot K's own pose, proximity reading
+    /// and neighbours' poses), robot/K/pose (its own pose alone),
+    /// robot/K/cmd, robot/K/assignment, robot/K/held, sim/tick or
+    /// sim/stepped.
     pub topic: String,
 }
 

@@ -12,12 +12,16 @@ use serde::Serialize;
 use serde_json::Value;
 use std::time::Duration;
 use swarm_msgs::ipc::{Svc, create_node};
-use swarm_msgs::{Assignment, Command, Names, Pose, Proximity};
+use swarm_msgs::{Assignment, Command, Names, Pose, Sensor};
 
 /// The services a tool can read, as typed after `--swarm S`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Topic {
-    /// `robot/K/pose`: the sim's measurement of robot K.
+    /// `robot/K/sensor`: robot K's sensor sample (its own pose, its
+    /// proximity reading and the neighbours' poses it asked for).
+    Sensor(u32),
+    /// `robot/K/pose`: the sim's measurement of robot K, read off its
+    /// sensor samples (there is no pose service of its own).
     Pose(u32),
     /// `robot/K/cmd`: agent K's wheel command.
     Command(u32),
@@ -25,16 +29,14 @@ pub enum Topic {
     Assignment(u32),
     /// `robot/K/held`: the assignment agent K holds.
     Held(u32),
-    /// `robot/K/proximity`: what robot K's proximity sensor reads.
-    Proximity(u32),
-    /// `robot/K/tick`: the sim's wake-up of agent K (an event).
-    Tick(u32),
+    /// `sim/tick`: the sim's wake-up of every agent (an event).
+    Tick,
     /// `sim/stepped`: the sim finished a step (an event).
     Stepped,
 }
 
 /// The topics as the help and the errors list them.
-pub const TOPICS: &str = "robot/K/pose, robot/K/cmd, robot/K/assignment, robot/K/held, robot/K/proximity, robot/K/tick, sim/stepped";
+pub const TOPICS: &str = "robot/K/sensor, robot/K/pose (the own pose of robot/K/sensor), robot/K/cmd, robot/K/assignment, robot/K/held, sim/tick, sim/stepped";
 
 /// Why a topic could not be read.
 #[derive(Debug, thiserror::Error)]
@@ -59,15 +61,15 @@ impl std::str::FromStr for Topic {
         let parts: Vec<&str> = s.trim().trim_matches('/').split('/').collect();
         match parts.as_slice() {
             ["sim", "stepped"] => Ok(Topic::Stepped),
+            ["sim", "tick"] => Ok(Topic::Tick),
             ["robot", k, what] => {
                 let k: u32 = k.parse().map_err(|_| unknown())?;
                 match *what {
+                    "sensor" => Ok(Topic::Sensor(k)),
                     "pose" => Ok(Topic::Pose(k)),
                     "cmd" => Ok(Topic::Command(k)),
                     "assignment" => Ok(Topic::Assignment(k)),
                     "held" => Ok(Topic::Held(k)),
-                    "proximity" => Ok(Topic::Proximity(k)),
-                    "tick" => Ok(Topic::Tick(k)),
                     _ => Err(unknown()),
                 }
             }
@@ -77,15 +79,15 @@ impl std::str::FromStr for Topic {
 }
 
 impl Topic {
-    /// The full iceoryx2 service name in swarm `names`.
+    /// The full iceoryx2 service name in swarm `names` (`robot/K/pose`
+    /// reads `robot/K/sensor`).
     pub fn service(self, names: &Names) -> String {
         match self {
-            Topic::Pose(k) => names.pose(k),
+            Topic::Sensor(k) | Topic::Pose(k) => names.sensor(k),
             Topic::Command(k) => names.command(k),
             Topic::Assignment(k) => names.assignment(k),
             Topic::Held(k) => names.held(k),
-            Topic::Proximity(k) => names.proximity(k),
-            Topic::Tick(k) => names.tick(k),
+            Topic::Tick => names.tick(),
             Topic::Stepped => names.stepped(),
         }
     }
@@ -93,10 +95,11 @@ impl Topic {
 
 /// A port reading one topic.
 enum Port {
-    Pose(Subscriber<Svc, Pose, ()>),
+    Sensor(Subscriber<Svc, Sensor, ()>),
+    /// The same samples, of which only the own pose is shown.
+    Pose(Subscriber<Svc, Sensor, ()>),
     Command(Subscriber<Svc, Command, ()>),
     Assignment(Subscriber<Svc, Assignment, ()>),
-    Proximity(Subscriber<Svc, Proximity, ()>),
     Event(Box<Listener<Svc>>),
 }
 
@@ -127,13 +130,13 @@ impl TopicReader {
             other => other,
         };
         let port = match topic {
+            Topic::Sensor(_) => Port::Sensor(subscriber(&node, &name, label).map_err(named)?),
             Topic::Pose(_) => Port::Pose(subscriber(&node, &name, label).map_err(named)?),
             Topic::Command(_) => Port::Command(subscriber(&node, &name, label).map_err(named)?),
             Topic::Assignment(_) | Topic::Held(_) => {
                 Port::Assignment(subscriber(&node, &name, label).map_err(named)?)
             }
-            Topic::Proximity(_) => Port::Proximity(subscriber(&node, &name, label).map_err(named)?),
-            Topic::Tick(_) | Topic::Stepped => {
+            Topic::Tick | Topic::Stepped => {
                 let s = node
                     .service_builder(&name)
                     .event()
@@ -175,16 +178,10 @@ impl TopicReader {
         let deadline = std::time::Instant::now() + wait;
         loop {
             match &self.port {
-                Port::Pose(s) => drain(s, label, &mut out, json)?,
-                Port::Command(s) => drain(s, label, &mut out, json)?,
+                Port::Sensor(s) => drain(s, label, &mut out, sensor_json)?,
+                Port::Pose(s) => drain(s, label, &mut out, |s: &Sensor| json(&s.own))?,
+                Port::Command(s) => drain(s, label, &mut out, command_json)?,
                 Port::Assignment(s) => drain(s, label, &mut out, json)?,
-                Port::Proximity(s) => drain(s, label, &mut out, |p: &Proximity| {
-                    serde_json::json!({
-                        "step": p.step,
-                        "robot": p.robot,
-                        "readings": p.readings().iter().map(|r| [r.dx, r.dy]).collect::<Vec<_>>(),
-                    })
-                })?,
                 Port::Event(_) => unreachable!("handled above"),
             }
             if !out.is_empty() || std::time::Instant::now() >= deadline {
@@ -202,6 +199,28 @@ fn json<T: Serialize>(payload: &T) -> Value {
     let mut v = serde_json::to_value(payload).unwrap_or(Value::Null);
     if let Value::Object(map) = &mut v {
         map.retain(|k, _| !k.starts_with('_'));
+    }
+    v
+}
+
+/// A sensor sample as JSON: only its valid proximity readings (as `[dx,
+/// dy]`) and neighbour poses.
+fn sensor_json(s: &Sensor) -> Value {
+    serde_json::json!({
+        "step": s.step,
+        "robot": s.robot,
+        "own": json(&s.own),
+        "proximity": s.proximity.readings().iter().map(|r| [r.dx, r.dy]).collect::<Vec<_>>(),
+        "neighbours": s.neighbours().iter().map(json::<Pose>).collect::<Vec<_>>(),
+    })
+}
+
+/// A command as JSON: only the valid entries of the robots it asks for.
+fn command_json(c: &Command) -> Value {
+    let mut v = json(c);
+    if let Value::Object(map) = &mut v {
+        map.remove("neighbour_count");
+        map.insert("neighbours".into(), serde_json::json!(c.neighbours()));
     }
     v
 }
@@ -271,17 +290,37 @@ mod tests {
     #[test]
     fn topics_parse_and_name_their_service() {
         let names = Names::new("demo").unwrap();
+        let t: Topic = "robot/3/sensor".parse().unwrap();
+        assert_eq!(t, Topic::Sensor(3));
+        assert_eq!(t.service(&names), names.sensor(3));
+        // The pose is read off the sensor samples.
         let t: Topic = "robot/3/pose".parse().unwrap();
         assert_eq!(t, Topic::Pose(3));
-        assert_eq!(t.service(&names), names.pose(3));
+        assert_eq!(t.service(&names), names.sensor(3));
         assert_eq!("/sim/stepped/".parse::<Topic>().unwrap(), Topic::Stepped);
+        assert_eq!(
+            "sim/tick".parse::<Topic>().unwrap().service(&names),
+            names.tick()
+        );
         assert_eq!(
             "robot/12/cmd".parse::<Topic>().unwrap().service(&names),
             names.command(12)
         );
-        for bad in ["robot/x/pose", "robot/3/speed", "pose", "sim/snapshot", ""] {
+        // The per-robot proximity and tick services are gone.
+        assert!(!TOPICS.contains("proximity") && !TOPICS.contains("robot/K/tick"));
+        for bad in [
+            "robot/x/pose",
+            "robot/3/speed",
+            "robot/3/proximity",
+            "robot/3/tick",
+            "pose",
+            "sim/snapshot",
+            "",
+        ] {
             let e = bad.parse::<Topic>().unwrap_err().to_string();
-            assert!(e.contains("robot/K/pose"), "{bad}: {e}");
+            for topic in ["robot/K/sensor", "robot/K/pose", "sim/tick", "sim/stepped"] {
+                assert!(e.contains(topic), "{bad}: {e}");
+            }
         }
     }
 
@@ -293,13 +332,47 @@ mod tests {
             v: 0.1,
             w: -0.25,
             robot: 3,
-            _reserved: 0,
-        };
-        let v = json(&cmd);
-        assert!(v.get("_reserved").is_none(), "{v}");
+            ..Command::default()
+        }
+        .with_neighbours([4, 9]);
+        let v = command_json(&cmd);
+        assert_eq!(v["neighbours"], serde_json::json!([4, 9]), "{v}");
+        assert!(v.get("neighbour_count").is_none(), "{v}");
         let line = text_line(&v);
         assert!(line.contains("step 7"), "{line}");
         assert!(line.contains("w -0.2500"), "{line}");
+        assert!(line.contains("neighbours [4,9]"), "{line}");
         assert!(!line.contains('\n'));
+    }
+
+    #[test]
+    fn a_sensor_sample_shows_only_its_valid_readings_and_neighbours() {
+        let poses: Vec<Pose> = (0..4)
+            .map(|k| Pose {
+                step: 5,
+                robot: k,
+                x: k as f64,
+                ..Pose::default()
+            })
+            .collect();
+        let mut proximity = swarm_msgs::Proximity {
+            step: 5,
+            robot: 1,
+            count: 1,
+            ..Default::default()
+        };
+        proximity.readings[0].dx = 0.25;
+        let s = Sensor::compose(&poses[1], &proximity, &[3, 0], &poses);
+        let v = sensor_json(&s);
+        assert_eq!(v["robot"], 1);
+        assert_eq!(v["own"]["x"], 1.0);
+        assert_eq!(v["proximity"], serde_json::json!([[0.25, 0.0]]));
+        let carried: Vec<u64> = v["neighbours"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p["robot"].as_u64().unwrap())
+            .collect();
+        assert_eq!(carried, [3, 0]);
     }
 }

@@ -75,7 +75,7 @@ fn main() {
                 v: 50.0,
                 w: 0.0,
                 robot: k,
-                _reserved: 0,
+                ..Command::default()
             };
             let bytes = swarm_msgs::wire::encode(&cmd).expect("a command encodes");
             for key in [
