@@ -3,6 +3,7 @@
 
 pub mod initial;
 pub mod liveness;
+pub mod orphan_watch;
 pub mod physics;
 pub mod ports;
 pub mod runner;

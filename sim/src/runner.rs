@@ -3,6 +3,7 @@
 //! integrate.
 
 use crate::liveness::Liveness;
+use crate::orphan_watch::OrphanWatch;
 use crate::physics::World;
 use crate::ports::Ports;
 use crate::step::{advance, observe};
@@ -111,10 +112,9 @@ pub enum Exit {
     Orphaned,
 }
 
-/// How often the sim looks for its coordinator and agents, and how many
-/// looks in a row must find nobody before it exits.
+/// How often the sim looks for its coordinator and agents (see
+/// `orphan_watch.rs` for how many looks in a row must find nobody).
 const ORPHAN_CHECK: Duration = Duration::from_secs(2);
-const ORPHAN_LOOKS: u32 = 3;
 
 /// Slack of a scheduled pause time against the step's time, seconds (the
 /// coordinator compares with the same slack).
@@ -140,8 +140,8 @@ pub struct Runner {
     /// When the previous step was published, and the period since then.
     last_published: Option<Instant>,
     last_period_us: u64,
-    orphan_checked: Instant,
-    orphan_looks: u32,
+    /// Whether anybody of the swarm is left (a thread of its own looks).
+    orphan_watch: OrphanWatch,
     /// The newest step the coordinator took off its snapshot queue (None
     /// until one says so: a sim without a coordinator never waits).
     taken: Option<u64>,
@@ -158,6 +158,11 @@ impl Runner {
         cfg.pause_at.sort_by(f64::total_cmp);
         let paused = !cfg.start_running;
         let liveness = Liveness::new(ports.node.name().as_str());
+        let orphan_watch = OrphanWatch::start(
+            ports.node.config(),
+            ports.node.name().as_str(),
+            ORPHAN_CHECK,
+        );
         Self {
             world,
             ports,
@@ -171,8 +176,7 @@ impl Runner {
             last_latency_us: 0,
             last_published: None,
             last_period_us: 0,
-            orphan_checked: Instant::now(),
-            orphan_looks: 0,
+            orphan_watch,
             taken: None,
             supervisor_silent: false,
             liveness,
@@ -188,7 +192,7 @@ impl Runner {
             if let Some(SimCommand::Shutdown) = self.read_control() {
                 return Exit::Shutdown;
             }
-            if self.orphaned() {
+            if self.orphan_watch.orphaned() {
                 return Exit::Orphaned;
             }
             if let Some(max) = self.cfg.max_steps
@@ -336,41 +340,6 @@ impl Runner {
             },
         );
         alive
-    }
-
-    /// Whether, for several looks in a row, no other process of this swarm
-    /// (coordinator, agent, or a tool attached to it) was alive.
-    fn orphaned(&mut self) -> bool {
-        if self.orphan_checked.elapsed() < ORPHAN_CHECK {
-            return false;
-        }
-        self.orphan_checked = Instant::now();
-        let me = self.ports.node.name().as_str().to_string();
-        let swarm = me.trim_end_matches("-sim").to_string();
-        let (coordinator, agent, tool) = (
-            format!("{swarm}-coordinator"),
-            format!("{swarm}-agent-"),
-            format!("{swarm}-tool-"),
-        );
-        let mut company = false;
-        let _ = iceoryx2::prelude::Node::<swarm_msgs::ipc::Svc>::list(
-            self.ports.node.config(),
-            |state| {
-                use iceoryx2::node::NodeView;
-                if let iceoryx2::prelude::NodeState::Alive(view) = &state
-                    && let Some(d) = view.details()
-                {
-                    let name = d.name().as_str();
-                    if name == coordinator || name.starts_with(&agent) || name.starts_with(&tool) {
-                        company = true;
-                        return iceoryx2::prelude::CallbackProgression::Stop;
-                    }
-                }
-                iceoryx2::prelude::CallbackProgression::Continue
-            },
-        );
-        self.orphan_looks = if company { 0 } else { self.orphan_looks + 1 };
-        self.orphan_looks >= ORPHAN_LOOKS
     }
 
     /// Applies the latest control message (its command and the robots it
