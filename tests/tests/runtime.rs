@@ -338,7 +338,12 @@ fn realtime_steps_at_thirty_hertz_and_the_cost_fields_add_up() {
 /// `arena` metres (seed 1), then `extra`: the stress runs' settings
 /// (scripts/stress.sh).
 fn dense_grid(robots: usize, arena: [&str; 2], extra: &[&str]) -> Vec<String> {
-    let grid = sketch("grid_dense.png");
+    grid_run("grid_dense.png", robots, arena, extra)
+}
+
+/// `run` arguments for `robots` robots on the lattice sketch `file`.
+fn grid_run(file: &str, robots: usize, arena: [&str; 2], extra: &[&str]) -> Vec<String> {
+    let grid = sketch(file);
     let n = robots.to_string();
     let base = ["run", "--sketch", &grid, "--robots", &n, "--arena"];
     let tail = ["--d-min", "0.3", "--seed", "1"];
@@ -403,6 +408,21 @@ fn nodes_of(swarm: &str) -> usize {
 /// nothing within 35 s" after 11 minutes, 7 of them spent stopping agents.
 #[test]
 fn five_hundred_agent_processes_start_and_stop_within_the_bound() {
+    start_and_stop_pinned(500, "grid_dense.png", ["12", "8"]);
+}
+
+/// The same with 1,000 agent processes on `grid_huge.png`: before the sim
+/// held one port per robot and no child inherited the coordinator's files
+/// (docs/scale.md section 6) it needed about 28,000 open files and could
+/// not start under a hard limit of 20,000.
+#[test]
+fn a_thousand_agent_processes_start_and_stop_within_the_bound() {
+    start_and_stop_pinned(1000, "grid_huge.png", ["20", "12.5"]);
+}
+
+/// `n` agents pinned to two cores start on `file` in `arena`, each
+/// answers a step, and the swarm stops within the bound, leaving nothing.
+fn start_and_stop_pinned(n: usize, file: &str, arena: [&str; 2]) {
     let _g = serial();
     let hard = {
         let mut l = libc::rlimit {
@@ -413,16 +433,18 @@ fn five_hundred_agent_processes_start_and_stop_within_the_bound() {
         unsafe { libc::getrlimit(libc::RLIMIT_NOFILE, &mut l) };
         l.rlim_max
     };
+    // As `coordinator/src/runtime/fd_limit.rs` asks.
+    let need = 16 * n as u64 + 256;
     assert!(
-        hard >= 8_256,
-        "500 robots need about 8,256 open files (the sim holds about 12 per robot) but the hard limit is {hard}: raise it (ulimit -Hn 65536 as root) and run again"
+        hard >= need,
+        "{n} robots need about {need} open files (the sim holds about 12 per robot) but the hard limit is {hard}: raise it (ulimit -Hn 65536 as root) and run again"
     );
-    let swarm = format!("n500x{}", std::process::id());
+    let swarm = format!("n{n}x{}", std::process::id());
     let extra = ["--max-sim-time", "1", "--hold", "0.5", "--swarm", &swarm];
-    let args = dense_grid(500, ["12", "8"], &extra);
+    let args = grid_run(file, n, arena, &extra);
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let started = std::time::Instant::now();
-    let (r, out) = Run::start_pinned("n500", &args).finish(Duration::from_secs(300));
+    let (r, out) = Run::start_pinned(&format!("n{n}"), &args).finish(Duration::from_secs(300));
     let took = started.elapsed();
     // Exit 1: the 1 s limit ends the run before the shape forms, as it
     // should; a start-up failure would be exit 2 and no report.
@@ -433,12 +455,12 @@ fn five_hundred_agent_processes_start_and_stop_within_the_bound() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert_eq!(r["converged"], false, "{r:#}");
-    assert_eq!(r["robots"], 500, "{r:#}");
+    assert_eq!(r["robots"], n, "{r:#}");
     let pids = r["agent_pids"].as_array().expect("agent_pids");
     let mut distinct: Vec<u64> = pids.iter().filter_map(|p| p.as_u64()).collect();
     distinct.sort_unstable();
     distinct.dedup();
-    assert_eq!(distinct.len(), 500, "one process per robot");
+    assert_eq!(distinct.len(), n, "one process per robot");
     assert!(
         r["stepping_steps"].as_u64().unwrap_or(0) > 0,
         "the swarm never stepped: {r:#}"
@@ -452,7 +474,7 @@ fn five_hundred_agent_processes_start_and_stop_within_the_bound() {
     assert!(left.is_empty(), "processes left: {left:?}");
     assert_eq!(nodes_of(&swarm), 0, "iceoryx2 nodes of {swarm} left");
     eprintln!(
-        "500 agents: start-up {:.1} s, the whole run {:.1} s",
+        "{n} agents: start-up {:.1} s, the whole run {:.1} s",
         r["startup_s"].as_f64().unwrap_or(f64::NAN),
         took.as_secs_f64()
     );
