@@ -87,7 +87,14 @@ impl Figure for RealtimeFigure<'_> {
             .margin(16)
             .x_label_area_size(48)
             .y_label_area_size(70)
-            .build_cartesian_2d((n_lo..n_hi).log_scale(), 0.0..top)
+            .build_cartesian_2d(
+                (n_lo..n_hi)
+                    .log_scale()
+                    // A label at each measured N (a log axis labels only
+                    // its own round values: 500 went unlabelled).
+                    .with_key_points(pts.iter().map(|p| p.n).collect::<Vec<f64>>()),
+                0.0..top,
+            )
             .map_err(draw_err)?;
         chart
             .configure_mesh()

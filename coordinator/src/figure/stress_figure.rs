@@ -80,7 +80,14 @@ impl Figure for StressFigure<'_> {
             .margin(16)
             .x_label_area_size(48)
             .y_label_area_size(70)
-            .build_cartesian_2d((n_lo..n_hi).log_scale(), (lo * 0.7..hi * 2.5).log_scale())
+            .build_cartesian_2d(
+                (n_lo..n_hi)
+                    .log_scale()
+                    // A label at each measured N (a log axis labels only
+                    // its own round values: 500 went unlabelled).
+                    .with_key_points(pts.iter().map(|p| p.n).collect::<Vec<f64>>()),
+                (lo * 0.7..hi * 2.5).log_scale(),
+            )
             .map_err(draw_err)?;
         chart
             .configure_mesh()
