@@ -163,15 +163,15 @@ impl Shared {
 /// Leaves in `command`'s neighbour list only the robots of `allowed`, in
 /// the order asked; how many were dropped.
 fn keep_only(command: &mut Command, allowed: &[u32]) -> usize {
-    let asked = command.neighbours().to_vec();
-    let kept: Vec<u32> = asked
+    // A copy of the fixed-size list (no allocation per command).
+    let asked = command.neighbours;
+    let count = command.neighbours().len();
+    let kept = asked[..count]
         .iter()
         .copied()
-        .filter(|r| allowed.contains(r))
-        .collect();
-    let dropped = asked.len() - kept.len();
+        .filter(|r| allowed.contains(r));
     *command = command.with_neighbours(kept);
-    dropped
+    count - command.neighbours().len()
 }
 
 #[cfg(test)]
