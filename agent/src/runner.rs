@@ -12,7 +12,7 @@ use iceoryx2::waitset::WaitSetRunResult;
 use std::time::{Duration, Instant};
 use swarm_msgs::ipc::PortsError;
 use swarm_msgs::ipc::Svc;
-use swarm_msgs::{Assignment, Pose, Proximity, Sensor};
+use swarm_msgs::{Assignment, Pose, Sensor};
 
 /// Why the agent stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -73,10 +73,9 @@ pub struct Agent {
     controller: Controller,
     cfg: RunnerConfig,
     assignment: Assignment,
-    own: Option<Pose>,
-    proximity: Proximity,
-    /// The newest sensor sample (its neighbour poses).
-    sensor: Sensor,
+    /// The newest valid sensor sample: own pose, proximity reading,
+    /// neighbour poses (None until one came).
+    sensor: Option<Sensor>,
     neighbour_poses: Vec<Option<Pose>>,
     last_tick: Instant,
     /// Whether a tick came yet.
@@ -99,9 +98,7 @@ impl Agent {
             controller,
             cfg,
             assignment: Assignment::idle(robot),
-            own: None,
-            proximity: Proximity::default(),
-            sensor: Sensor::default(),
+            sensor: None,
             neighbour_poses: Vec::new(),
             last_tick: Instant::now(),
             ticked: false,
@@ -200,9 +197,7 @@ impl Agent {
         let robot = self.ports.robot;
         while let Ok(Some(s)) = self.ports.sensor.receive() {
             if s.robot == robot && s.own.robot == robot && s.own.is_finite() {
-                self.sensor = *s;
-                self.own = Some(s.own);
-                self.proximity = s.proximity;
+                self.sensor = Some(*s);
             } else {
                 self.rejected_poses += 1;
             }
@@ -213,6 +208,9 @@ impl Agent {
                 tracing::warn!("robot {robot}: motion of epoch {} refused: {why}", m.epoch);
             }
         }
+        let Some(sensor) = &self.sensor else {
+            return Ok(());
+        };
         // A neighbour the sample does not carry (asked for only in the last
         // command, after a new assignment) is skipped for this step.
         for (slot, n) in self
@@ -220,20 +218,13 @@ impl Agent {
             .iter_mut()
             .zip(self.assignment.neighbours())
         {
-            *slot = self
-                .sensor
-                .neighbour(n.robot)
-                .filter(|p| p.is_finite())
-                .copied();
+            *slot = sensor.neighbour(n.robot).filter(|p| p.is_finite()).copied();
         }
-        let Some(own) = self.own else {
-            return Ok(());
-        };
         let cmd = self.controller.answer(
             &self.assignment,
-            &own,
+            &sensor.own,
             &self.neighbour_poses,
-            &self.proximity,
+            &sensor.proximity,
         );
         if let Err(e) = self.ports.command.send_copy(cmd) {
             tracing::warn!("robot {robot}: command not sent: {e:?}");
