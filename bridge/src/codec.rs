@@ -263,19 +263,54 @@ fn check(msg: &Message, robot: Option<u32>) -> Result<(), String> {
     Ok(())
 }
 
-/// Counts the messages refused from the link and logs each one.
-#[derive(Debug, Default)]
-pub struct Refusals(AtomicU64);
+/// Counts the messages refused from the link and logs them: the first,
+/// then at most one line a second (with the running count), so a peer
+/// that sends many refused messages (a stranger's flood, or a host's
+/// commands in the moment before its robots' assignments arrive) cannot
+/// flood the log.
+#[derive(Debug)]
+pub struct Refusals {
+    count: AtomicU64,
+    /// Milliseconds after `since` of the last line logged (0: none yet).
+    logged_ms: AtomicU64,
+    since: std::time::Instant,
+}
+
+impl Default for Refusals {
+    fn default() -> Self {
+        Self {
+            count: AtomicU64::new(0),
+            logged_ms: AtomicU64::new(0),
+            since: std::time::Instant::now(),
+        }
+    }
+}
+
+/// At most one refusal line in this many milliseconds.
+const REFUSAL_LOG_MS: u64 = 1000;
 
 impl Refusals {
-    /// Logs why the message on `key` was refused, with the running count.
+    /// Counts a refusal of the message on `key`, and logs why when the
+    /// last line is more than a second old.
     pub fn refuse(&self, key: &str, why: &str) {
-        let n = self.0.fetch_add(1, Ordering::Relaxed) + 1;
-        tracing::warn!("bridge: refused {key} from the link: {why} ({n} refused so far)");
+        let n = self.count.fetch_add(1, Ordering::Relaxed) + 1;
+        let now = (self.since.elapsed().as_millis() as u64).max(1);
+        let last = self.logged_ms.load(Ordering::Relaxed);
+        let due = last == 0 || now.saturating_sub(last) >= REFUSAL_LOG_MS;
+        if due
+            && self
+                .logged_ms
+                .compare_exchange(last, now, Ordering::Relaxed, Ordering::Relaxed)
+                .is_ok()
+        {
+            tracing::warn!(
+                "bridge: refused {key} from the link: {why} ({n} refused so far; at most one such line a second)"
+            );
+        }
     }
 
     pub fn count(&self) -> u64 {
-        self.0.load(Ordering::Relaxed)
+        self.count.load(Ordering::Relaxed)
     }
 }
 

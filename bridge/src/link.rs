@@ -76,6 +76,9 @@ pub struct LinkOptions {
     pub mode: Mode,
     /// Mutual TLS files (needed by any `tls/` endpoint).
     pub tls: Option<TlsFiles>,
+    /// A router's access control: Zenoh's `access_control` configuration,
+    /// as JSON (None: every peer that opens a session may do anything).
+    pub access_control: Option<String>,
 }
 
 fn json_list(items: &[String]) -> Result<String, LinkError> {
@@ -123,6 +126,9 @@ pub fn open(link: &LinkOptions) -> Result<zenoh::Session, LinkError> {
         for (key, value) in tls.zenoh_entries() {
             set(&mut cfg, key, &value)?;
         }
+    }
+    if let Some(acl) = &link.access_control {
+        set(&mut cfg, "access_control", acl)?;
     }
     if link.mode == Mode::Client {
         // A client whose router is not up yet (or gone) keeps trying, in

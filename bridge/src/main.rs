@@ -79,6 +79,7 @@ fn main() -> std::process::ExitCode {
                 Mode::Peer
             },
             tls,
+            access_control: None,
         },
         host: args.host,
         peer_timeout_s: args.peer_timeout,

@@ -8,7 +8,13 @@
 //! - `ca.pem`: the authority's certificate (its private key is not kept:
 //!   no one can sign another certificate later, `keys init` again makes a
 //!   new set);
-//! - `cert.pem`, `key.pem`: this end's certificate and private key.
+//! - `cert.pem`, `key.pem`: this end's certificate and private key;
+//! - with per-host certificates (`keys init DIR --hosts b,c`): `hosts` in
+//!   the coordinator's directory, the names of the hosts certificates were
+//!   made for (one a line), and `name` in each host's, its own name (the
+//!   common name of its certificate). The coordinator's router then lets
+//!   each certificate use only its own host's keys (see the coordinator's
+//!   `runtime/hosts/access.rs`).
 //!
 //! Names are not checked against the address (the same files work for
 //! any address a host is reached at): a certificate signed by the swarm's
@@ -18,6 +24,10 @@ use std::path::{Path, PathBuf};
 
 /// The files of a keys directory, in order: authority, certificate, key.
 pub const FILES: [&str; 3] = ["ca.pem", "cert.pem", "key.pem"];
+/// In a coordinator's keys directory made with `--hosts`: the hosts named.
+pub const HOSTS_FILE: &str = "hosts";
+/// In a host's keys directory made with `--hosts`: the host's name.
+pub const NAME_FILE: &str = "name";
 
 /// Why a keys directory cannot be used.
 #[derive(Debug, thiserror::Error)]
@@ -30,12 +40,24 @@ pub enum KeysError {
         file: &'static str,
         why: String,
     },
+    #[error(
+        "--keys {dir}: {file} names {name:?}, which is not a host name (letters, digits, '-', '_'). It was not written by `coordinator keys init`: make the keys again"
+    )]
+    BadName {
+        dir: String,
+        file: &'static str,
+        name: String,
+    },
 }
 
 /// A checked keys directory.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct TlsFiles {
     pub dir: PathBuf,
+    /// A coordinator's keys with per-host certificates: the hosts named.
+    pub hosts: Option<Vec<String>>,
+    /// A host's own certificate: the host's name.
+    pub name: Option<String>,
 }
 
 impl TlsFiles {
@@ -50,8 +72,31 @@ impl TlsFiles {
                 });
             }
         }
+        let names = |file: &'static str| -> Result<Option<Vec<String>>, KeysError> {
+            let Ok(text) = std::fs::read_to_string(dir.join(file)) else {
+                return Ok(None);
+            };
+            let names: Vec<String> = text
+                .lines()
+                .map(str::trim)
+                .filter(|l| !l.is_empty())
+                .map(String::from)
+                .collect();
+            for name in &names {
+                if crate::check_host_name(name).is_err() {
+                    return Err(KeysError::BadName {
+                        dir: dir.display().to_string(),
+                        file,
+                        name: name.clone(),
+                    });
+                }
+            }
+            Ok(Some(names))
+        };
         Ok(Self {
             dir: dir.to_path_buf(),
+            hosts: names(HOSTS_FILE)?,
+            name: names(NAME_FILE)?.and_then(|n| n.into_iter().next()),
         })
     }
 
@@ -123,6 +168,17 @@ mod tests {
             std::fs::write(dir.join(f), "x").unwrap();
         }
         let tls = TlsFiles::open(&dir).unwrap();
+        assert_eq!((tls.hosts.as_ref(), tls.name.as_ref()), (None, None));
+        std::fs::write(dir.join(HOSTS_FILE), "b\nc\n").unwrap();
+        std::fs::write(dir.join(NAME_FILE), "b\n").unwrap();
+        let named = TlsFiles::open(&dir).unwrap();
+        assert_eq!(named.hosts, Some(vec!["b".to_string(), "c".to_string()]));
+        assert_eq!(named.name.as_deref(), Some("b"));
+        std::fs::write(dir.join(HOSTS_FILE), "b\n../x\n").unwrap();
+        let e = TlsFiles::open(&dir).unwrap_err().to_string();
+        assert!(e.contains("\"../x\"") && e.contains("keys init"), "{e}");
+        std::fs::remove_file(dir.join(HOSTS_FILE)).unwrap();
+        std::fs::remove_file(dir.join(NAME_FILE)).unwrap();
         assert!(
             tls.zenoh_entries()
                 .iter()

@@ -86,6 +86,13 @@ impl Shared {
         }
     }
 
+    /// Side A: whether an assignment of `robot` has arrived.
+    pub fn knows_assignment(&self, robot: u32) -> bool {
+        self.neighbours
+            .lock()
+            .is_ok_and(|map| map.contains_key(&robot))
+    }
+
     pub fn stopping(&self) -> bool {
         self.stop.load(Ordering::Relaxed)
     }

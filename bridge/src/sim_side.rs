@@ -209,12 +209,16 @@ fn inbound(shared: &Shared, node: Node<Svc>) -> Result<(), BridgeError> {
             Some(Message::Command(mut c)) => {
                 let dropped = shared.only_neighbours(&mut c);
                 if dropped > 0 {
-                    shared.refusals.refuse(
-                        &shared.names.command(c.robot),
-                        &format!(
+                    let why = if shared.knows_assignment(c.robot) {
+                        format!(
                             "asked for {dropped} robots that are not its graph neighbours; left out"
-                        ),
-                    );
+                        )
+                    } else {
+                        format!(
+                            "asked for {dropped} robots before its assignment reached this bridge; left out until it does"
+                        )
+                    };
+                    shared.refusals.refuse(&shared.names.command(c.robot), &why);
                 }
                 if let Some(p) = commands.get(&c.robot) {
                     let _ = p.send_copy(c);

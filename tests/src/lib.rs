@@ -13,11 +13,13 @@
 //! - [`netem`]: latency and loss on such a link (`tc netem`, or a
 //!   userspace wire over TUN where the kernel has no netem).
 //! - [`host_domains`]: the iceoryx2 domains hosts leave, removed once
-//!   nothing uses them.
+//!   nothing uses them;
+//! - [`hosts`]: the hosts tests' coordinator, host and keys.
 
 mod drain;
 pub mod guard;
 pub mod host_domains;
+pub mod hosts;
 pub mod netem;
 pub mod netns;
 pub mod paths;

@@ -6,137 +6,22 @@
 //! through its bridge. The cases: the letter "a" with 3 of 7 robots on a
 //! host; a peer without keys, refused, whose commands reach no robot (the
 //! sim's counters); a killed host, whose robots become faults while the
-//! rest re-form; the link cut for 3 s, and for longer than the host
-//! time-out (lost, then back); two hosts and 20 robots; 20 ms of latency
-//! and 1% loss each way on the link, in lockstep and in realtime (`tc
-//! netem` where the kernel has it, else a userspace wire over TUN: see
-//! `e2e::netem`).
+//! rest re-form; two hosts and 20 robots; a host that outlives its
+//! coordinator, serving the next run or taken over by `coordinator
+//! attach`; a host's agent respawned. The misbehaving links are in
+//! `hosts_link.rs`.
 //!
 //! Root is needed (CI runs as root): without it these tests fail.
 
-use e2e::netem::Impairment;
-use e2e::netns::{Net, Ns};
-use e2e::{Guard, Snapshots, assert_formed, binary, faults, letter_a, read_json, scratch, serial};
+use e2e::hosts::{
+    PORT, coordinator, coordinator_cmd, endpoint, finish, host, host_b_joined, keys,
+    letter_a_with_host_b, netns_of, robots_of, wait_line,
+};
+use e2e::netns::Net;
+use e2e::{Guard, Snapshots, assert_formed, binary, faults, letter_a, serial};
 use serde_json::Value;
-use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::sync::mpsc::Receiver;
-use std::time::{Duration, Instant};
-
-/// The coordinator's port, inside namespace A.
-const PORT: u16 = 7447;
-/// How long a run may take.
-const RUN_LIMIT: Duration = Duration::from_secs(150);
-
-/// `coordinator keys init` into a fresh scratch directory.
-fn keys(name: &str) -> PathBuf {
-    let dir = scratch(&format!("{name}_keys")).join("keys");
-    let out = Command::new(binary("coordinator"))
-        .args(["keys", "init"])
-        .arg(&dir)
-        .output()
-        .expect("coordinator runs");
-    assert!(
-        out.status.success(),
-        "keys init: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    dir
-}
-
-/// The TLS endpoint of the coordinator in namespace A.
-fn endpoint(net: &Net) -> String {
-    format!("tls/{}:{PORT}", net.hub().addr)
-}
-
-/// `coordinator run ARGS --listen tls/192.0.2.1:7447 --keys ... --report
-/// DIR/report.json` in namespace A; the guard and the report's path.
-fn coordinator(net: &Net, keys: &Path, name: &str, args: &[&str]) -> (Guard, PathBuf) {
-    let report = scratch(name).join("report.json");
-    let guard = Guard::spawn(
-        net.hub()
-            .command(binary("coordinator"))
-            .arg("run")
-            .args(args)
-            .args(["--listen", &endpoint(net), "--keys"])
-            .arg(keys.join("coordinator"))
-            .arg("--report")
-            .arg(&report)
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped()),
-    );
-    (guard, report)
-}
-
-/// `coordinator host --name NAME --max-robots MAX` in namespace `ns`,
-/// connecting to A with the host keys.
-fn host(net: &Net, ns: &Ns, keys: &Path, name: &str, max: u32) -> Guard {
-    Guard::spawn(
-        ns.command(binary("coordinator"))
-            .args(["host", "--connect", &endpoint(net), "--keys"])
-            .arg(keys.join("host"))
-            .args(["--name", name, "--max-robots", &max.to_string()])
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped()),
-    )
-}
-
-/// Waits up to `limit` for a line of `lines` containing `needle`; the
-/// line, or a panic that shows what came.
-#[track_caller]
-fn wait_line(lines: &Receiver<String>, needle: &str, limit: Duration) -> String {
-    let start = Instant::now();
-    let mut seen = Vec::new();
-    while start.elapsed() < limit {
-        if let Ok(line) = lines.recv_timeout(Duration::from_millis(100)) {
-            if line.contains(needle) {
-                return line;
-            }
-            seen.push(line);
-        }
-    }
-    panic!(
-        "no line with {needle:?} within {limit:?}; saw:\n{}",
-        seen.join("\n")
-    );
-}
-
-/// Starts host "b" (up to 3 robots) in the second namespace and waits
-/// until it names the robots of `swarm` it was handed: the host and that
-/// line (`robots_of` reads it).
-fn host_b_joined(net: &Net, keys: &Path, swarm: &str) -> (Guard, String) {
-    let b = host(net, &net.spaces[1], keys, "b", 3);
-    let line = wait_line(
-        &b.stderr_lines(),
-        &format!("swarm {swarm}, robots"),
-        Duration::from_secs(60),
-    );
-    (b, line)
-}
-
-/// The robots a host line `host b: swarm S, robots [2, 3, 5]` names.
-fn robots_of(line: &str) -> Vec<u64> {
-    let list = line.rsplit('[').next().unwrap_or("").trim_end_matches(']');
-    list.split(',')
-        .filter_map(|r| r.trim().parse().ok())
-        .collect()
-}
-
-/// The network namespace of process `pid` (`net:[INODE]`).
-fn netns_of(pid: u32) -> String {
-    std::fs::read_link(format!("/proc/{pid}/ns/net"))
-        .map(|p| p.display().to_string())
-        .unwrap_or_default()
-}
-
-/// Waits for the coordinator, its report (which must exist) and stderr.
-#[track_caller]
-fn finish(guard: Guard, report: &Path) -> (Value, String) {
-    let out = guard.wait_output(RUN_LIMIT);
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(report.exists(), "no report; stderr:\n{stderr}");
-    (read_json(report), stderr)
-}
+use std::time::Duration;
 
 /// The harness itself: namespaces made, joined, and removed on drop.
 #[test]
@@ -437,147 +322,6 @@ fn a_killed_host_is_a_fault_of_its_robots() {
     assert!(stderr.contains("host b lost"), "{stderr}");
 }
 
-/// Whether every robot of `robots` is halted (no command for 0.5 s).
-fn halted(s: &e2e::watch::Snapshot, robots: &[u64]) -> bool {
-    robots.iter().all(|&k| {
-        let p = &s.poses[k as usize];
-        p.flags & swarm_msgs::Pose::FLAG_HALTED != 0 && p.v == 0.0 && p.w == 0.0
-    })
-}
-
-/// Starts a 7-robot letter "a" in A with host b (3 robots) in B, extra
-/// run flags `extra`; waits until the host has its robots and the swarm
-/// moves. The net, the keys, the run, its report, the host, its robots.
-fn letter_a_with_host_b(
-    name: &str,
-    extra: &[&str],
-) -> (Net, PathBuf, Guard, PathBuf, Guard, Vec<u64>) {
-    let net = Net::new(2);
-    net.wait_linked();
-    let keys = keys(name);
-    let swarm = format!("{name}{}", std::process::id());
-    let sketch = letter_a();
-    let mut args = vec!["--sketch", &sketch, "--robots", "7", "--swarm", &swarm];
-    args.extend(["--hosts", "b"]);
-    args.extend_from_slice(extra);
-    let (run, report) = coordinator(&net, &keys, name, &args);
-    let (b, line) = host_b_joined(&net, &keys, &swarm);
-    let robots = robots_of(&line);
-    assert_eq!(robots.len(), 3, "{line}");
-    let mut snaps = Snapshots::open(&swarm, Duration::from_secs(30));
-    snaps.wait_moving(0.05, Duration::from_secs(30));
-    (net, keys, run, report, b, robots)
-}
-
-/// The veth link to B set down for 3 s (shorter than --host-timeout),
-/// then up, in `mode`: the host's robots halt while it is down (the local
-/// ones do not), and the formation resumes and forms with every robot, no
-/// fault. `halt_within`: how long after the cut they must have halted.
-fn link_down_for_three_seconds(name: &str, mode: &str, max_sim: &str, halt_within: Duration) {
-    let _serial = serial();
-    let (net, _keys, run, report, _b, robots) = letter_a_with_host_b(
-        name,
-        &["--seed", "2", "--mode", mode, "--max-sim-time", max_sim],
-    );
-    let swarm = format!("{name}{}", std::process::id());
-    let mut watch = Snapshots::open(&swarm, Duration::from_secs(10));
-    let cut = Instant::now();
-    net.set_link(1, false);
-    let stopped = watch
-        .wait_for(halt_within, |s| halted(s, &robots))
-        .unwrap_or_else(|| {
-            panic!("the host's robots did not halt within {halt_within:?} of the cut")
-        });
-    eprintln!(
-        "{mode}: the host's robots halted {:.2} s after the cut",
-        cut.elapsed().as_secs_f64()
-    );
-    let later = watch
-        .wait_for(Duration::from_millis(1500), |s| {
-            s.status.step >= stopped.status.step + 30
-        })
-        .expect("the sim went on stepping during the cut");
-    for &k in &robots {
-        assert_eq!(
-            later.moved_from(&stopped, k as usize),
-            0.0,
-            "robot {k} moved during the cut"
-        );
-    }
-    let local: Vec<u64> = (0..7).filter(|k| !robots.contains(k)).collect();
-    assert!(
-        local
-            .iter()
-            .all(|&k| later.poses[k as usize].flags & swarm_msgs::Pose::FLAG_HALTED == 0),
-        "a local robot halted"
-    );
-    drop(watch);
-    std::thread::sleep(Duration::from_secs(3).saturating_sub(cut.elapsed()));
-    net.set_link(1, true);
-    let (r, stderr) = finish(run, &report);
-    assert_formed(&r);
-    assert_eq!(r["targets"], 7, "{r:#}");
-    assert!(faults(&r, "agent").is_empty(), "{r:#}\n{stderr}");
-    assert!(!stderr.contains("lost"), "{stderr}");
-}
-
-/// Realtime: the link down for 3 s (see [`link_down_for_three_seconds`]).
-#[test]
-fn the_link_down_for_three_seconds_the_host_robots_halt_and_the_formation_resumes() {
-    link_down_for_three_seconds("hostscut", "realtime", "60", Duration::from_millis(1500));
-}
-
-/// Lockstep: the sim waits for the host's robots only while their host is
-/// heard, so a second after the cut it steps on without them (the local
-/// robots go on, the host's halt), and once the link is back and they
-/// answer again it waits for them again and the letter forms. The local
-/// robots race on during the cut: room in --max-sim-time.
-#[test]
-fn the_link_down_for_three_seconds_in_lockstep_the_local_robots_go_on() {
-    link_down_for_three_seconds("hostscutls", "lockstep", "600", Duration::from_secs(4));
-}
-
-/// The link cut for longer than --host-timeout: the host is lost, its
-/// robots are faults and the rest re-form; when the link is back the host
-/// is back, its robots rejoin, and all 7 form the letter.
-#[test]
-fn a_host_cut_off_past_the_timeout_is_lost_then_its_robots_rejoin() {
-    let _serial = serial();
-    let (net, _keys, run, report, _b, robots) = letter_a_with_host_b(
-        "hostslost",
-        &[
-            "--seed",
-            "2",
-            "--mode",
-            "realtime",
-            "--host-timeout",
-            "1.5",
-            "--hold",
-            "6",
-            "--max-sim-time",
-            "90",
-        ],
-    );
-    net.set_link(1, false);
-    std::thread::sleep(Duration::from_secs(4));
-    net.set_link(1, true);
-    let (r, stderr) = finish(run, &report);
-    assert!(stderr.contains("host b lost"), "{stderr}");
-    assert!(stderr.contains("host b is back"), "{stderr}");
-    assert_formed(&r);
-    let f = faults(&r, "agent");
-    let mut dead: Vec<u64> = f.iter().map(|f| f["robot"].as_u64().unwrap()).collect();
-    dead.sort_unstable();
-    assert_eq!(dead, robots, "{r:#}");
-    assert!(f.iter().all(|f| f["detected_by"] == "host"), "{r:#}");
-    let assigned = e2e::assignment(&r);
-    assert!(
-        robots.iter().all(|k| assigned.contains(k)),
-        "the host's robots rejoined the formation: {assigned:?}"
-    );
-    assert_eq!(r["targets"], 7);
-}
-
 /// Two hosts, B and C, with 7 robots each of 20 (6 stay in A): the big
 /// house forms, no contact; every host robot has no local pid.
 #[test]
@@ -735,83 +479,97 @@ fn a_host_agent_killed_under_respawn_is_started_again_by_its_host() {
     drop(b);
 }
 
-/// What the impaired-link tests put on the link to B, each way: as `tc
-/// qdisc add dev ... netem delay 20ms loss 1%` on both ends.
-const IMPAIRED: Impairment = Impairment {
-    delay: Duration::from_millis(20),
-    loss: 0.01,
-};
-
-/// The letter "a" in `mode` with host b holding 3 of the 7 robots across a
-/// link that delays every packet 20 ms and drops 1%, each way: the link is
-/// impaired (a TCP handshake across it takes at least the two delays), and
-/// the letter forms with every robot, no contact, no fault, the host's
-/// robots driven from B. Prints how long it took (no timing is asserted).
-fn letter_a_across_an_impaired_link(name: &str, mode: &str) {
+/// Only the coordinator SIGKILLed mid-run: the sim and the local agents
+/// go on in A, the host holds its agents in B. `coordinator attach` with
+/// the same `--listen`, `--keys` and `--hosts b` takes the host over: it
+/// keeps the robots the host runs (the same processes: none is started
+/// again), their echoes come across a new bridge, and all 7 form the
+/// letter with no fault.
+#[test]
+fn a_new_coordinator_attaches_and_takes_over_the_host() {
     let _serial = serial();
-    let mut net = Net::new(2);
-    let method = net.impair(1, IMPAIRED);
+    let net = Net::new(2);
     net.wait_linked();
-    let rtt = net
-        .round_trip(1)
-        .expect("a TCP handshake across the impaired link is answered");
-    assert!(
-        rtt + Duration::from_millis(1) >= IMPAIRED.delay * 2,
-        "the link is not delayed ({method}): a handshake took {rtt:?}"
-    );
-    let keys = keys(name);
-    let swarm = format!("{name}{}", std::process::id());
+    let keys = keys("hostsattach");
+    let swarm = format!("hat{}", std::process::id());
     let sketch = letter_a();
-    let started = Instant::now();
-    let (run, report) = coordinator(
+    let (run, _) = coordinator(
         &net,
         &keys,
-        name,
+        "hostsattach1",
         &[
-            "--sketch", &sketch, "--robots", "7", "--seed", "3", "--swarm", &swarm, "--hosts", "b",
-            "--mode", mode,
+            "--sketch", &sketch, "--robots", "7", "--seed", "2", "--swarm", &swarm, "--hosts", "b",
+            "--mode", "realtime",
         ],
     );
-    let (_b, line) = host_b_joined(&net, &keys, &swarm);
+    let (b, line) = host_b_joined(&net, &keys, &swarm);
     let robots = robots_of(&line);
     assert_eq!(robots.len(), 3, "{line}");
-    let (r, stderr) = finish(run, &report);
-    let took = started.elapsed();
-    assert_formed(&r);
-    assert_eq!(r["robots"], 7);
-    assert_eq!(r["targets"], 7, "{r:#}");
-    assert!(faults(&r, "agent").is_empty(), "{r:#}\n{stderr}");
-    let pids = r["agent_pids"].as_array().unwrap();
-    let remote: Vec<u64> = (0..7u64).filter(|&k| pids[k as usize] == 0).collect();
-    assert_eq!(remote, robots, "the host's robots were driven from B");
-    eprintln!(
-        "{mode} across 20 ms + 1% loss each way ({method}, handshake {:.1} ms): formed in {:.1} s \
-         wall from the coordinator's start ({:.2} s of the run's own wall time, {} steps, \
-         {:.0} steps/s, step period p50 {:.1} ms p99 {:.1} ms, {:.2} s simulated)",
-        rtt.as_secs_f64() * 1e3,
-        took.as_secs_f64(),
-        r["wall_time_s"].as_f64().unwrap_or(f64::NAN),
-        r["steps"],
-        r["steps_per_s"].as_f64().unwrap_or(f64::NAN),
-        r["step_period_p50_us"].as_f64().unwrap_or(f64::NAN) / 1e3,
-        r["step_period_p99_us"].as_f64().unwrap_or(f64::NAN) / 1e3,
-        r["convergence_time_s"].as_f64().unwrap_or(f64::NAN),
+    let mut snaps = Snapshots::open(&swarm, Duration::from_secs(30));
+    snaps.wait_moving(0.05, Duration::from_secs(30));
+    drop(snaps);
+    let domain = format!("--domain {swarm}-h-b");
+    let before = e2e::processes_matching(&domain);
+    assert_eq!(before.len(), 4, "the host runs 3 agents and a bridge");
+    e2e::signal(run.pid(), libc::SIGKILL);
+    let lines = b.stderr_lines();
+    wait_line(
+        &lines,
+        "no word from the coordinator",
+        Duration::from_secs(10),
     );
-    for counts in net.wire_counts() {
-        eprintln!("the wire counted: {counts}");
-    }
-}
-
-/// Lockstep across 20 ms and 1% loss each way: each step waits for the
-/// host's commands, a round trip of at least 40 ms.
-#[test]
-fn latency_and_loss_on_the_link_lockstep_still_forms() {
-    letter_a_across_an_impaired_link("hnetls", "lockstep");
-}
-
-/// Realtime across 20 ms and 1% loss each way: the host's commands come
-/// more than a 33 ms step late, and the letter forms all the same.
-#[test]
-fn latency_and_loss_on_the_link_realtime_still_forms() {
-    letter_a_across_an_impaired_link("hnetrt", "realtime");
+    let (attach, report) = coordinator_cmd(
+        &net,
+        &keys,
+        "hostsattach2",
+        "attach",
+        &["--swarm", &swarm, "--hosts", "b"],
+    );
+    wait_line(
+        &attach.stderr_lines(),
+        "attached to swarm",
+        Duration::from_secs(60),
+    );
+    let mut after = e2e::processes_matching(&domain);
+    after.sort();
+    let mut before = before;
+    before.sort();
+    assert_eq!(
+        after, before,
+        "the host's agents and bridge are the same processes"
+    );
+    let (r, stderr) = finish(attach, &report);
+    eprintln!("{stderr}");
+    assert_eq!(r["converged"], true, "{r:#}\n{stderr}");
+    assert_eq!(r["targets"], 7, "{r:#}");
+    assert_eq!(r["reflected"], false);
+    assert!(faults(&r, "agent").is_empty(), "{r:#}\n{stderr}");
+    let kept = stderr
+        .lines()
+        .find(|l| l.starts_with("host b: robots"))
+        .unwrap_or_else(|| panic!("attach names the host's robots:\n{stderr}"));
+    let kept: Vec<u64> = kept
+        .trim_start_matches("host b: robots ")
+        .split(", ")
+        .filter_map(|k| k.parse().ok())
+        .collect();
+    assert_eq!(kept, robots, "the host keeps the robots it ran");
+    let host_said: Vec<String> = lines.try_iter().collect();
+    assert!(
+        !host_said
+            .iter()
+            .any(|l| l.contains(&format!("swarm {swarm}, robots"))),
+        "the host started its agents again: {host_said:?}"
+    );
+    // Released at the end, the host stops the agents it held all along.
+    wait_line(
+        &b.stderr_lines(),
+        "released by swarm",
+        Duration::from_secs(10),
+    );
+    let gone = e2e::wait_until(Duration::from_secs(10), || {
+        e2e::processes_matching(&domain).is_empty()
+    });
+    assert!(gone, "the released host's agents stopped");
+    drop(run);
 }

@@ -2,6 +2,7 @@
 //! coordinator died, supervise it to convergence, report, shut it down.
 
 use super::Ending;
+use super::host_args::HostArgs;
 use super::values;
 use crate::runtime::launch::LaunchConfig;
 use crate::runtime::run::{RunConfig, supervise_to_end};
@@ -13,7 +14,9 @@ use std::time::Instant;
 use swarm_msgs::cli::ArenaArg;
 
 #[derive(Debug, Clone, Args)]
-#[command(after_help = "Examples:\n  coordinator attach --swarm run4242 --report attach.json")]
+#[command(
+    after_help = "Examples:\n  coordinator attach --swarm run4242 --report attach.json\n  coordinator attach --swarm run4242 --listen tls/0.0.0.0:7447 --keys keys/coordinator --hosts 1\n\nWith hosts (the dead coordinator ran with --listen and --hosts), give the same\n--listen and --keys: the hosts hold their agents and reconnect there."
+)]
 pub struct AttachArgs {
     /// The running swarm to take over.
     #[arg(long)]
@@ -29,10 +32,18 @@ pub struct AttachArgs {
     /// Write the report (JSON) here.
     #[arg(long)]
     pub report: Option<PathBuf>,
+    /// The hosts that held their agents (`--listen`, `--hosts`, `--keys`
+    /// as the dead coordinator had them).
+    #[command(flatten)]
+    pub hosts: HostArgs,
 }
 
 pub fn run(args: &AttachArgs) -> anyhow::Result<Ending> {
     let wall = Instant::now();
+    let params = FormationParams {
+        arena: args.arena.arena()?,
+        ..FormationParams::default()
+    };
     let launch = LaunchConfig {
         swarm: args.swarm.clone(),
         robots: 0,
@@ -42,12 +53,8 @@ pub fn run(args: &AttachArgs) -> anyhow::Result<Ending> {
         mode: String::new(),
         domain: None,
         remote: Vec::new(),
-        hosts: None,
+        hosts: args.hosts.config(&[], &params)?,
         agents: Default::default(),
-    };
-    let params = FormationParams {
-        arena: launch.arena,
-        ..FormationParams::default()
     };
     let session = Session::attach(launch, params)?;
     let cfg = RunConfig {

@@ -25,7 +25,8 @@ pub struct HostArgs {
     #[arg(long, value_name = "N|NAME,...", requires = "listen")]
     pub hosts: Option<String>,
     /// Mutual TLS with this keys directory (`coordinator keys init DIR`
-    /// makes DIR/coordinator for here, DIR/host for the hosts).
+    /// makes DIR/coordinator for here, DIR/host or DIR/host-NAME for the
+    /// hosts).
     #[arg(long, value_name = "DIR", requires = "listen")]
     pub keys: Option<PathBuf>,
     /// Listen off the loopback without TLS: anyone who reaches the port
@@ -68,6 +69,44 @@ pub fn check_security(
     Ok(())
 }
 
+/// With per-host keys (`keys init DIR --hosts b,c`) only the hosts named
+/// there can join: `--hosts` may not name or count more.
+fn check_keyed_hosts(wanted: &Wanted, tls: Option<&TlsFiles>) -> anyhow::Result<()> {
+    let Some(keyed) = tls.and_then(|t| t.hosts.as_ref()) else {
+        return Ok(());
+    };
+    let dir = tls.map(|t| t.dir.display().to_string()).unwrap_or_default();
+    match wanted {
+        Wanted::Names(names) => {
+            let unknown: Vec<&str> = names
+                .iter()
+                .filter(|n| !keyed.contains(n))
+                .map(String::as_str)
+                .collect();
+            anyhow::ensure!(
+                unknown.is_empty(),
+                "--hosts {}: the keys in {dir} were made for hosts {} only. Make keys for all of them (coordinator keys init DIR --hosts {})",
+                unknown.join(","),
+                keyed.join(", "),
+                keyed
+                    .iter()
+                    .map(String::as_str)
+                    .chain(unknown.iter().copied())
+                    .collect::<Vec<_>>()
+                    .join(",")
+            );
+        }
+        Wanted::Count(n) => anyhow::ensure!(
+            *n <= keyed.len(),
+            "--hosts {n}: the keys in {dir} were made for {} host(s) ({}). Give --hosts {} or fewer, or make keys for more",
+            keyed.len(),
+            keyed.join(", "),
+            keyed.len()
+        ),
+    }
+    Ok(())
+}
+
 impl HostArgs {
     /// The hosts configuration, checked, for a run that first forms
     /// `targets` with `params`; None without `--listen`.
@@ -99,6 +138,7 @@ impl HostArgs {
         };
         let tls = self.keys.as_deref().map(TlsFiles::open).transpose()?;
         check_security("--listen", listen, tls.as_ref(), self.insecure)?;
+        check_keyed_hosts(&wanted, tls.as_ref())?;
         Ok(Some(HostsConfig {
             listen: listen.clone(),
             wanted,
@@ -113,6 +153,34 @@ impl HostArgs {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn per_host_keys_admit_only_their_hosts() {
+        let keyed = TlsFiles {
+            dir: PathBuf::from("/keys/coordinator"),
+            hosts: Some(vec!["b".into(), "c".into()]),
+            name: None,
+        };
+        let names = |v: &[&str]| Wanted::Names(v.iter().map(|s| s.to_string()).collect());
+        assert!(check_keyed_hosts(&names(&["c", "b"]), Some(&keyed)).is_ok());
+        let e = check_keyed_hosts(&names(&["b", "d"]), Some(&keyed))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("--hosts d") && e.contains("--hosts b,c,d"),
+            "{e}"
+        );
+        assert!(check_keyed_hosts(&Wanted::Count(2), Some(&keyed)).is_ok());
+        let e = check_keyed_hosts(&Wanted::Count(3), Some(&keyed))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("2 host(s)"), "{e}");
+        let shared = TlsFiles {
+            hosts: None,
+            ..keyed
+        };
+        assert!(check_keyed_hosts(&Wanted::Count(9), Some(&shared)).is_ok());
+    }
 
     #[test]
     fn off_the_loopback_needs_tls_or_insecure() {

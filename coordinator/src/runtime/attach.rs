@@ -2,8 +2,12 @@
 //! coordinator died. The agents kept their assignments and held the
 //! formation; each echoes the assignment it holds on `robot/K/held`, so the
 //! new coordinator rebuilds the formation from what it observes
-//! ([`planner::formation::Formation::from_held`]).
+//! ([`planner::formation::Formation::from_held`]). With `--listen` and
+//! `--hosts` it also takes over the hosts that held their agents through
+//! the coordinator's death ([`HostSet::adopt`]): their robots' echoes come
+//! across a fresh bridge per host.
 
+use super::hosts::{HostSet, HostsError};
 use super::launch::LaunchConfig;
 use super::ports::{Ports, Snapshot};
 use planner::formation::Formation;
@@ -23,6 +27,8 @@ pub enum AttachError {
         "no sim of swarm {0:?} is publishing: is the swarm running? (coordinator inspect --swarm {0})"
     )]
     NoSim(String),
+    #[error(transparent)]
+    Hosts(#[from] HostsError),
     #[error("the agents of swarm {0:?} hold no formation to supervise")]
     NoFormation(String),
 }
@@ -38,7 +44,14 @@ pub struct HeldFormation {
     pub alive: Vec<bool>,
     /// `launch` with the swarm's size and mode as observed.
     pub launch: LaunchConfig,
+    /// The hosts taken over, with `--hosts`.
+    pub hosts: Option<HostSet>,
 }
+
+/// How long the agents' echoes are collected: they re-send every second;
+/// a host's come once its new bridge is up and linked.
+const ECHOES: Duration = Duration::from_secs(4);
+const HOST_ECHOES: Duration = Duration::from_secs(8);
 
 /// Opens the ports of swarm `launch.swarm`, learns its size and mode from
 /// the sim's first snapshot, and collects every agent's echo (agents re-send
@@ -60,6 +73,7 @@ pub fn take_over(mut launch: LaunchConfig, arena: Arena) -> Result<HeldFormation
     }
     .into();
     ports.open_assignments(launch.robots)?;
+    let mut hosts = HostSet::adopt(&launch)?;
     ports.assume_command(if first.status.paused == 1 {
         SimCommand::Pause
     } else {
@@ -74,11 +88,19 @@ pub fn take_over(mut launch: LaunchConfig, arena: Arena) -> Result<HeldFormation
     }
     let mut held = BTreeMap::new();
     let wait = Instant::now();
-    while wait.elapsed() < Duration::from_secs(4) && held.len() < launch.robots {
+    let limit = if hosts.is_some() { HOST_ECHOES } else { ECHOES };
+    while wait.elapsed() < limit && held.len() < launch.robots {
+        if let Some(h) = hosts.as_mut() {
+            h.supervise();
+        }
         for (k, sub) in &subs {
             while let Ok(Some(a)) = sub.receive() {
-                if a.robot == *k && a.validate().is_ok() {
-                    held.insert(*k, *a);
+                if a.robot == *k && a.validate().is_ok() && held.insert(*k, *a).is_none() {
+                    // Published again: the same assignment is no news to
+                    // its agent, and whoever subscribes later learns it (a
+                    // host's new bridge keeps only the graph neighbours of
+                    // a remote robot's command).
+                    ports.assign(&a);
                 }
             }
         }
@@ -96,5 +118,6 @@ pub fn take_over(mut launch: LaunchConfig, arena: Arena) -> Result<HeldFormation
         formation,
         alive,
         launch,
+        hosts,
     })
 }

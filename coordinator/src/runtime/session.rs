@@ -194,6 +194,7 @@ impl Session {
             formation,
             alive,
             launch,
+            hosts,
         } = super::attach::take_over(launch, params.arena)?;
         eprintln!(
             "attached to swarm {:?}: {} robots, {} in the formation (epoch {})",
@@ -202,7 +203,8 @@ impl Session {
             formation.robot_for_target.len(),
             formation.epoch
         );
-        let swarm = Swarm::adopted(&launch);
+        let mut swarm = Swarm::adopted(&launch);
+        swarm.hosts = hosts;
         let mut session = Self::assemble(
             ports,
             swarm,

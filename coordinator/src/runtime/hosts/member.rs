@@ -98,6 +98,7 @@ pub fn run(opts: HostOptions) -> Result<(), HostError> {
         },
         mode: Mode::Client,
         tls: opts.tls.clone(),
+        access_control: None,
     };
     // Until a coordinator listens there, Zenoh's open waits; a signal
     // still stops the host.

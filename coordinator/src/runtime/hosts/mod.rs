@@ -6,11 +6,13 @@
 //! under its own keys), and the host protocol says who runs what.
 //!
 //! - `config.rs`: what the run asks for (`--listen`, `--hosts`, `--keys`);
+//! - `access.rs`: which keys each host's certificate may use;
 //! - `protocol.rs`: the hello and plan messages, checked on arrival;
 //! - `placement.rs`: which robots go to which host (a spatial partition);
 //! - `swarm_hosts.rs`: the coordinator's side ([`HostSet`]);
 //! - `member.rs`: the host's side (`coordinator host`).
 
+pub mod access;
 pub mod config;
 pub mod member;
 pub mod placement;

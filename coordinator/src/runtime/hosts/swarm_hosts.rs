@@ -40,6 +40,17 @@ pub enum HostsError {
         names: String,
         endpoint: String,
     },
+    #[error(
+        "{joined} of {wanted} hosts holding swarm {swarm} came back within {waited_s:.0} s ({names}). A host keeps a swarm's agents when its coordinator dies and reconnects to the same endpoint: give --listen {endpoint} the endpoint the dead coordinator used, the same --keys, and --hosts the hosts still running (a host restarted since holds nothing to take over)"
+    )]
+    NotHolding {
+        joined: usize,
+        wanted: usize,
+        waited_s: f64,
+        names: String,
+        swarm: String,
+        endpoint: String,
+    },
     #[error("the initial poses for the placement: {0}")]
     Initial(String),
     #[error(
@@ -115,6 +126,44 @@ impl HostSet {
         if launch.agents.command.is_some() && launch.agents.robots.is_empty() {
             return Err(HostsError::AgentCommand);
         }
+        let mut set = Self::open(launch, cfg)?;
+        let joined = set.wait_for_hosts(cfg, None)?;
+        set.place(launch, joined)?;
+        set.send_plans();
+        Ok(Some(set))
+    }
+
+    /// `coordinator attach` with hosts: the swarm's coordinator died and
+    /// its hosts hold their agents. Opens the router on the endpoint the
+    /// dead one used, waits for the hosts whose hello names this swarm,
+    /// keeps on each the robots it already runs (each at the generation it
+    /// runs), starts a bridge per host and sends the plans: for the same
+    /// swarm a host lets its agents go on. None without hosts.
+    pub fn adopt(launch: &LaunchConfig) -> Result<Option<Self>, HostsError> {
+        let Some(cfg) = &launch.hosts else {
+            return Ok(None);
+        };
+        let mut set = Self::open(launch, cfg)?;
+        let joined = set.wait_for_hosts(cfg, Some(&launch.swarm))?;
+        for hello in joined {
+            let mut robots = BTreeMap::new();
+            let mut wanted = BTreeMap::new();
+            for a in &hello.agents {
+                let k = a.robot as usize;
+                if k < set.part_of.len() && !set.owns(k) {
+                    robots.insert(k, a.generation);
+                    wanted.insert(k, a.running);
+                }
+            }
+            set.enrol(hello, robots, wanted)?;
+        }
+        set.send_plans();
+        Ok(Some(set))
+    }
+
+    /// The router, listening for hosts, and the subscription to their
+    /// hellos; no member yet.
+    fn open(launch: &LaunchConfig, cfg: &HostsConfig) -> Result<Self, HostsError> {
         program("bridge")?;
         let (listen, local_endpoint) = Self::endpoints(cfg)?;
         let session = link::open(&LinkOptions {
@@ -124,9 +173,14 @@ impl HostSet {
             },
             mode: Mode::Router,
             tls: cfg.tls.clone(),
+            access_control: cfg
+                .tls
+                .as_ref()
+                .and_then(|t| t.hosts.as_deref())
+                .map(super::access::access_control),
         })?;
         let hellos = link::subscribe(&session, protocol::every_hello())?;
-        let mut set = Self {
+        Ok(Self {
             session,
             hellos,
             members: Vec::new(),
@@ -141,11 +195,7 @@ impl HostSet {
             back: Vec::new(),
             part_of: vec![0; launch.robots],
             reported: None,
-        };
-        let joined = set.wait_for_hosts(cfg)?;
-        set.place(launch, joined)?;
-        set.send_plans();
-        Ok(Some(set))
+        })
     }
 
     /// The router's listening endpoints, and the one the bridges on this
@@ -158,27 +208,41 @@ impl HostSet {
         Ok((vec![cfg.listen.clone(), local.clone()], local))
     }
 
-    /// Waits until the wanted hosts said hello; returns their hellos, in
-    /// the order of `--hosts NAMES` (or of joining).
-    fn wait_for_hosts(&mut self, cfg: &HostsConfig) -> Result<Vec<Hello>, HostsError> {
+    /// Waits until the wanted hosts said hello (with `serving`, only hosts
+    /// whose hello names that swarm); returns their hellos, in the order
+    /// of `--hosts NAMES` (or of joining).
+    fn wait_for_hosts(
+        &mut self,
+        cfg: &HostsConfig,
+        serving: Option<&str>,
+    ) -> Result<Vec<Hello>, HostsError> {
         let start = Instant::now();
         let mut joined: Vec<Hello> = Vec::new();
-        eprintln!(
-            "waiting up to {:.0} s for {} host(s) on {}: start `coordinator host --connect {}{}` on each",
-            cfg.wait.as_secs_f64(),
-            cfg.wanted.count(),
-            cfg.listen,
-            reachable(&cfg.listen),
-            if cfg.tls.is_some() {
-                " --keys DIR (a copy of the keys' host/)"
-            } else {
-                ""
-            }
-        );
+        match serving {
+            None => eprintln!(
+                "waiting up to {:.0} s for {} host(s) on {}: start `coordinator host --connect {}{}` on each",
+                cfg.wait.as_secs_f64(),
+                cfg.wanted.count(),
+                cfg.listen,
+                reachable(&cfg.listen),
+                if cfg.tls.is_some() {
+                    " --keys DIR (a copy of the keys' host/)"
+                } else {
+                    ""
+                }
+            ),
+            Some(swarm) => eprintln!(
+                "waiting up to {:.0} s on {} for {} host(s) still holding swarm {swarm}",
+                cfg.wait.as_secs_f64(),
+                cfg.listen,
+                cfg.wanted.count(),
+            ),
+        }
         while joined.len() < cfg.wanted.count() && start.elapsed() < cfg.wait {
             let _ = link::receive::<()>(&self.hellos, |sample| {
                 if let Some(h) = accept_hello(&sample)
                     && cfg.wanted.admits(&h.name)
+                    && serving.is_none_or(|s| h.swarm.as_deref() == Some(s))
                     && !joined.iter().any(|j| j.name == h.name)
                     && joined.len() < cfg.wanted.count()
                 {
@@ -205,6 +269,16 @@ impl HostSet {
                 Wanted::Count(_) if names.is_empty() => "none joined".into(),
                 Wanted::Count(_) => format!("joined: {}", names.join(", ")),
             };
+            if let Some(swarm) = serving {
+                return Err(HostsError::NotHolding {
+                    joined: joined.len(),
+                    wanted: cfg.wanted.count(),
+                    waited_s: start.elapsed().as_secs_f64(),
+                    names,
+                    swarm: swarm.to_string(),
+                    endpoint: cfg.listen.clone(),
+                });
+            }
             return Err(HostsError::Missing {
                 joined: joined.len(),
                 wanted: cfg.wanted.count(),
@@ -279,42 +353,57 @@ impl HostSet {
         let parts = placement::partition(&subset, &sizes);
         for (i, hello) in joined.into_iter().enumerate() {
             let robots: Vec<usize> = parts[i + 1].iter().map(|&j| movable[j]).collect();
-            for &k in &robots {
-                self.part_of[k] = i + 1;
-            }
-            let label: Vec<String> = robots.iter().map(usize::to_string).collect();
-            eprintln!(
-                "host {}: robots {}",
-                hello.name,
-                if label.is_empty() {
-                    "none".to_string()
-                } else {
-                    label.join(", ")
-                }
-            );
-            let mut m = Member {
-                name: hello.name.clone(),
-                robots: robots.iter().map(|&k| (k, 0)).collect(),
-                wanted: robots.iter().map(|&k| (k, true)).collect(),
-                deaths: BTreeMap::new(),
-                started_unix_s: hello.started_unix_s,
-                heard: Instant::now(),
-                last: Some(hello),
-                lost: None,
-                bridge: ChildProcess::none(String::new()),
-                bridge_started: Instant::now(),
-            };
-            // Deaths before this run (an earlier swarm's) are not ours.
-            if let Some(h) = &m.last {
-                for a in &h.agents {
-                    m.deaths.insert(a.robot as usize, a.deaths);
-                }
-            }
-            if !m.robots.is_empty() {
-                m.bridge = self.spawn_bridge(&m)?;
-            }
-            self.members.push(m);
+            let planned = robots.iter().map(|&k| (k, 0)).collect();
+            let wanted = robots.iter().map(|&k| (k, true)).collect();
+            self.enrol(hello, planned, wanted)?;
         }
+        Ok(())
+    }
+
+    /// Makes `hello`'s host a member running `robots` (each at its
+    /// generation) with `wanted` telling which agents should run, and
+    /// starts its bridge.
+    fn enrol(
+        &mut self,
+        hello: Hello,
+        robots: BTreeMap<usize, u32>,
+        wanted: BTreeMap<usize, bool>,
+    ) -> Result<(), HostsError> {
+        let part = self.members.len() + 1;
+        for &k in robots.keys() {
+            self.part_of[k] = part;
+        }
+        let label: Vec<String> = robots.keys().map(usize::to_string).collect();
+        eprintln!(
+            "host {}: robots {}",
+            hello.name,
+            if label.is_empty() {
+                "none".to_string()
+            } else {
+                label.join(", ")
+            }
+        );
+        let mut m = Member {
+            name: hello.name.clone(),
+            robots,
+            wanted,
+            deaths: BTreeMap::new(),
+            started_unix_s: hello.started_unix_s,
+            heard: Instant::now(),
+            last: None,
+            lost: None,
+            bridge: ChildProcess::none(String::new()),
+            bridge_started: Instant::now(),
+        };
+        // Deaths before this coordinator heard it are not ours to count.
+        for a in &hello.agents {
+            m.deaths.insert(a.robot as usize, a.deaths);
+        }
+        m.last = Some(hello);
+        if !m.robots.is_empty() {
+            m.bridge = self.spawn_bridge(&m)?;
+        }
+        self.members.push(m);
         Ok(())
     }
 
@@ -337,7 +426,13 @@ impl HostSet {
         if let Some(d) = &self.local_domain {
             args.extend(["--domain".into(), d.clone()]);
         }
-        ChildProcess::spawn(
+        // Tied to this process (PR_SET_PDEATHSIG): it reaches its host
+        // only through this process's router, so once the coordinator is
+        // gone it is useless, and it holds the ports of the host's robots
+        // that `coordinator attach` starts a new bridge on. Started from
+        // the thread that runs the session (`run`, `demo`, `attach`: the
+        // main thread), which lives as long as the bridge is needed.
+        ChildProcess::spawn_isolated_tied(
             format!("bridge a (host {})", m.name),
             &program("bridge")?,
             &args,
