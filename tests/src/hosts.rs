@@ -16,14 +16,23 @@ pub const PORT: u16 = 7447;
 /// How long a run may take.
 pub const RUN_LIMIT: Duration = Duration::from_secs(150);
 
-/// `coordinator keys init` into a fresh scratch directory.
+/// `coordinator keys init` into a fresh scratch directory: one
+/// certificate all hosts share, `DIR/host`.
 pub fn keys(name: &str) -> PathBuf {
+    keys_for(name, &[])
+}
+
+/// `coordinator keys init DIR --hosts NAMES` (a certificate per host,
+/// `DIR/host-NAME`; none given: the shared `DIR/host`) into a fresh
+/// scratch directory.
+pub fn keys_for(name: &str, hosts: &[&str]) -> PathBuf {
     let dir = scratch(&format!("{name}_keys")).join("keys");
-    let out = Command::new(binary("coordinator"))
-        .args(["keys", "init"])
-        .arg(&dir)
-        .output()
-        .expect("coordinator runs");
+    let mut cmd = Command::new(binary("coordinator"));
+    cmd.args(["keys", "init"]).arg(&dir);
+    if !hosts.is_empty() {
+        cmd.args(["--hosts", &hosts.join(",")]);
+    }
+    let out = cmd.output().expect("coordinator runs");
     assert!(
         out.status.success(),
         "keys init: {}",
@@ -66,6 +75,20 @@ pub fn coordinator_cmd(
             .stderr(Stdio::piped()),
     );
     (guard, report)
+}
+
+/// `coordinator host --keys HOSTKEYS --max-robots MAX` in namespace `ns`,
+/// connecting to A, with no `--name`: as the README's "Two machines" has
+/// it, the host's name comes from its keys (`keys init --hosts`).
+pub fn keyed_host(net: &Net, ns: &Ns, host_keys: &Path, max: u32) -> Guard {
+    Guard::spawn(
+        ns.command(binary("coordinator"))
+            .args(["host", "--connect", &endpoint(net), "--keys"])
+            .arg(host_keys)
+            .args(["--max-robots", &max.to_string()])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped()),
+    )
 }
 
 /// `coordinator host --name NAME --max-robots MAX` in namespace `ns`,
@@ -168,4 +191,27 @@ pub fn letter_a_with_host_b(
     let mut snaps = Snapshots::open(&swarm, Duration::from_secs(30));
     snaps.wait_moving(0.05, Duration::from_secs(30));
     (net, keys, run, report, b, robots)
+}
+
+/// `zenoh_rogue` in namespace `ns` (see `src/bin/zenoh_rogue.rs`): a
+/// stranger's Zenoh client on `endpoint` with the keys in `keys` (`-`:
+/// none) that listens to `swarm` and sends over-fast commands to `robots`
+/// (`2,3,5`) of host b for 2 s; what it printed.
+pub fn rogue(ns: &Ns, keys: &str, endpoint: &str, swarm: &str, robots: &str) -> Value {
+    let out = ns
+        .command(binary("zenoh_rogue"))
+        .args([endpoint, keys, swarm, "b", robots, "2"])
+        .output()
+        .expect("the rogue runs");
+    let text = String::from_utf8_lossy(&out.stdout);
+    serde_json::from_str(text.trim()).unwrap_or_else(|e| panic!("{e}: {text:?}"))
+}
+
+/// The sim's counters of clamped and rejected commands, from the next
+/// snapshot.
+pub fn command_counters(snaps: &mut Snapshots) -> (u64, u64) {
+    let s = snaps
+        .wait_for(Duration::from_secs(5), |_| true)
+        .expect("snapshots flow");
+    (s.status.clamped_commands, s.status.rejected_commands)
 }

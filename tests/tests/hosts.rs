@@ -14,12 +14,12 @@
 //! Root is needed (CI runs as root): without it these tests fail.
 
 use e2e::hosts::{
-    PORT, coordinator, coordinator_cmd, endpoint, finish, host, host_b_joined, keys,
-    letter_a_with_host_b, netns_of, robots_of, wait_line,
+    PORT, command_counters as counters, coordinator, coordinator_cmd, endpoint, finish, host,
+    host_b_joined, keyed_host, keys, keys_for, letter_a_with_host_b, netns_of, robots_of, rogue,
+    wait_line,
 };
 use e2e::netns::Net;
 use e2e::{Guard, Snapshots, assert_formed, binary, faults, letter_a, serial};
-use serde_json::Value;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
@@ -127,7 +127,7 @@ fn a_host_in_another_namespace_forms_the_letter_a() {
     let _serial = serial();
     let net = Net::new(2);
     net.wait_linked();
-    let keys = keys("hosts_letter_a");
+    let keys = keys_for("hosts_letter_a", &["b"]);
     let swarm = format!("hla{}", std::process::id());
     let sketch = letter_a();
     let (run, report) = coordinator(
@@ -138,13 +138,16 @@ fn a_host_in_another_namespace_forms_the_letter_a() {
             "--sketch", &sketch, "--robots", "7", "--seed", "3", "--swarm", &swarm, "--hosts", "b",
         ],
     );
-    let b = host(&net, &net.spaces[1], &keys, "b", 3);
+    // As the README's "Two machines" has it: the host's own keys, its
+    // name taken from them.
+    let b = keyed_host(&net, &net.spaces[1], &keys.join("host-b"), 3);
     let lines = b.stderr_lines();
     let line = wait_line(
         &lines,
         &format!("swarm {swarm}, robots"),
         Duration::from_secs(60),
     );
+    assert!(line.starts_with("host b:"), "{line}");
     let robots = robots_of(&line);
     assert_eq!(robots.len(), 3, "{line}");
     // The host's agents: in namespace B, in the host's domain.
@@ -217,21 +220,7 @@ fn a_peer_without_keys_is_refused_and_reaches_no_robot() {
     let robots = robots.join(",");
     let mut snaps = Snapshots::open(&swarm, Duration::from_secs(30));
     snaps.wait_moving(0.05, Duration::from_secs(30));
-    let rogue = |keys: &str, endpoint: &str| -> Value {
-        let out = net.spaces[1]
-            .command(binary("zenoh_rogue"))
-            .args([endpoint, keys, &swarm, "b", &robots, "2"])
-            .output()
-            .expect("the rogue runs");
-        let text = String::from_utf8_lossy(&out.stdout);
-        serde_json::from_str(text.trim()).unwrap_or_else(|e| panic!("{e}: {text:?}"))
-    };
-    let counters = |snaps: &mut Snapshots| {
-        let s = snaps
-            .wait_for(Duration::from_secs(5), |_| true)
-            .expect("snapshots flow");
-        (s.status.clamped_commands, s.status.rejected_commands)
-    };
+    let rogue = |keys: &str, endpoint: &str| rogue(&net.spaces[1], keys, endpoint, &swarm, &robots);
     for ep in [endpoint(&net), format!("tcp/{}:{PORT}", net.hub().addr)] {
         let r = rogue("-", &ep);
         assert_eq!(r["opened"], false, "a peer without keys on {ep}: {r}");
@@ -322,14 +311,16 @@ fn a_killed_host_is_a_fault_of_its_robots() {
     assert!(stderr.contains("host b lost"), "{stderr}");
 }
 
-/// Two hosts, B and C, with 7 robots each of 20 (6 stay in A): the big
-/// house forms, no contact; every host robot has no local pid.
+/// Two hosts, B and C, with 7 robots each of 20 (6 stay in A), each with
+/// its own certificate: the big house forms, no contact; every host robot
+/// has no local pid.
 #[test]
 fn two_hosts_and_twenty_robots_over_three_namespaces() {
     let _serial = serial();
     let net = Net::new(3);
     net.wait_linked();
-    let keys = keys("hoststwo");
+    // A certificate per host: the router lets each use only its own keys.
+    let keys = keys_for("hoststwo", &["b", "c"]);
     let swarm = format!("htw{}", std::process::id());
     let sketch = e2e::sketch("big_house.png");
     let (run, report) = coordinator(
@@ -341,8 +332,8 @@ fn two_hosts_and_twenty_robots_over_three_namespaces() {
             "b,c",
         ],
     );
-    let b = host(&net, &net.spaces[1], &keys, "b", 7);
-    let c = host(&net, &net.spaces[2], &keys, "c", 7);
+    let b = keyed_host(&net, &net.spaces[1], &keys.join("host-b"), 7);
+    let c = keyed_host(&net, &net.spaces[2], &keys.join("host-c"), 7);
     let needle = format!("swarm {swarm}, robots");
     let on_b = robots_of(&wait_line(
         &b.stderr_lines(),
@@ -572,4 +563,84 @@ fn a_new_coordinator_attaches_and_takes_over_the_host() {
     });
     assert!(gone, "the released host's agents stopped");
     drop(run);
+}
+
+/// Per-host keys (`keys init --hosts b,c`): host b's certificate acts only
+/// as b. A peer with host c's keys opens a session (its certificate is the
+/// swarm's), but the coordinator's router lets it use only c's keys: it
+/// hears nothing of b's robots, and none of its commands for them reaches
+/// the sim (the counters stay 0). The same program with b's keys is heard
+/// and counted. A host given c's keys and `--name b` is refused before it
+/// connects. The letter forms all the same, with b's robots on B.
+#[test]
+fn a_host_key_acts_only_as_its_own_host() {
+    let _serial = serial();
+    let net = Net::new(2);
+    net.wait_linked();
+    let keys = keys_for("hosts_own_key", &["b", "c"]);
+    let swarm = format!("hok{}", std::process::id());
+    let sketch = letter_a();
+    let impostor = net.spaces[1]
+        .command(binary("coordinator"))
+        .args(["host", "--connect", &endpoint(&net), "--keys"])
+        .arg(keys.join("host-c"))
+        .args(["--name", "b"])
+        .output()
+        .expect("coordinator runs");
+    let said = String::from_utf8_lossy(&impostor.stderr);
+    assert!(!impostor.status.success(), "{said}");
+    assert!(said.contains("made for host c"), "{said}");
+    let (run, report) = coordinator(
+        &net,
+        &keys,
+        "hosts_own_key",
+        &[
+            "--sketch", &sketch, "--robots", "7", "--seed", "3", "--swarm", &swarm, "--hosts", "b",
+            "--mode", "realtime", "--hold", "2",
+        ],
+    );
+    let b = keyed_host(&net, &net.spaces[1], &keys.join("host-b"), 3);
+    let line = wait_line(
+        &b.stderr_lines(),
+        &format!("swarm {swarm}, robots"),
+        Duration::from_secs(60),
+    );
+    let robots: Vec<String> = robots_of(&line).iter().map(u64::to_string).collect();
+    let robots = robots.join(",");
+    let mut snaps = Snapshots::open(&swarm, Duration::from_secs(30));
+    snaps.wait_moving(0.05, Duration::from_secs(30));
+    let as_c = rogue(
+        &net.spaces[1],
+        &keys.join("host-c").display().to_string(),
+        &endpoint(&net),
+        &swarm,
+        &robots,
+    );
+    assert_eq!(as_c["opened"], true, "c's keys are the swarm's: {as_c}");
+    assert_eq!(as_c["heard"], 0, "c heard b's robots: {as_c}");
+    std::thread::sleep(Duration::from_millis(500));
+    assert_eq!(
+        counters(&mut snaps),
+        (0, 0),
+        "c's commands for b's robots reached the sim"
+    );
+    let as_b = rogue(
+        &net.spaces[1],
+        &keys.join("host-b").display().to_string(),
+        &endpoint(&net),
+        &swarm,
+        &robots,
+    );
+    assert!(as_b["heard"].as_u64().unwrap() > 0, "{as_b}");
+    let counted = e2e::wait_until(Duration::from_secs(5), || counters(&mut snaps).0 > 0);
+    assert!(counted, "b's keys command b's robots: counted");
+    drop(snaps);
+    let (r, stderr) = finish(run, &report);
+    assert_formed(&r);
+    let pids = r["agent_pids"].as_array().unwrap();
+    let remote: Vec<String> = (0..7)
+        .filter(|&k| pids[k] == 0)
+        .map(|k| k.to_string())
+        .collect();
+    assert_eq!(remote.join(","), robots, "{stderr}");
 }

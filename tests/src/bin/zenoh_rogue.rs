@@ -1,11 +1,12 @@
 //! `zenoh_rogue`: a Zenoh peer that tries to command a swarm's robots over
 //! the network, for the host tests (tests/tests/hosts.rs). It opens a
 //! client session to ENDPOINT (with mutual TLS when given a keys directory,
-//! none otherwise), listens for any robot traffic of SWARM, and publishes
+//! none otherwise), listens for any robot traffic of SWARM (and of host
+//! HOST's keys alone), and publishes
 //! over-fast commands (v = 50 m/s, which the sim clamps and counts) for
 //! ROBOTS on both the swarm's and host HOST's keys, 30 a second for
 //! SECONDS. Prints one JSON line: whether the session opened, what it sent
-//! and how many samples it heard.
+//! and how many samples it heard from others (not its own).
 //!
 //! ```text
 //! zenoh_rogue ENDPOINT KEYS_DIR|- SWARM HOST ROBOTS SECONDS
@@ -57,14 +58,26 @@ fn main() {
         }
     };
     let heard = Arc::new(AtomicU64::new(0));
-    let counter = Arc::clone(&heard);
-    let _sub = session
-        .declare_subscriber(format!("sketchswarm/{swarm}/**"))
-        .callback(move |_| {
-            counter.fetch_add(1, Ordering::Relaxed);
-        })
-        .wait()
-        .expect("a subscriber");
+    // All of the swarm's traffic, and host HOST's alone (a router that
+    // lets a host's certificate use only its own keys refuses the first).
+    let _subs: Vec<_> = [
+        format!("sketchswarm/{swarm}/**"),
+        format!("sketchswarm/{swarm}/host/{host}/**"),
+    ]
+    .into_iter()
+    .filter_map(|key| {
+        let counter = Arc::clone(&heard);
+        session
+            .declare_subscriber(key)
+            // What others send, not its own commands coming back.
+            .allowed_origin(zenoh::sample::Locality::Remote)
+            .callback(move |_| {
+                counter.fetch_add(1, Ordering::Relaxed);
+            })
+            .wait()
+            .ok()
+    })
+    .collect();
     let mut sent = 0u64;
     let start = Instant::now();
     while start.elapsed().as_secs_f64() < seconds {
