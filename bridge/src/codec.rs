@@ -257,7 +257,7 @@ fn check(msg: &Message, robot: Option<u32>) -> Result<(), String> {
     }
     // A swarm-wide message under a robot's key is no key `parse` accepts;
     // this is the other way round.
-    if robot.is_none() && !matches!(msg, Message::Tick(_)) {
+    if robot.is_none() && !matches!(msg, Message::Tick(_) | Message::Motion(_)) {
         return Err("a robot's message under the swarm's key".into());
     }
     Ok(())

@@ -22,8 +22,8 @@ pub enum Kind {
     Command,
     Assignment,
     Held,
-    /// The swarm-wide motion of a travelling shape (docs/path.md), sent
-    /// under each remote robot's key so that it crosses like the rest.
+    /// The swarm-wide motion of a travelling shape (docs/path.md):
+    /// `sim/motion`, once per change for the whole pair.
     Motion,
 }
 
@@ -55,7 +55,7 @@ impl Kind {
     /// Whether the kind has one key for the swarm (`<root>/sim/<kind>`)
     /// rather than one per robot (`<root>/robot/K/<kind>`).
     pub fn swarm_wide(self) -> bool {
-        self == Self::Tick
+        matches!(self, Self::Tick | Self::Motion)
     }
 
     /// The side this kind travels to: a remote agent's commands and echoes
@@ -163,6 +163,11 @@ mod tests {
             Some((Some(3), Kind::Command))
         );
         assert_eq!(keys.parse(&n.tick()), Some((None, Kind::Tick)));
+        assert_eq!(
+            keys.parse("sketchswarm/s1/sim/motion"),
+            Some((None, Kind::Motion))
+        );
+        assert_eq!(keys.parse("sketchswarm/s1/robot/3/motion"), None);
         assert_eq!(keys.parse("sketchswarm/s2/robot/3/cmd"), None);
         assert_eq!(keys.parse("sketchswarm/s1/robot/99999/cmd"), None);
         assert_eq!(keys.parse("sketchswarm/s1/robot/3/other"), None);

@@ -160,8 +160,8 @@ impl Local {
                 }
                 self.held.insert(a.robot, a);
             }
-            // One motion arrives under every remote robot's key: it is
-            // published once.
+            // The motion arrives once per change (and again with side A's
+            // re-sends): published when it changed.
             Message::Motion(m) => {
                 if self.held_motion != Some(m) {
                     let _ = self.motion.send_copy(m);

@@ -117,13 +117,11 @@ impl Out<'_> {
     /// for them all (in that order, so the tick arrives after the data it
     /// announces). The tick carries the newest step forwarded.
     fn on_tick(&mut self) {
-        // A new motion goes to every remote robot before the assignment
-        // of its epoch (the coordinator sends them in that order).
+        // A new motion crosses once, before the assignments of its epoch
+        // (the coordinator sends them in that order).
         if let Some(m) = newest(&self.motion) {
             let m = WireMotion::from(&m);
-            for r in &self.remotes {
-                self.outbox.send(Kind::Motion, r.robot, &m);
-            }
+            self.outbox.send_swarm(Kind::Motion, &m);
             self.held_motion = Some(m);
         }
         let mut step = None;
@@ -149,10 +147,10 @@ impl Out<'_> {
     /// them), and decides whether to go on: false once nobody is left to
     /// serve.
     fn housekeeping(&mut self) -> bool {
+        if let Some(m) = &self.held_motion {
+            self.outbox.send_swarm(Kind::Motion, m);
+        }
         for r in &self.remotes {
-            if let Some(m) = &self.held_motion {
-                self.outbox.send(Kind::Motion, r.robot, m);
-            }
             if let Some(a) = &r.held {
                 self.outbox.send(Kind::Assignment, r.robot, a);
             }
