@@ -644,3 +644,62 @@ fn a_host_key_acts_only_as_its_own_host() {
         .collect();
     assert_eq!(remote.join(","), robots, "{stderr}");
 }
+
+/// `--path` with a host: host b runs 3 of the star's 8 robots, the motion
+/// crosses to it once per change (`sim/motion` under b's keys), and the
+/// whole star travels along the wave with the run's travel goals met;
+/// every robot, b's too, ends at the path's end.
+#[test]
+fn a_host_s_robots_travel_along_a_path_with_the_rest() {
+    let _serial = serial();
+    let net = Net::new(2);
+    net.wait_linked();
+    let keys = keys_for("hosts_path", &["b"]);
+    let swarm = format!("hpa{}", std::process::id());
+    let star = e2e::sketch("star.png");
+    let wave = e2e::repo_root()
+        .join("examples/paths/wave.csv")
+        .display()
+        .to_string();
+    let (run, report) = coordinator(
+        &net,
+        &keys,
+        "hosts_path",
+        &[
+            "--sketch", &star, "--robots", "8", "--path", &wave, "--hold", "0.5", "--swarm",
+            &swarm, "--hosts", "b", "--mode", "lockstep",
+        ],
+    );
+    let b = keyed_host(&net, &net.spaces[1], &keys.join("host-b"), 3);
+    let line = wait_line(
+        &b.stderr_lines(),
+        &format!("swarm {swarm}, robots"),
+        Duration::from_secs(60),
+    );
+    let robots = robots_of(&line);
+    assert_eq!(robots.len(), 3, "{line}");
+    let (r, stderr) = finish(run, &report);
+    assert_eq!(r["converged"], true, "{r:#}\n{stderr}");
+    let t = &r["travel"];
+    assert_eq!(t["goals_met"], true, "{t:#}");
+    assert_eq!(t["contacts"], 0, "{t:#}");
+    // The star, b's robots in it, ended at the path's end, whole: a host
+    // robot that missed the motion would have stayed behind, stretching
+    // its edges.
+    let finals = r["final_positions"].as_array().unwrap();
+    let n = finals.len() as f64;
+    let (cx, cy) = finals.iter().fold((0.0, 0.0), |(x, y), p| {
+        (
+            x + p[0].as_f64().unwrap() / n,
+            y + p[1].as_f64().unwrap() / n,
+        )
+    });
+    assert!(
+        (cx - 0.8).abs() < 0.03 && cy.abs() < 0.03,
+        "the shape ended at ({cx}, {cy})"
+    );
+    assert!(r["max_edge_error_m"].as_f64().unwrap() <= 0.025, "{r:#}");
+    let pids = r["agent_pids"].as_array().unwrap();
+    let remote: Vec<u64> = (0..8u64).filter(|&k| pids[k as usize] == 0).collect();
+    assert_eq!(remote, robots, "b's robots were driven from B");
+}

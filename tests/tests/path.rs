@@ -98,21 +98,9 @@ fn a_path_that_cannot_be_followed_is_refused_before_anything_starts() {
     let star = sketch("star.png");
     let wave = wave();
     let triangle = sketch("triangle.png");
-    let cases: [(&[&str], &str); 4] = [
+    let cases: [(&[&str], &str); 3] = [
         (&["--path", bad.to_str().unwrap()], "line 2 of the path CSV"),
         (&["--path", &wave, "--speed", "0.5"], "--speed 0.5"),
-        (
-            &[
-                "--path",
-                &wave,
-                "--listen",
-                "tcp/127.0.0.1:0",
-                "--hosts",
-                "1",
-                "--insecure",
-            ],
-            "--path does not travel with --listen hosts yet",
-        ),
         (
             &["--sketch", &triangle, "--loop", "--path", &wave],
             "--loop never comes to it",

@@ -365,8 +365,7 @@ fn run_planned(
 
 /// Refuses a `--path` run that cannot work, before anything starts: a
 /// storyboard that ends (its last frame travels; `--loop` has no last
-/// frame), no `--listen` hosts (`--remote` robots get the motion over
-/// their bridge), and a path the shape of `extraction` (the last
+/// frame), and a path the shape of `extraction` (the last
 /// frame's) fits along inside the walls. Rust agents and the Python
 /// package (python/sketchswarm/reference.py) both follow the motion.
 fn check_travel(
@@ -380,11 +379,6 @@ fn check_travel(
         "{} moves a storyboard's last frame, and --loop never comes to it: leave out --loop \
          or the path",
         opts.travel.named()
-    );
-    anyhow::ensure!(
-        opts.hosts.listen.is_none(),
-        "--path does not travel with --listen hosts yet: their bridges are not checked to carry \
-         the motion reference (docs/path.md); run the robots here or as --remote ones"
     );
     check_fits(
         &travel.path,
