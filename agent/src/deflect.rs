@@ -9,9 +9,19 @@
 //! systems", 2017, section V). The usual way out, taken here, is a
 //! right-hand rule: when the barrier has all but stopped a robot that wants
 //! to move ([`blocked`]), the part of its nominal velocity that points at a
-//! close robot is turned partly to the right of it ([`deflect`]), so the
-//! robot slides round the other's right-hand side, and two robots that meet
-//! head on both pass on the right instead of blocking each other.
+//! close robot is turned partly sideways ([`deflect`]), so the robot slides
+//! round the other: on the side its nominal velocity already passes it,
+//! and on the other's right-hand side when it drives at it head on, so two
+//! robots that meet head on both pass on the right instead of blocking
+//! each other.
+//!
+//! Why not the right-hand side always: a robot heading through the gap
+//! between two robots passes one of them on its left. Turned to that one's
+//! right, it was turned across its own way and into that robot; with the
+//! other one's deflection pushing back, the two cancelled and the robot
+//! rocked in place for good (500 robots on a lattice, seed 1: one robot
+//! 0.45 m from its target after 300 s, between two neighbours 0.41 m
+//! apart, which leave room to pass).
 
 /// How far beyond the safety radius the deflection starts, metres: it grows
 /// from nothing there to its full size at the safety radius.
@@ -54,12 +64,19 @@ pub fn blocked(nominal: [f64; 2], filtered: [f64; 2]) -> bool {
     want > MOVING_M_S && filtered[0].hypot(filtered[1]) < BLOCKED_FRACTION * want
 }
 
+/// Within this angle of a robot's direction (sine of it), a robot drives
+/// at it head on and keeps right; further off, it passes on the side it
+/// points to. 15 degrees.
+pub const HEAD_ON_SIN: f64 = 0.26;
+
 /// Adds to `nominal` a sideways velocity past each robot it drives at:
 /// for a robot at offset `d` (from this one, metres) closer than
 /// `safety_radius + DEFLECTION_BAND_M`, the component c = nominal . d/|d|
-/// (when positive) adds `weight * c` along d/|d| turned 90 degrees
-/// clockwise, with `weight` going linearly from 0 at the band's edge to 1 at
-/// the safety radius. Velocities that do not point at a close robot are
+/// (when positive) adds `weight * c` along d/|d| turned 90 degrees: to the
+/// side `nominal` points past the robot when it points more than
+/// [`HEAD_ON_SIN`] off it, clockwise (the other's right-hand side) when
+/// nearer head on; `weight` goes linearly from 0 at the band's edge to 1
+/// at the safety radius. Velocities that do not point at a close robot are
 /// returned unchanged, so a formed, spread-out swarm never sees it.
 pub fn deflect(
     nominal: [f64; 2],
@@ -79,9 +96,18 @@ pub fn deflect(
             continue;
         }
         let weight = ((reach - dist) / DEFLECTION_BAND_M).clamp(0.0, 1.0);
-        // d/|d| turned clockwise: passing the other robot on its right.
-        out[0] += weight * toward * dir[1];
-        out[1] -= weight * toward * dir[0];
+        // Positive: `nominal` points to the left of the other robot.
+        let across = dir[0] * nominal[1] - dir[1] * nominal[0];
+        let speed = nominal[0].hypot(nominal[1]);
+        // d/|d| turned anticlockwise (passing the other robot on its left,
+        // as this one was heading) or clockwise (on its right).
+        let turn = if across > HEAD_ON_SIN * speed {
+            -1.0
+        } else {
+            1.0
+        };
+        out[0] += turn * weight * toward * dir[1];
+        out[1] -= turn * weight * toward * dir[0];
     }
     out
 }
@@ -119,6 +145,32 @@ mod tests {
         let far = deflect([0.1, 0.0], [[0.30, 0.0]], 0.17)[1];
         let near = deflect([0.1, 0.0], [[0.20, 0.0]], 0.17)[1];
         assert!(near < far && far < 0.0, "near {near}, far {far}");
+    }
+
+    #[test]
+    fn a_robot_heading_past_another_on_its_left_is_turned_further_left() {
+        // Heading 54 degrees, a robot 0.24 m away at 28 degrees (to the
+        // right of the way): the deflection turns the way further left,
+        // away from it, not across it.
+        let (a, b) = (54f64.to_radians(), 28f64.to_radians());
+        let nominal = [0.1 * a.cos(), 0.1 * a.sin()];
+        let u = deflect(nominal, [[0.24 * b.cos(), 0.24 * b.sin()]], 0.17);
+        let heading = u[1].atan2(u[0]).to_degrees();
+        assert!(heading > 54.0, "turned to {heading} degrees");
+        // Mirrored: a robot to the left of the way turns it further right.
+        let nominal = [0.1 * a.cos(), -0.1 * a.sin()];
+        let u = deflect(nominal, [[0.24 * b.cos(), -0.24 * b.sin()]], 0.17);
+        let heading = u[1].atan2(u[0]).to_degrees();
+        assert!(heading < -54.0, "turned to {heading} degrees");
+    }
+
+    #[test]
+    fn nearly_head_on_still_keeps_right() {
+        // 10 degrees to the left of the other robot: within the head-on
+        // cone, so to its right (-y side) as before.
+        let a = 10f64.to_radians();
+        let u = deflect([0.1 * a.cos(), 0.1 * a.sin()], [[0.22, 0.0]], 0.17);
+        assert!(u[1] < 0.1 * a.sin(), "{u:?}");
     }
 
     #[test]
