@@ -36,7 +36,11 @@ pub struct SimControl {
     pub seq: u64,
     /// A [`SimCommand`] as u32.
     pub command: u32,
-    pub _reserved: u32,
+    /// With [`SimCommand::Pause`]: pause once the step count reaches this
+    /// (0, or a step already reached: at once). A pause at a step fixed
+    /// in advance lands on the same step whatever the coordinator's pace,
+    /// so a lockstep run stays the same from run to run.
+    pub pause_at_step: u32,
     /// Robots out of the swarm, one bit each (robot K: word K / 64, bit
     /// K % 64): their agent died and is not coming back. The sim does not
     /// wait for them, refuses commands for them (whoever sends them) and
@@ -75,7 +79,7 @@ impl SimControl {
         Self {
             seq,
             command: command as u32,
-            _reserved: 0,
+            pause_at_step: 0,
             retired: [0; RETIRED_WORDS],
             bridged: [0; RETIRED_WORDS],
         }

@@ -129,7 +129,7 @@ fn rust_layouts() -> Vec<Layout> {
         layout!(SimControl {
             seq: u64,
             command: u32,
-            _reserved: u32,
+            pause_at_step: u32,
             retired: [u64; 16],
             bridged: [u64; 16],
         }),

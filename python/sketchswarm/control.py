@@ -30,6 +30,7 @@ MAX_ROWS = 8 + 4
 SENSING_RADIUS = 1.0
 # agent/src/deflect.rs
 DEFLECTION_BAND_M = 0.15
+HEAD_ON_SIN = 0.26
 BLOCKED_FRACTION = 0.3
 MOVING_M_S = 0.01
 # agent/src/route.rs
@@ -180,7 +181,9 @@ def solve(nominal, constraints, speed_limit):
 
 
 def deflect(nominal, offsets):
-    """Turn to the right of every robot in the way (agent/src/deflect.rs)."""
+    """Slide past every robot in the way: on the side the nominal velocity
+    already passes it, to its right when nearly head on
+    (agent/src/deflect.rs)."""
     reach = SAFETY_RADIUS + DEFLECTION_BAND_M
     out = [nominal[0], nominal[1]]
     for d in offsets:
@@ -192,8 +195,11 @@ def deflect(nominal, offsets):
         if toward <= 0.0:
             continue
         weight = min(max((reach - dist) / DEFLECTION_BAND_M, 0.0), 1.0)
-        out[0] += weight * toward * dy
-        out[1] -= weight * toward * dx
+        across = dx * nominal[1] - dy * nominal[0]
+        speed = math.hypot(nominal[0], nominal[1])
+        turn = -1.0 if across > HEAD_ON_SIN * speed else 1.0
+        out[0] += turn * weight * toward * dy
+        out[1] -= turn * weight * toward * dx
     return (out[0], out[1])
 
 

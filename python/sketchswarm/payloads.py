@@ -224,7 +224,7 @@ class SimControl(ctypes.Structure):
     _fields_ = [
         ("seq", ctypes.c_uint64),
         ("command", ctypes.c_uint32),
-        ("_reserved", ctypes.c_uint32),
+        ("pause_at_step", ctypes.c_uint32),
         ("retired", ctypes.c_uint64 * RETIRED_WORDS),
         ("bridged", ctypes.c_uint64 * RETIRED_WORDS),
     ]

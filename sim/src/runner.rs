@@ -133,6 +133,9 @@ pub struct Runner {
     proximity: Vec<Proximity>,
     poses: Vec<Pose>,
     paused: bool,
+    /// A pause the coordinator asked for at a step still to come
+    /// (`SimControl::pause_at_step`).
+    pause_at_step: Option<u64>,
     foreign_commands: u64,
     /// Commands refused because their robot is out of the swarm.
     retired_commands: u64,
@@ -171,6 +174,7 @@ impl Runner {
             proximity: Vec::with_capacity(n),
             poses: vec![Pose::default(); n],
             paused,
+            pause_at_step: None,
             foreign_commands: 0,
             retired_commands: 0,
             last_latency_us: 0,
@@ -239,6 +243,12 @@ impl Runner {
     /// [`RunnerConfig::pause_at`] (before publishing it), so the
     /// coordinator sees that step paused, whatever its own pace.
     fn pause_if_scheduled(&mut self) {
+        if let Some(at) = self.pause_at_step
+            && self.world.step_count() >= at
+        {
+            self.pause_at_step = None;
+            self.paused = true;
+        }
         let t = self.world.time_s();
         let due = self
             .cfg
@@ -362,8 +372,19 @@ impl Runner {
                 }
                 self.paused = false;
             }
-            Some(SimCommand::Pause) => self.paused = true,
+            Some(SimCommand::Pause) => {
+                let at = newest.map_or(0, |c| u64::from(c.pause_at_step));
+                if at <= self.world.step_count() {
+                    self.paused = true;
+                    self.pause_at_step = None;
+                } else {
+                    self.pause_at_step = Some(at);
+                }
+            }
             _ => {}
+        }
+        if last == Some(SimCommand::Run) {
+            self.pause_at_step = None;
         }
         last
     }

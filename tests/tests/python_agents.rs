@@ -77,7 +77,7 @@ fn rust_layouts() -> Vec<RustLayout> {
             epoch, robot, role, law, neighbour_count, gain, displacement_gain, max_speed,
             target_index, route_len, target, neighbours, route,
         }),
-        rust_layout!(SimControl as "SimControl" { seq, command, _reserved, retired, bridged }),
+        rust_layout!(SimControl as "SimControl" { seq, command, pause_at_step, retired, bridged }),
         rust_layout!(SimStatus as "SimStatus" {
             step, time_s, contacts, rejected_commands, clamped_commands, halted, robots,
             step_latency_us, responsive, paused, min_epoch, epoch_lagging, mode, step_period_us,
@@ -549,9 +549,9 @@ fn three_python_agents_among_eight_travel_along_a_path_as_the_rust_ones_do() {
     assert_travelled(&rr);
     // The same evaluation of the motion (sketchswarm/reference.py, a port
     // of agent/src/reference.rs): the same trajectory. The formation is
-    // the same step for step; the motion sets off once the sim has
-    // paused, which lands a step or so apart from run to run, so the
-    // travel is compared from each run's own start.
+    // the same step for step, and so is the travel (the sim pauses on a
+    // step fixed in advance, where the motion starts); the travel is
+    // compared from each run's own start all the same.
     let start = |r: &Value| r["travel"]["started_s"].as_f64().unwrap();
     let (formed, travel) = split_at_travel(&python, &rust, start(&r), start(&rr));
     assert!(

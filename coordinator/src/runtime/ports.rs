@@ -114,6 +114,15 @@ impl Ports {
     /// Sends a control command to the sim (with the robots retired so far).
     pub fn control(&mut self, command: SimCommand) {
         self.control_msg.command = command as u32;
+        self.control_msg.pause_at_step = 0;
+        self.send_control();
+    }
+
+    /// Asks the sim to pause once its step count reaches `step` (at once
+    /// if it has; see [`swarm_msgs::SimControl::pause_at_step`]).
+    pub fn pause_at(&mut self, step: u64) {
+        self.control_msg.command = SimCommand::Pause as u32;
+        self.control_msg.pause_at_step = u32::try_from(step).unwrap_or(u32::MAX);
         self.send_control();
     }
 

@@ -166,6 +166,14 @@ pub struct Formed {
     pub converged_at: Option<f64>,
 }
 
+/// How far past the newest step it evaluated a lockstep coordinator has
+/// the sim pause: the sim runs at most [`swarm_msgs::ipc::SUPERVISOR_LAG`]
+/// steps ahead of the newest step the coordinator took off its queue, and
+/// that is at most as many ahead of the newest it evaluated, so the sim
+/// has not reached this step when it is asked (8.5 s simulated; in
+/// lockstep a fraction of a second).
+pub const PAUSE_AHEAD_STEPS: u64 = 2 * swarm_msgs::ipc::SUPERVISOR_LAG + 1;
+
 /// The supervisor of a run: follows the formation in force step by step
 /// (its criterion, the recording, the paths for the figure, the step
 /// latencies and the processes' cost) for one formation or, frame after
@@ -283,10 +291,26 @@ impl<'a> Watcher<'a> {
         }
     }
 
-    /// Pauses the sim (see [`Session::pause_sim`]); the steps it made
-    /// before the pause took effect go into the recording.
+    /// Pauses the sim at once (see [`Session::pause_sim`]): on the step
+    /// it has reached, which varies by a few from run to run. The steps it
+    /// made before the pause took effect go into the recording.
     pub fn pause(&mut self, session: &mut Session) {
-        for snap in session.pause_sim(Duration::from_secs(5)) {
+        let stepped = session.pause_sim(Duration::from_secs(5));
+        self.record_steps(stepped);
+    }
+
+    /// Pauses a lockstep sim [`PAUSE_AHEAD_STEPS`] after the newest step
+    /// evaluated, a step it cannot have passed yet, so that what starts
+    /// there (a travel) starts on the same step on every run, whatever the
+    /// coordinator's pace; the steps until then go into the recording.
+    pub fn pause_ahead(&mut self, session: &mut Session) {
+        let at = self.last.status.step + PAUSE_AHEAD_STEPS;
+        let stepped = session.pause_sim_at(at, Duration::from_secs(30));
+        self.record_steps(stepped);
+    }
+
+    fn record_steps(&mut self, stepped: Vec<Snapshot>) {
+        for snap in stepped {
             if let Some(rec) = self.recorder.as_mut() {
                 rec.step(&snap.poses);
             }

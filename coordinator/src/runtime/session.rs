@@ -457,6 +457,20 @@ impl Session {
     /// made before the pause took effect, oldest first.
     pub fn pause_sim(&mut self, limit: Duration) -> Vec<Snapshot> {
         self.ports.control(SimCommand::Pause);
+        self.wait_paused(limit)
+    }
+
+    /// [`Session::pause_sim`] at step `step`, fixed in advance: the sim
+    /// steps on until its count reaches it, then pauses (at once if it
+    /// has), so the pause lands on the same step on every run.
+    pub fn pause_sim_at(&mut self, step: u64, limit: Duration) -> Vec<Snapshot> {
+        self.ports.pause_at(step);
+        self.wait_paused(limit)
+    }
+
+    /// Waits (up to `limit`) for the sim's first paused snapshot, which
+    /// becomes [`Session::last`]; the steps before it, oldest first.
+    fn wait_paused(&mut self, limit: Duration) -> Vec<Snapshot> {
         let mut stepped = Vec::new();
         let start = Instant::now();
         while start.elapsed() < limit {

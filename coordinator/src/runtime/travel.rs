@@ -253,7 +253,9 @@ pub fn travel_formed(
     let plan = plan_travel(&travel.path, &placed, &cfg.formation.arena, travel.params)?;
     let lockstep = cfg.launch.mode == "lockstep";
     if lockstep {
-        watcher.pause(&mut session);
+        // On a step fixed in advance: the motion starts there, so a
+        // lockstep travel is the same on every run.
+        watcher.pause_ahead(&mut session);
     }
     let start_s = session.last().status.time_s + if lockstep { 0.0 } else { REALTIME_LEAD_S };
     let flags = if travel.params.turn {
