@@ -253,8 +253,59 @@ enum Cleanup {
     Never,
 }
 
+/// A shared-memory file iceoryx2 is still creating has only its owner's
+/// write permission (iceoryx2-cal's `INIT_PERMISSIONS`) until its creator
+/// has initialised it; creation gives up after `creation_timeout` (1 s).
+/// One still write-only this long after its last change was left by a
+/// creator that died in between.
+const ABANDONED_AFTER: Duration = Duration::from_secs(10);
+
+/// Removes the shared-memory files of `domain` that a process killed while
+/// creating them left half made ([`ABANDONED_AFTER`]); returns how many.
+///
+/// Written by hand because iceoryx2 (0.10) does not: its clean-up of a
+/// dead node opens each of the node's connections to detach the dead
+/// port, and it waits for a half-made one to be initialised, which never
+/// happens. Every later coordinator then hangs while creating its node,
+/// before it starts anything (seen after a test SIGKILLed a swarm: the
+/// next runs on the machine hung until the file was removed).
+pub fn remove_abandoned_shm(domain: Option<&str>) -> usize {
+    use std::os::unix::fs::PermissionsExt;
+    let prefix = domain_prefix(domain);
+    let Ok(entries) = std::fs::read_dir("/dev/shm") else {
+        return 0;
+    };
+    let mut removed = 0;
+    for entry in entries.flatten() {
+        if !entry.file_name().to_string_lossy().starts_with(&prefix) {
+            continue;
+        }
+        let Ok(meta) = entry.metadata() else {
+            continue;
+        };
+        let write_only = meta.permissions().mode() & 0o777 == 0o200;
+        let old = meta
+            .modified()
+            .ok()
+            .and_then(|t| t.elapsed().ok())
+            .is_some_and(|age| age >= ABANDONED_AFTER);
+        if meta.is_file() && write_only && old && std::fs::remove_file(entry.path()).is_ok() {
+            eprintln!(
+                "removed {}: a shared-memory file a killed process left half made",
+                entry.path().display()
+            );
+            removed += 1;
+        }
+    }
+    removed
+}
+
 fn build_node(name: &str, domain: Option<&str>, cleanup: Cleanup) -> Result<Node<Svc>, IpcError> {
     set_log_level(LogLevel::Error);
+    if cleanup != Cleanup::Never {
+        // Before iceoryx2's own clean-up, which would wait on them.
+        remove_abandoned_shm(domain);
+    }
     let node_name = NodeName::new(name).map_err(|_| IpcError::Name(name.to_string()))?;
     let mut cfg = config(domain);
     let always = cleanup == Cleanup::Always;
@@ -490,4 +541,32 @@ pub fn command_ready(node: &Node<Svc>, names: &Names) -> Result<Event, IpcError>
 /// Sim -> coordinator: "a snapshot is out".
 pub fn stepped(node: &Node<Svc>, names: &Names) -> Result<Event, IpcError> {
     event_service(node, &names.stepped(), 4, 8)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_old_write_only_files_of_the_domain_are_removed_as_abandoned() {
+        use std::os::unix::fs::PermissionsExt;
+        let domain = format!("abandoned{}", std::process::id());
+        let prefix = domain_prefix(Some(&domain));
+        let make = |name: &str, mode: u32, age_s: u64| {
+            let path = std::path::PathBuf::from(format!("/dev/shm/{prefix}{name}"));
+            let f = std::fs::File::create(&path).unwrap();
+            f.set_modified(std::time::SystemTime::now() - Duration::from_secs(age_s))
+                .unwrap();
+            std::fs::set_permissions(&path, std::fs::Permissions::from_mode(mode)).unwrap();
+            path
+        };
+        let abandoned = make("half.connection", 0o200, 60);
+        let fresh = make("creating.connection", 0o200, 0);
+        let made = make("made.connection", 0o600, 60);
+        assert_eq!(remove_abandoned_shm(Some(&domain)), 1);
+        assert!(!abandoned.exists(), "the old half-made file is removed");
+        assert!(fresh.exists(), "one being made now is kept");
+        assert!(made.exists(), "a finished one is kept");
+        assert_eq!(remove_domain(&domain).unwrap(), 2);
+    }
 }

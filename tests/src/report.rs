@@ -78,3 +78,18 @@ pub fn assert_reformed_without(r: &Value, robot: u64) -> &Value {
     );
     faults[0]
 }
+
+/// The centroid of the report's `final_positions` (every robot's).
+pub fn final_centroid(r: &Value) -> (f64, f64) {
+    let finals = r["final_positions"]
+        .as_array()
+        .unwrap_or_else(|| panic!("no final_positions: {r:#}"));
+    let n = finals.len() as f64;
+    let coord = |p: &Value, i: usize| {
+        p[i].as_f64()
+            .unwrap_or_else(|| panic!("not a position: {p}"))
+    };
+    finals.iter().fold((0.0, 0.0), |(x, y), p| {
+        (x + coord(p, 0) / n, y + coord(p, 1) / n)
+    })
+}

@@ -78,11 +78,7 @@ fn a_formed_star_travels_along_the_wave_within_both_goals() {
         "{t:#}"
     );
     // And it stands at the path's end, (0.8, 0), in the drawn shape.
-    let finals = r["final_positions"].as_array().unwrap();
-    let n = finals.len() as f64;
-    let (cx, cy) = finals.iter().fold((0.0, 0.0), |(x, y), p| {
-        (x + f64_of(&p[0]) / n, y + f64_of(&p[1]) / n)
-    });
+    let (cx, cy) = e2e::report::final_centroid(&r);
     assert!(
         (cx - 0.8).abs() < 0.03 && cy.abs() < 0.03,
         "the shape ended at ({cx}, {cy})"
@@ -166,11 +162,7 @@ fn a_storyboard_plays_its_frames_and_then_the_last_travels_along_the_wave() {
     let formed = f64_of(&star["started_s"]) + f64_of(&star["time_to_form_s"]);
     assert!(f64_of(&t["started_s"]) >= formed, "{t:#} {star:#}");
     assert!((f64_of(&t["path_length_m"]) - 1.66).abs() < 0.02, "{t:#}");
-    let finals = r["final_positions"].as_array().unwrap();
-    let n = finals.len() as f64;
-    let (cx, cy) = finals.iter().fold((0.0, 0.0), |(x, y), p| {
-        (x + f64_of(&p[0]) / n, y + f64_of(&p[1]) / n)
-    });
+    let (cx, cy) = e2e::report::final_centroid(&r);
     assert!(
         (cx - 0.8).abs() < 0.03 && cy.abs() < 0.03,
         "the shape ended at ({cx}, {cy})"
@@ -208,11 +200,7 @@ fn remote_robots_get_the_motion_over_the_bridge_and_travel_with_the_rest() {
     assert_eq!(t["contacts"], 0, "{t:#}");
     // Every robot, the three beyond the bridge too, ended at the path's
     // end: a remote one that missed the motion would have stayed behind.
-    let finals = r["final_positions"].as_array().unwrap();
-    let n = finals.len() as f64;
-    let (cx, cy) = finals.iter().fold((0.0, 0.0), |(x, y), p| {
-        (x + f64_of(&p[0]) / n, y + f64_of(&p[1]) / n)
-    });
+    let (cx, cy) = e2e::report::final_centroid(&r);
     assert!(
         (cx - 0.8).abs() < 0.03 && cy.abs() < 0.03,
         "the shape ended at ({cx}, {cy})"

@@ -609,14 +609,7 @@ fn eight_python_agents_travel_along_a_path_within_both_goals() {
     assert_eq!(r["reflected"], false, "{r:#}");
     assert_travelled(&r);
     // It stands at the path's end, (0.8, 0).
-    let finals = r["final_positions"].as_array().unwrap();
-    let n = finals.len() as f64;
-    let (cx, cy) = finals.iter().fold((0.0, 0.0), |(x, y), p| {
-        (
-            x + p[0].as_f64().unwrap() / n,
-            y + p[1].as_f64().unwrap() / n,
-        )
-    });
+    let (cx, cy) = e2e::report::final_centroid(&r);
     assert!(
         (cx - 0.8).abs() < 0.03 && cy.abs() < 0.03,
         "the shape ended at ({cx}, {cy})"

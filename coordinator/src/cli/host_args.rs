@@ -69,6 +69,22 @@ pub fn check_security(
     Ok(())
 }
 
+/// Checks a `--hosts` list of names: each a host name, none twice.
+pub fn check_host_list(names: &[String]) -> anyhow::Result<()> {
+    for n in names {
+        bridge::check_host_name(n)?;
+    }
+    let mut unique = names.to_vec();
+    unique.sort();
+    unique.dedup();
+    anyhow::ensure!(
+        unique.len() == names.len(),
+        "--hosts {}: a host is named twice",
+        names.join(",")
+    );
+    Ok(())
+}
+
 /// With per-host keys (`keys init DIR --hosts b,c`) only the hosts named
 /// there can join: `--hosts` may not name or count more.
 fn check_keyed_hosts(wanted: &Wanted, tls: Option<&TlsFiles>) -> anyhow::Result<()> {
@@ -123,16 +139,7 @@ impl HostArgs {
             Ok(n) => Wanted::Count(n),
             Err(_) => {
                 let names: Vec<String> = hosts.split(',').map(|s| s.trim().to_string()).collect();
-                for n in &names {
-                    bridge::check_host_name(n)?;
-                }
-                let mut unique = names.clone();
-                unique.sort();
-                unique.dedup();
-                anyhow::ensure!(
-                    unique.len() == names.len(),
-                    "--hosts {hosts}: a host is named twice"
-                );
+                check_host_list(&names)?;
                 Wanted::Names(names)
             }
         };

@@ -59,17 +59,7 @@ pub fn run(args: &KeysArgs) -> anyhow::Result<()> {
 /// Makes the keys directories under `dir`: the coordinator's, and the
 /// shared `host` one or, with `hosts`, one per host.
 pub fn init(dir: &Path, hosts: &[String], force: bool) -> anyhow::Result<()> {
-    for h in hosts {
-        bridge::check_host_name(h)?;
-    }
-    let mut unique = hosts.to_vec();
-    unique.sort();
-    unique.dedup();
-    anyhow::ensure!(
-        unique.len() == hosts.len(),
-        "--hosts {}: a host is named twice",
-        hosts.join(",")
-    );
+    super::host_args::check_host_list(hosts)?;
     let sides: Vec<(String, Option<&str>)> = if hosts.is_empty() {
         vec![("host".into(), None)]
     } else {
