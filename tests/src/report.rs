@@ -93,3 +93,23 @@ pub fn final_centroid(r: &Value) -> (f64, f64) {
         (x + coord(p, 0) / n, y + coord(p, 1) / n)
     })
 }
+
+/// A run that travelled along a path and stands whole at its end `end`:
+/// formed, the travel's goals met with no contact, the centroid of every
+/// robot within 0.03 m of `end`, and every edge within 0.025 m. A robot
+/// that missed the motion (one beyond a bridge, say) would have stayed
+/// behind, moving the centroid and stretching its edges.
+#[track_caller]
+pub fn assert_travelled_whole_to(r: &Value, end: (f64, f64)) {
+    assert_eq!(r["converged"], true, "{r:#}");
+    let t = &r["travel"];
+    assert_eq!(t["goals_met"], true, "{t:#}");
+    assert_eq!(t["contacts"], 0, "{t:#}");
+    let (cx, cy) = final_centroid(r);
+    assert!(
+        (cx - end.0).abs() < 0.03 && (cy - end.1).abs() < 0.03,
+        "the shape ended at ({cx}, {cy}), not at {end:?}"
+    );
+    let edge = r["max_edge_error_m"].as_f64().unwrap_or(f64::NAN);
+    assert!(edge <= 0.025, "an edge {edge} m off at the end: {r:#}");
+}

@@ -678,20 +678,9 @@ fn a_host_s_robots_travel_along_a_path_with_the_rest() {
     );
     let robots = robots_of(&line);
     assert_eq!(robots.len(), 3, "{line}");
-    let (r, stderr) = finish(run, &report);
-    assert_eq!(r["converged"], true, "{r:#}\n{stderr}");
-    let t = &r["travel"];
-    assert_eq!(t["goals_met"], true, "{t:#}");
-    assert_eq!(t["contacts"], 0, "{t:#}");
-    // The star, b's robots in it, ended at the path's end, whole: a host
-    // robot that missed the motion would have stayed behind, stretching
-    // its edges.
-    let (cx, cy) = e2e::report::final_centroid(&r);
-    assert!(
-        (cx - 0.8).abs() < 0.03 && cy.abs() < 0.03,
-        "the shape ended at ({cx}, {cy})"
-    );
-    assert!(r["max_edge_error_m"].as_f64().unwrap() <= 0.025, "{r:#}");
+    let (r, _) = finish(run, &report);
+    // The star, b's robots in it, ended at the wave's end, whole.
+    e2e::report::assert_travelled_whole_to(&r, (0.8, 0.0));
     let pids = r["agent_pids"].as_array().unwrap();
     let remote: Vec<u64> = (0..8u64).filter(|&k| pids[k as usize] == 0).collect();
     assert_eq!(remote, robots, "b's robots were driven from B");

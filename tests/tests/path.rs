@@ -193,17 +193,8 @@ fn remote_robots_get_the_motion_over_the_bridge_and_travel_with_the_rest() {
     );
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{stderr}");
-    assert_eq!(r["converged"], true, "{r:#}");
     assert!(r["faults"].as_array().unwrap().is_empty(), "{r:#}");
-    let t = &r["travel"];
-    assert_eq!(t["goals_met"], true, "{t:#}");
-    assert_eq!(t["contacts"], 0, "{t:#}");
-    // Every robot, the three beyond the bridge too, ended at the path's
-    // end: a remote one that missed the motion would have stayed behind.
-    let (cx, cy) = e2e::report::final_centroid(&r);
-    assert!(
-        (cx - 0.8).abs() < 0.03 && cy.abs() < 0.03,
-        "the shape ended at ({cx}, {cy})"
-    );
-    assert!(f64_of(&r["max_edge_error_m"]) <= 0.025, "{r:#}");
+    // Every robot, the three beyond the bridge too, ended at the wave's
+    // end, whole.
+    e2e::report::assert_travelled_whole_to(&r, (0.8, 0.0));
 }
