@@ -241,7 +241,8 @@ impl Runner {
 
     /// Pauses at the first step whose time reaches the next of
     /// [`RunnerConfig::pause_at`] (before publishing it), so the
-    /// coordinator sees that step paused, whatever its own pace.
+    /// coordinator sees that step paused, whatever its own pace; and at
+    /// the step a control message asked for (`SimControl::pause_at_step`).
     fn pause_if_scheduled(&mut self) {
         if let Some(at) = self.pause_at_step
             && self.world.step_count() >= at
@@ -371,6 +372,7 @@ impl Runner {
                     self.rejoin_all();
                 }
                 self.paused = false;
+                self.pause_at_step = None;
             }
             Some(SimCommand::Pause) => {
                 let at = newest.map_or(0, |c| u64::from(c.pause_at_step));
@@ -382,9 +384,6 @@ impl Runner {
                 }
             }
             _ => {}
-        }
-        if last == Some(SimCommand::Run) {
-            self.pause_at_step = None;
         }
         last
     }
